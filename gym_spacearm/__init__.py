@@ -1,0 +1,43 @@
+"""gym_spacearm: ``SpaceArmGrasp-v0``, a microgravity approach-grasp-lift task on MuJoCo.
+
+``import gym_spacearm`` registers the environment; ``gymnasium.make("gym_spacearm:SpaceArmGrasp-v0")``
+works without the import.
+"""
+
+from __future__ import annotations
+
+import gymnasium
+
+from gym_spacearm.curriculum import DEFAULT_STAGES, REWARD_TERMS, Stage
+from gym_spacearm.env import MAX_EPISODE_STEPS, SpaceArmGraspEnv
+from gym_spacearm.objects import OBJECT_KINDS, ObjectKind
+from gym_spacearm.rewards import RewardConfig
+from gym_spacearm.wrappers import OBS_MODES, FlattenModalities, apply_obs_mode
+
+__version__ = "0.1.0"
+
+ENV_ID = "SpaceArmGrasp-v0"
+
+
+def make_spacearm_env(obs_mode: str = "multimodal", **kwargs) -> gymnasium.Env:
+    """Entry point of ``SpaceArmGrasp-v0``: the base env wrapped for ``obs_mode``.
+
+    :param obs_mode: "multimodal" (flat geometry+tactile+semantic), "unimodal" (flat geometry) or
+        "dict" (the raw three modalities).
+    :param kwargs: passed to :class:`SpaceArmGraspEnv`.
+    """
+    from gym_spacearm.wrappers import check_obs_mode
+
+    check_obs_mode(obs_mode)
+    return apply_obs_mode(SpaceArmGraspEnv(**kwargs), obs_mode)
+
+
+if ENV_ID not in gymnasium.registry:
+    gymnasium.register(id=ENV_ID, entry_point="gym_spacearm:make_spacearm_env",
+                       max_episode_steps=MAX_EPISODE_STEPS)
+
+__all__ = [
+    "DEFAULT_STAGES", "ENV_ID", "FlattenModalities", "MAX_EPISODE_STEPS", "OBJECT_KINDS", "OBS_MODES",
+    "ObjectKind", "REWARD_TERMS", "RewardConfig", "SpaceArmGraspEnv", "Stage", "apply_obs_mode",
+    "make_spacearm_env",
+]

@@ -1,0 +1,49 @@
+"""Damped-least-squares differential inverse kinematics, as pure numpy.
+
+``dq = J^T (J J^T + lambda^2 I)^-1 e + (I - J^+ J) k (q_rest - q)``: the first part moves the site by
+the 6-D twist ``e`` (translation in m, rotation in rad, world frame); the second, in the Jacobian's
+null space, pulls the redundant 7th degree of freedom towards a rest posture so the elbow stays clear
+of the wall.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def damped_least_squares(jacobian: np.ndarray, twist: np.ndarray, damping: float,
+                         posture_error: np.ndarray | None = None,
+                         posture_gain: float = 0.0) -> np.ndarray:
+    """Joint displacement that realises ``twist`` at the site whose ``jacobian`` is given.
+
+    :param jacobian: ``(6, n)`` stacked translational and rotational Jacobian (world frame).
+    :param twist: ``(6,)`` desired displacement: ``[dx, dy, dz]`` (m) and rotation vector (rad).
+    :param damping: ``lambda`` (same units as the twist): trades accuracy for bounded joint steps
+        near singularities.
+    :param posture_error: ``(n,)`` ``q_rest - q`` (rad), projected onto the null space.
+    :param posture_gain: fraction of ``posture_error`` corrected per call.
+    :return: ``(n,)`` joint displacement (rad).
+    """
+    jjt = jacobian @ jacobian.T
+    jjt[np.diag_indices_from(jjt)] += damping * damping
+    pinv = jacobian.T @ np.linalg.inv(jjt)
+    dq = pinv @ twist
+    if posture_error is not None and posture_gain > 0.0:
+        dq += posture_gain * (posture_error - pinv @ (jacobian @ posture_error))
+    return dq
+
+
+def rotation_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Rotation vector (rad, world frame) that turns frame ``current`` into ``target``.
+
+    :param current: ``(3, 3)`` rotation matrix (columns are the frame's axes in world coordinates).
+    :param target: ``(3, 3)`` rotation matrix.
+    """
+    rel = target @ current.T
+    cos = np.clip((np.trace(rel) - 1.0) / 2.0, -1.0, 1.0)
+    angle = np.arccos(cos)
+    axis = np.array([rel[2, 1] - rel[1, 2], rel[0, 2] - rel[2, 0], rel[1, 0] - rel[0, 1]])
+    sin = np.sin(angle)
+    if sin < 1e-6:
+        return 0.5 * axis
+    return axis * (angle / (2.0 * sin))

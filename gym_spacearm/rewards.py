@@ -1,0 +1,179 @@
+"""Reward terms (the paper's equations (2)-(6) plus penalties) and the three success criteria.
+
+Every term is a small pure numpy function of positions, forces and parameters that broadcasts over
+a leading batch axis: vectors are ``(..., 3)``, scalars ``(...)``. Positions are in metres, forces
+in newtons. The paper's Y ("up", lift) axis is MuJoCo's world z axis here, and its X-Z plane is
+MuJoCo's x-y plane: :data:`LIFT_AXIS` is the one place that says so.
+
+All weights, kernel widths and thresholds live in :class:`RewardConfig`; the per-stage selection of
+terms (the curriculum's reward channel) lives in :mod:`gym_spacearm.curriculum`. Rewards are per
+control step (50 Hz), not per second.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Index of the paper's Y (lift) axis in MuJoCo world coordinates (z).
+LIFT_AXIS = 2
+#: Indices of the paper's X-Z plane in MuJoCo world coordinates (x, y).
+PLANE_AXES = (0, 1)
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Every weight, kernel width (1/m or 1/N) and threshold (m, N) of the reward and success terms.
+
+    The paper leaves these values unset; the defaults below were chosen for this MuJoCo scene so
+    that each term lies in roughly [-1, 2] per step and the kernels are informative over the
+    distances that occur (0.4 m at the start of an episode down to millimetres in a grasp).
+    """
+
+    # --- r_geo, eq. (2): proximity of gripper centre and fingertips to the object
+    alpha_1: float = 0.4    # weight of the mean gripper/fingertip distance kernel d_1
+    alpha_2: float = 0.4    # weight of the gripper-centre distance kernel d_2
+    alpha_3: float = 0.2    # weight of the in-plane (paper X-Z) distance kernel d_3
+    lambda_1: float = 10.0  # 1/m; 1 - tanh(10 d) is 0.24 at 10 cm, 0.9 at 1 cm
+    lambda_2: float = 10.0  # 1/m
+    lambda_3: float = 20.0  # 1/m: sharper, in-plane alignment must be precise before descending
+    # --- r_sym, eq. (3): fingertips level, gripper centre at the object's height
+    alpha_4: float = 0.5    # weight of the fingertip-level kernel
+    lambda_4: float = 20.0  # 1/m on |y_lf - y_rf|
+    gamma_1: float = 5.0    # 1/m slope of the height band bonus (max gamma_1 * delta_1 = 0.5)
+    delta_1: float = 0.1    # m half-width of the height band around the object
+    # --- r_hover, eq. (4): penalty for hovering above/below the object
+    lambda_5: float = 10.0  # 1/m growth rate of the penalty
+    delta_2: float = 0.15   # m height offset at which the penalty reaches -1
+    hover_max_exponent: float = 3.0  # clip of lambda_5 (|dy| - delta_2), keeps the term >= -e^3
+    # --- r_t-g, eq. (5): tactile-grasp consistency
+    alpha_5: float = 1.0    # weight of the gap kernel
+    lambda_6: float = 100.0  # 1/m on |gap - (s_obj + epsilon)|
+    lambda_7: float = 0.2   # 1/N on the force imbalance | ||f_lf|| - ||f_rf|| |
+    epsilon: float = 0.01   # m tolerance on the finger gap around the object's side s_obj
+    force_scale: float = 10.0  # N: f . d is divided by this and clipped to [-1, 1] per finger
+    gate_symmetry_on_contact: bool = True  # the balance kernel counts only with both pads in contact
+    # --- r_p-l, eq. (6): pose and lift guidance
+    alpha_8: float = 0.5    # weight of the approach-axis alignment with -Y (top-down grasp)
+    alpha_9: float = 1.0    # weight of the lift-progress term
+    gamma_2: float = 2.0    # cap and slope of the lift-progress term (h normalised by lift_height)
+    delta_3: float = 0.0    # offset added to the normalised lift h before the cap
+    # --- success criteria (the curriculum's success channel)
+    approach_distance: float = 0.02  # m: gripper centre within this of the object centre
+    contact_force: float = 0.5       # N: a pad counts as in contact above this force
+    balance_tolerance: float = 0.35  # max s / (||f_lf|| + ||f_rf||) for a balanced grasp
+    lift_height: float = 0.10        # m: h, displacement along the lift axis that counts as lifted
+    # --- penalties
+    workspace_radius: float = 0.45   # m: object farther than this from its start ends the episode
+
+
+def tanh_kernel(distance: np.ndarray, width: float) -> np.ndarray:
+    """``1 - tanh(width * distance)``: 1 at zero distance, falling to 0; ``(...) -> (...)``."""
+    return 1.0 - np.tanh(width * distance)
+
+
+def r_geo(p_mid: np.ndarray, p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarray,
+          cfg: RewardConfig) -> np.ndarray:
+    """Eq. (2): ``sum_i alpha_i (1 - tanh(lambda_i d_i))``.
+
+    ``d_1`` is the mean distance of gripper centre and both fingertips to the object, ``d_2`` the
+    gripper-centre distance, ``d_3`` the gripper-centre distance in the paper's X-Z plane.
+    """
+    d = np.linalg.norm(p_mid - p_obj, axis=-1)
+    d_lf = np.linalg.norm(p_lf - p_obj, axis=-1)
+    d_rf = np.linalg.norm(p_rf - p_obj, axis=-1)
+    d_1 = (d + d_lf + d_rf) / 3.0
+    d_3 = np.linalg.norm((p_mid - p_obj)[..., PLANE_AXES], axis=-1)
+    return (cfg.alpha_1 * tanh_kernel(d_1, cfg.lambda_1)
+            + cfg.alpha_2 * tanh_kernel(d, cfg.lambda_2)
+            + cfg.alpha_3 * tanh_kernel(d_3, cfg.lambda_3))
+
+
+def r_sym(p_mid: np.ndarray, p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarray,
+          cfg: RewardConfig) -> np.ndarray:
+    """Eq. (3): ``alpha_4 (1 - tanh(lambda_4 |y_lf - y_rf|)) + gamma_1 max(0, delta_1 - |y_mid - y_obj|)``."""
+    y = LIFT_AXIS
+    level = tanh_kernel(np.abs(p_lf[..., y] - p_rf[..., y]), cfg.lambda_4)
+    band = np.maximum(0.0, cfg.delta_1 - np.abs(p_mid[..., y] - p_obj[..., y]))
+    return cfg.alpha_4 * level + cfg.gamma_1 * band
+
+
+def r_hover(p_mid: np.ndarray, p_obj: np.ndarray, cfg: RewardConfig) -> np.ndarray:
+    """Eq. (4): ``-exp(lambda_5 (|y_mid - y_obj| - delta_2))``, exponent clipped at ``hover_max_exponent``."""
+    dy = np.abs(p_mid[..., LIFT_AXIS] - p_obj[..., LIFT_AXIS])
+    return -np.exp(np.minimum(cfg.lambda_5 * (dy - cfg.delta_2), cfg.hover_max_exponent))
+
+
+def r_tactile_grasp(gap: np.ndarray, side: np.ndarray, f_lf: np.ndarray, f_rf: np.ndarray,
+                    dir_lf: np.ndarray, dir_rf: np.ndarray, contact_lf: np.ndarray,
+                    contact_rf: np.ndarray, cfg: RewardConfig) -> np.ndarray:
+    """Eq. (5), ``r_t-g``.
+
+    ``alpha_5 exp(-lambda_6 |gap - (s_obj + eps)|) + 1/2 [ (1 - tanh(lambda_7 s))
+    + (f_lf . d_lf + f_rf . d_rf) + (1_lf + 1_rf) ]``
+
+    The paper's force-direction products are in newtons and unbounded; here each is divided by
+    ``force_scale`` and clipped to [-1, 1], so a firm, well-aimed squeeze is worth 1 per finger. With
+    ``gate_symmetry_on_contact`` the balance kernel counts only while both pads touch (otherwise an
+    open gripper far away, with both forces zero, would collect it).
+
+    :param gap: ``(...)`` distance between the fingertips (m).
+    :param side: ``(...)`` the object's side ``s_obj`` (m).
+    :param dir_lf: ``(..., 3)`` unit direction from the left fingertip to the object centre.
+    """
+    gap_term = cfg.alpha_5 * np.exp(-cfg.lambda_6 * np.abs(gap - (side + cfg.epsilon)))
+    balance = tanh_kernel(np.abs(np.linalg.norm(f_lf, axis=-1) - np.linalg.norm(f_rf, axis=-1)),
+                          cfg.lambda_7)
+    if cfg.gate_symmetry_on_contact:
+        balance = balance * contact_lf * contact_rf
+    push = (np.clip(np.sum(f_lf * dir_lf, axis=-1) / cfg.force_scale, -1.0, 1.0)
+            + np.clip(np.sum(f_rf * dir_rf, axis=-1) / cfg.force_scale, -1.0, 1.0))
+    return gap_term + 0.5 * (balance + push + contact_lf + contact_rf)
+
+
+def r_pose_lift(approach_axis: np.ndarray, lift: np.ndarray, holding: np.ndarray,
+                cfg: RewardConfig) -> np.ndarray:
+    """Eq. (6), ``r_p-l = alpha_8 y_eef . (-y) + alpha_9 min(gamma_2 (h + delta_3), gamma_2)``.
+
+    ``y_eef`` is the gripper's approach axis (palm to fingertips), so the first part is 1 for a
+    top-down grasp. ``h`` is the object's displacement along the lift axis since reset, divided by
+    ``lift_height`` so that the cap is reached at the lift target. The lift part is paid only while
+    ``holding`` (both pads in contact): an object knocked away in microgravity also "rises".
+
+    :param approach_axis: ``(..., 3)`` unit approach axis of the gripper.
+    :param lift: ``(...)`` object displacement along the lift axis (m).
+    :param holding: ``(...)`` 1 while both pads touch the object.
+    """
+    pose = -approach_axis[..., LIFT_AXIS]
+    h = lift / cfg.lift_height
+    progress = np.minimum(cfg.gamma_2 * (h + cfg.delta_3), cfg.gamma_2)
+    return cfg.alpha_8 * pose + cfg.alpha_9 * progress * holding
+
+
+def action_rate_penalty(action: np.ndarray, previous_action: np.ndarray) -> np.ndarray:
+    """``-||a_t - a_{t-1}||^2 / dim``: discourages jerky commands; ``(..., n) -> (...)``."""
+    return -np.mean(np.square(action - previous_action), axis=-1)
+
+
+def is_approached(p_mid: np.ndarray, p_obj: np.ndarray, cfg: RewardConfig) -> np.ndarray:
+    """Stage-1 success: the gripper centre is within ``approach_distance`` of the object centre."""
+    return np.linalg.norm(p_mid - p_obj, axis=-1) <= cfg.approach_distance
+
+
+def is_grasped(gap: np.ndarray, side: np.ndarray, f_lf_norm: np.ndarray, f_rf_norm: np.ndarray,
+               cfg: RewardConfig) -> np.ndarray:
+    """Stage-2 success, from tactile cues: both pads in contact, forces balanced, gap near ``s_obj``.
+
+    Both ``||f_i|| >= contact_force``, ``s / (||f_lf|| + ||f_rf||) <= balance_tolerance`` and
+    ``|gap - s_obj| <= epsilon``.
+    """
+    both = (f_lf_norm >= cfg.contact_force) & (f_rf_norm >= cfg.contact_force)
+    total = np.maximum(f_lf_norm + f_rf_norm, 1e-9)
+    balanced = np.abs(f_lf_norm - f_rf_norm) / total <= cfg.balance_tolerance
+    return both & balanced & (np.abs(gap - side) <= cfg.epsilon)
+
+
+def is_lifted(grasped: np.ndarray, lift: np.ndarray, cfg: RewardConfig) -> np.ndarray:
+    """Stage-3 success: grasped while the object has moved at least ``lift_height`` along the lift axis."""
+    return grasped & (lift >= cfg.lift_height)

@@ -1,0 +1,90 @@
+"""Tactile features of the paper's equation (1), as numpy functions that broadcast over a batch.
+
+Every function takes arrays with a trailing axis of 3 for vectors (``(..., 3)``) and returns the
+leading shape ``(...)`` for scalars, so the single environment calls them without a batch axis and
+a batched backend calls the same code with one.
+
+Sign convention: ``f_i`` is the force that fingertip pad ``i`` applies **to the object**, in the
+world frame (N). A pad pressing on the object from its left therefore gives a force pointing from
+the pad towards the object's centre of mass, and ``cos(theta_i)`` is close to +1 in a good grasp.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Norms below this (N, or m for directions) count as zero when normalising.
+_TINY = 1e-9
+
+#: Layout of the tactile feature vector returned by :func:`tactile_features` (13 values).
+TACTILE_FEATURE_NAMES: tuple[str, ...] = (
+    "f_lf_x", "f_lf_y", "f_lf_z",
+    "f_rf_x", "f_rf_y", "f_rf_z",
+    "f_lf_norm", "f_rf_norm",
+    "symmetry",
+    "cos_theta_lf", "cos_theta_rf",
+    "contact_lf", "contact_rf",
+)
+
+
+def force_norm(force: np.ndarray) -> np.ndarray:
+    """``||f_i||`` (N): shape ``(..., 3) -> (...)``."""
+    return np.linalg.norm(force, axis=-1)
+
+
+def force_symmetry(f_lf: np.ndarray, f_rf: np.ndarray) -> np.ndarray:
+    """``s = | ||f_lf|| - ||f_rf|| |`` (N): the force imbalance, 0 for a balanced grasp."""
+    return np.abs(force_norm(f_lf) - force_norm(f_rf))
+
+
+def unit(vector: np.ndarray) -> np.ndarray:
+    """``vector / ||vector||`` along the last axis; zero where the norm is (numerically) zero."""
+    norm = np.linalg.norm(vector, axis=-1, keepdims=True)
+    return np.where(norm > _TINY, vector / np.maximum(norm, _TINY), 0.0)
+
+
+def force_alignment(force: np.ndarray, tip_pos: np.ndarray, com: np.ndarray) -> np.ndarray:
+    """``cos(theta_i) = f_i/||f_i|| . (c - p_i)/||c - p_i||``, in [-1, 1]; 0 where ``f_i = 0``.
+
+    :param force: ``(..., 3)`` force the pad applies to the object (N).
+    :param tip_pos: ``(..., 3)`` fingertip position ``p_i`` (m).
+    :param com: ``(..., 3)`` the object's centre of mass ``c`` (m).
+    """
+    return np.sum(unit(force) * unit(com - tip_pos), axis=-1)
+
+
+def tactile_features(
+    f_lf: np.ndarray,
+    f_rf: np.ndarray,
+    p_lf: np.ndarray,
+    p_rf: np.ndarray,
+    com: np.ndarray,
+    contact_lf: np.ndarray,
+    contact_rf: np.ndarray,
+) -> np.ndarray:
+    """The 13 tactile features, in the order of :data:`TACTILE_FEATURE_NAMES`.
+
+    :param f_lf: ``(..., 3)`` left pad force on the object, world frame (N).
+    :param f_rf: ``(..., 3)`` right pad force on the object, world frame (N).
+    :param p_lf: ``(..., 3)`` left fingertip position (m).
+    :param p_rf: ``(..., 3)`` right fingertip position (m).
+    :param com: ``(..., 3)`` object centre of mass (m).
+    :param contact_lf: ``(...)`` 1 where the left pad touches the object, else 0.
+    :param contact_rf: ``(...)`` 1 where the right pad touches the object, else 0.
+    :return: ``(..., 13)`` float array.
+    """
+    n_lf = force_norm(f_lf)
+    n_rf = force_norm(f_rf)
+    scalars = np.stack(
+        [
+            n_lf,
+            n_rf,
+            np.abs(n_lf - n_rf),
+            force_alignment(f_lf, p_lf, com),
+            force_alignment(f_rf, p_rf, com),
+            np.asarray(contact_lf, dtype=float) * np.ones_like(n_lf),
+            np.asarray(contact_rf, dtype=float) * np.ones_like(n_rf),
+        ],
+        axis=-1,
+    )
+    return np.concatenate([f_lf, f_rf, scalars], axis=-1)
