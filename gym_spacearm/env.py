@@ -21,8 +21,9 @@ from gym_spacearm.tactile import TACTILE_FEATURE_NAMES, tactile_features, unit
 #: The scene, shipped inside the package.
 MODEL_PATH = Path(__file__).parent / "assets" / "spacearm_grasp.xml"
 
-#: Physics steps of 2 ms per control step: 10, so the controller runs at 50 Hz (``dt = 0.02 s``).
-FRAME_SKIP = 10
+#: Physics steps of 4 ms (the MJCF's timestep) per control step: 5, so the controller runs at 50 Hz
+#: (``dt = 0.02 s``). 4 ms halves the physics cost of 2 ms and held every scripted grasp.
+FRAME_SKIP = 5
 #: Episode length set at registration: 200 control steps = 4 s of simulated time.
 MAX_EPISODE_STEPS = 200
 
@@ -116,6 +117,9 @@ SEMANTIC_SPACE, SEMANTIC_NAMES = _box(list(SEMANTIC_LAYOUT))
 assert len(TACTILE_NAMES) == len(TACTILE_FEATURE_NAMES)
 
 MODALITIES: tuple[str, ...] = ("geometry", "tactile", "semantic")
+
+_DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+                        mujoco.mjtWarning.mjWARN_BADQVEL)
 
 
 @dataclass
@@ -321,6 +325,10 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         self._jacp = np.zeros((3, m.nv))
         self._jacr = np.zeros((3, m.nv))
         self._jac = np.zeros((6, N_ARM_JOINTS))
+        cc = self.control_config
+        self._twist_scale = np.array([cc.max_translation] * 3 + [cc.max_rotation] * 3)
+        self._tip_sites = np.array([self._grip_site, self._lf_site, self._rf_site])
+        self._qpos_scale = 2.0 / (self._arm_range[:, 1] - self._arm_range[:, 0])
         self._grip_vel = np.zeros(6)
         self._obj_vel = np.zeros(6)
         self.model.dof_damping[self._obj_dadr:self._obj_dadr + 6] = self.reset_config.air_drag
@@ -370,6 +378,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         self.data.ctrl[self._finger_act] = self.control_config.finger_opening
         self.data.ctrl[self._adhesion_act] = 1.0 if self.object_mount == "velcro" else 0.0
         state.object_start = self.data.xpos[self._obj_body].copy()
+        self._semantic = self._semantic_cues()
         self.last_frame = self._measure()
         return self._observation(self.last_frame)
 
@@ -424,8 +433,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
             mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self._grip_site)
             self._jac[:3] = self._jacp[:, self._arm_dadr]
             self._jac[3:] = self._jacr[:, self._arm_dadr]
-            twist = np.concatenate([action[:3] * cc.max_translation, action[3:6] * cc.max_rotation])
-            dq = damped_least_squares(self._jac, twist, cc.ik_damping,
+            dq = damped_least_squares(self._jac, action[:6] * self._twist_scale, cc.ik_damping,
                                       HOME_ARM_QPOS - q, cc.posture_gain)
         else:
             dq = action[:N_ARM_JOINTS] * cc.max_joint_step
@@ -436,12 +444,16 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         d.ctrl[self._finger_act] = (action[-1] + 1.0) * 0.5 * cc.finger_opening
 
     def _physics_error(self) -> str:
+        """A description of a physics divergence in the last step, or ``""``.
+
+        MuJoCo detects NaN, inf and huge values in qpos, qvel and qacc itself: it warns and resets
+        the data. Both leave a trace read here: the warning counters and, for safety, the state.
+        """
         d = self.data
-        for warning in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-                        mujoco.mjtWarning.mjWARN_BADQVEL):
+        for warning in _DIVERGENCE_WARNINGS:
             if d.warning[warning].number > 0:
                 return f"MuJoCo warning {warning.name} at t={d.time:.3f}s"
-        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+        if not math.isfinite(d.qvel.sum() + d.qpos.sum()):
             return f"non-finite state at t={d.time:.3f}s"
         return ""
 
@@ -455,67 +467,73 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         return obs, 0.0, False, True, info
 
     # ------------------------------------------------------------------ observe
-    def _measure(self) -> dict[str, np.ndarray]:
-        """Every quantity observations, rewards and success criteria need, from the current state."""
-        m, d, st = self.model, self.data, self._state
-        p_mid = d.site_xpos[self._grip_site].copy()
-        p_lf = d.site_xpos[self._lf_site].copy()
-        p_rf = d.site_xpos[self._rf_site].copy()
-        grip_rot = d.site_xmat[self._grip_site].reshape(3, 3)
+    def _measure(self) -> dict[str, Any]:
+        """Every quantity observations, rewards and success criteria need, from the current state.
+
+        Positions in m (world frame), velocities in m/s and rad/s, forces in N.
+        """
+        m, d, st, cfg = self.model, self.data, self._state, self.reward_config
+        p_mid, p_lf, p_rf = d.site_xpos[self._tip_sites]
         p_obj = d.xpos[self._obj_body].copy()
-        obj_rot = d.xmat[self._obj_body].reshape(3, 3)
-        sd = d.sensordata
+        grip_rot = d.site_xmat[self._grip_site]
+        obj_rot = d.xmat[self._obj_body]
         # The contact sensors (geom1 = pad, body2 = object, reduce="netforce") report the net
         # world-frame force that the pad exerts on the object: pushing the object into a pad gives a
         # force pointing from that pad into the object (checked in tests/test_tactile.py).
-        f_lf = sd[self._lf_sensor + 1:self._lf_sensor + 4]
-        f_rf = sd[self._rf_sensor + 1:self._rf_sensor + 4]
-        cfg = self.reward_config
-        n_lf, n_rf = float(np.linalg.norm(f_lf)), float(np.linalg.norm(f_rf))
-        contact_lf = float(n_lf >= cfg.contact_force)
-        contact_rf = float(n_rf >= cfg.contact_force)
+        sd = d.sensordata
+        f_lf = sd[self._lf_sensor + 1:self._lf_sensor + 4].copy()
+        f_rf = sd[self._rf_sensor + 1:self._rf_sensor + 4].copy()
+        n_lf = math.sqrt(f_lf @ f_lf)
+        n_rf = math.sqrt(f_rf @ f_rf)
         mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, self._grip_site, self._grip_vel, 0)
         mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, self._obj_body, self._obj_vel, 0)
-        kind = OBJECT_KINDS[st.kind]
-        gap = float(np.linalg.norm(p_lf - p_rf))
+        side = OBJECT_KINDS[st.kind].side
+        tips = p_rf - p_lf
+        gap = math.sqrt(tips @ tips)
         lift = float(p_obj[R.LIFT_AXIS] - st.object_start[R.LIFT_AXIS])
-        grasped = bool(R.is_grasped(gap, kind.side, n_lf, n_rf, cfg))
+        grasped = bool(R.is_grasped(gap, side, n_lf, n_rf, cfg))
+        drift = p_obj - st.object_start
         return {
             "p_mid": p_mid, "p_lf": p_lf, "p_rf": p_rf, "p_obj": p_obj,
-            "approach_axis": grip_rot[:, 2].copy(), "closing_axis": unit(p_rf - p_lf),
-            "obj_x_axis": obj_rot[:, 0].copy(), "obj_z_axis": obj_rot[:, 2].copy(),
-            "gap": gap, "lift": lift, "side": kind.side,
+            "approach_axis": grip_rot[[2, 5, 8]], "closing_axis": tips / max(gap, 1e-9),
+            "obj_x_axis": obj_rot[[0, 3, 6]], "obj_z_axis": obj_rot[[2, 5, 8]],
+            "gap": gap, "lift": lift, "side": side,
             "obj_linvel": self._obj_vel[3:].copy(), "obj_angvel": self._obj_vel[:3].copy(),
             "grip_linvel": self._grip_vel[3:].copy(),
-            "f_lf": f_lf.copy(), "f_rf": f_rf.copy(), "contact_lf": contact_lf, "contact_rf": contact_rf,
+            "f_lf": f_lf, "f_rf": f_rf, "f_lf_norm": n_lf, "f_rf_norm": n_rf,
+            "contact_lf": float(n_lf >= cfg.contact_force), "contact_rf": float(n_rf >= cfg.contact_force),
             "approached": bool(R.is_approached(p_mid, p_obj, cfg)),
             "grasped": grasped,
             "lifted": bool(R.is_lifted(grasped, lift, cfg)),
             "collision": float(sd[self._cabin_sensor] > 0),
-            "out_of_workspace": bool(np.linalg.norm(p_obj - st.object_start) > cfg.workspace_radius),
+            "out_of_workspace": bool(drift @ drift > cfg.workspace_radius ** 2),
         }
 
-    def _observation(self, f: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        q = self.data.qpos[self._arm_qadr]
-        lo, hi = self._arm_range[:, 0], self._arm_range[:, 1]
+    def _observation(self, f: dict[str, Any]) -> dict[str, np.ndarray]:
+        """The three modalities (float32, clipped into their bounds) of the measured frame ``f``."""
         p_obj = f["p_obj"]
         geometry = np.concatenate([
             f["p_mid"] - p_obj, f["p_lf"] - p_obj, f["p_rf"] - p_obj,
-            f["approach_axis"], f["closing_axis"], [f["gap"]],
+            f["approach_axis"], f["closing_axis"], (f["gap"],),
             f["obj_linvel"], f["obj_angvel"], f["obj_x_axis"], f["obj_z_axis"],
-            f["grip_linvel"], [f["lift"]], 2.0 * (q - lo) / (hi - lo) - 1.0,
+            f["grip_linvel"], (f["lift"],),
+            (self.data.qpos[self._arm_qadr] - self._arm_range[:, 0]) * self._qpos_scale - 1.0,
         ])
         tactile = tactile_features(f["f_lf"], f["f_rf"], f["p_lf"], f["p_rf"], p_obj,
-                                   f["contact_lf"], f["contact_rf"])
-        kind = OBJECT_KINDS[self._state.kind]
-        semantic = np.zeros(len(SEMANTIC_NAMES))
-        semantic[self._state.kind] = 1.0
-        semantic[len(OBJECT_KINDS):] = (kind.side, kind.mass, float(self.data.ctrl[self._adhesion_act] > 0))
+                                   self.reward_config.contact_force)
         return {
             "geometry": np.clip(geometry, self._geo_low, self._geo_high).astype(np.float32),
             "tactile": np.clip(tactile, self._tac_low, self._tac_high).astype(np.float32),
-            "semantic": semantic.astype(np.float32),
+            "semantic": self._semantic.copy(),
         }
+
+    def _semantic_cues(self) -> np.ndarray:
+        """Object class one-hot, side (m), mass (kg), attached flag: constant within an episode."""
+        kind = OBJECT_KINDS[self._state.kind]
+        semantic = np.zeros(len(SEMANTIC_NAMES), dtype=np.float32)
+        semantic[self._state.kind] = 1.0
+        semantic[len(OBJECT_KINDS):] = (kind.side, kind.mass, float(self.object_mount == "velcro"))
+        return semantic
 
     # ------------------------------------------------------------------ reward
     def raw_reward_terms(self, f: dict[str, np.ndarray], action: np.ndarray) -> dict[str, float]:

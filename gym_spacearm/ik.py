@@ -25,12 +25,13 @@ def damped_least_squares(jacobian: np.ndarray, twist: np.ndarray, damping: float
     :return: ``(n,)`` joint displacement (rad).
     """
     jjt = jacobian @ jacobian.T
-    jjt[np.diag_indices_from(jjt)] += damping * damping
-    pinv = jacobian.T @ np.linalg.inv(jjt)
-    dq = pinv @ twist
-    if posture_error is not None and posture_gain > 0.0:
-        dq += posture_gain * (posture_error - pinv @ (jacobian @ posture_error))
-    return dq
+    jjt.flat[:: jjt.shape[0] + 1] += damping * damping
+    if posture_error is None or posture_gain <= 0.0:
+        return jacobian.T @ np.linalg.solve(jjt, twist)
+    # One solve for both right-hand sides: the task twist and the posture error's task component.
+    rhs = np.stack([twist, jacobian @ posture_error], axis=1)
+    sol = jacobian.T @ np.linalg.solve(jjt, rhs)
+    return sol[:, 0] + posture_gain * (posture_error - sol[:, 1])
 
 
 def rotation_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:

@@ -80,11 +80,11 @@ def r_geo(p_mid: np.ndarray, p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarr
     ``d_1`` is the mean distance of gripper centre and both fingertips to the object, ``d_2`` the
     gripper-centre distance, ``d_3`` the gripper-centre distance in the paper's X-Z plane.
     """
-    d = np.linalg.norm(p_mid - p_obj, axis=-1)
-    d_lf = np.linalg.norm(p_lf - p_obj, axis=-1)
-    d_rf = np.linalg.norm(p_rf - p_obj, axis=-1)
-    d_1 = (d + d_lf + d_rf) / 3.0
-    d_3 = np.linalg.norm((p_mid - p_obj)[..., PLANE_AXES], axis=-1)
+    rel = np.stack([p_mid, p_lf, p_rf], axis=-2) - np.expand_dims(p_obj, -2)  # (..., 3, 3)
+    dist = np.sqrt(np.sum(rel * rel, axis=-1))                                 # (..., 3)
+    d = dist[..., 0]
+    d_1 = np.mean(dist, axis=-1)
+    d_3 = np.sqrt(np.sum(np.square(rel[..., 0, PLANE_AXES]), axis=-1))
     return (cfg.alpha_1 * tanh_kernel(d_1, cfg.lambda_1)
             + cfg.alpha_2 * tanh_kernel(d, cfg.lambda_2)
             + cfg.alpha_3 * tanh_kernel(d_3, cfg.lambda_3))
@@ -123,8 +123,8 @@ def r_tactile_grasp(gap: np.ndarray, side: np.ndarray, f_lf: np.ndarray, f_rf: n
     :param dir_lf: ``(..., 3)`` unit direction from the left fingertip to the object centre.
     """
     gap_term = cfg.alpha_5 * np.exp(-cfg.lambda_6 * np.abs(gap - (side + cfg.epsilon)))
-    balance = tanh_kernel(np.abs(np.linalg.norm(f_lf, axis=-1) - np.linalg.norm(f_rf, axis=-1)),
-                          cfg.lambda_7)
+    imbalance = np.abs(np.sqrt(np.sum(f_lf * f_lf, axis=-1)) - np.sqrt(np.sum(f_rf * f_rf, axis=-1)))
+    balance = tanh_kernel(imbalance, cfg.lambda_7)
     if cfg.gate_symmetry_on_contact:
         balance = balance * contact_lf * contact_rf
     push = (np.clip(np.sum(f_lf * dir_lf, axis=-1) / cfg.force_scale, -1.0, 1.0)
@@ -158,7 +158,8 @@ def action_rate_penalty(action: np.ndarray, previous_action: np.ndarray) -> np.n
 
 def is_approached(p_mid: np.ndarray, p_obj: np.ndarray, cfg: RewardConfig) -> np.ndarray:
     """Stage-1 success: the gripper centre is within ``approach_distance`` of the object centre."""
-    return np.linalg.norm(p_mid - p_obj, axis=-1) <= cfg.approach_distance
+    rel = p_mid - p_obj
+    return np.sum(rel * rel, axis=-1) <= cfg.approach_distance ** 2
 
 
 def is_grasped(gap: np.ndarray, side: np.ndarray, f_lf_norm: np.ndarray, f_rf_norm: np.ndarray,

@@ -29,7 +29,7 @@ TACTILE_FEATURE_NAMES: tuple[str, ...] = (
 
 def force_norm(force: np.ndarray) -> np.ndarray:
     """``||f_i||`` (N): shape ``(..., 3) -> (...)``."""
-    return np.linalg.norm(force, axis=-1)
+    return np.sqrt(np.sum(force * force, axis=-1))
 
 
 def force_symmetry(f_lf: np.ndarray, f_rf: np.ndarray) -> np.ndarray:
@@ -39,8 +39,7 @@ def force_symmetry(f_lf: np.ndarray, f_rf: np.ndarray) -> np.ndarray:
 
 def unit(vector: np.ndarray) -> np.ndarray:
     """``vector / ||vector||`` along the last axis; zero where the norm is (numerically) zero."""
-    norm = np.linalg.norm(vector, axis=-1, keepdims=True)
-    return np.where(norm > _TINY, vector / np.maximum(norm, _TINY), 0.0)
+    return vector / np.maximum(np.sqrt(np.sum(vector * vector, axis=-1, keepdims=True)), _TINY)
 
 
 def force_alignment(force: np.ndarray, tip_pos: np.ndarray, com: np.ndarray) -> np.ndarray:
@@ -59,8 +58,7 @@ def tactile_features(
     p_lf: np.ndarray,
     p_rf: np.ndarray,
     com: np.ndarray,
-    contact_lf: np.ndarray,
-    contact_rf: np.ndarray,
+    contact_threshold: float,
 ) -> np.ndarray:
     """The 13 tactile features, in the order of :data:`TACTILE_FEATURE_NAMES`.
 
@@ -69,22 +67,14 @@ def tactile_features(
     :param p_lf: ``(..., 3)`` left fingertip position (m).
     :param p_rf: ``(..., 3)`` right fingertip position (m).
     :param com: ``(..., 3)`` object centre of mass (m).
-    :param contact_lf: ``(...)`` 1 where the left pad touches the object, else 0.
-    :param contact_rf: ``(...)`` 1 where the right pad touches the object, else 0.
+    :param contact_threshold: force norm (N) at and above which a pad counts as in contact.
     :return: ``(..., 13)`` float array.
     """
-    n_lf = force_norm(f_lf)
-    n_rf = force_norm(f_rf)
-    scalars = np.stack(
-        [
-            n_lf,
-            n_rf,
-            np.abs(n_lf - n_rf),
-            force_alignment(f_lf, p_lf, com),
-            force_alignment(f_rf, p_rf, com),
-            np.asarray(contact_lf, dtype=float) * np.ones_like(n_lf),
-            np.asarray(contact_rf, dtype=float) * np.ones_like(n_rf),
-        ],
-        axis=-1,
-    )
-    return np.concatenate([f_lf, f_rf, scalars], axis=-1)
+    forces = np.stack([f_lf, f_rf], axis=-2)                        # (..., 2, 3)
+    norms = np.sqrt(np.sum(forces * forces, axis=-1))               # (..., 2)
+    to_com = np.expand_dims(com, -2) - np.stack([p_lf, p_rf], axis=-2)
+    cos = np.sum(unit(forces) * unit(to_com), axis=-1)              # (..., 2)
+    sym = np.abs(norms[..., :1] - norms[..., 1:])                   # (..., 1)
+    contact = (norms >= contact_threshold).astype(float)            # (..., 2)
+    flat = forces.reshape(forces.shape[:-2] + (6,))
+    return np.concatenate([flat, norms, sym, cos, contact], axis=-1)

@@ -19,7 +19,7 @@
 -->
 <mujoco model="spacearm_grasp">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002" gravity="0 0 0" integrator="implicitfast" cone="elliptic" impratio="1"
+  <option timestep="0.004" gravity="0 0 0" integrator="implicitfast" cone="elliptic" impratio="1"
           iterations="50" ls_iterations="10"/>
   <!-- Grasp stability: elliptic friction cones, box pads (box-box contacts give up to 4 points per
        pad), condim 4 (torsional friction) on the pads. impratio 10 (the modeling guide's slip remedy)
@@ -68,7 +68,7 @@
         <position kp="1000" kv="10" ctrlrange="0 0.045" forcerange="-20 20"/>
       </default>
       <default class="fingertip_pad">
-        <geom type="box" material="pad" condim="4" friction="1.2 0.02 0.0002" solref="0.005 1"
+        <geom type="box" material="pad" condim="4" friction="1.2 0.02 0.0002" solref="0.01 1"
               solimp="0.95 0.99 0.001"/>
       </default>
     </default>

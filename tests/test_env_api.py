@@ -1,0 +1,237 @@
+"""The Gymnasium API of SpaceArmGrasp-v0: make, spaces, checkers, info, stages, bad input, seeding."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+from gym_spacearm import REWARD_TERMS, SpaceArmGraspEnv, apply_obs_mode
+from gym_spacearm.env import GEOMETRY_NAMES, MAX_EPISODE_STEPS, SEMANTIC_NAMES, TACTILE_NAMES
+from gym_spacearm.objects import OBJECT_KIND_NAMES
+
+OBS_SIZES = {"multimodal": 58, "unimodal": 39}
+
+
+@pytest.mark.parametrize("obs_mode", ["multimodal", "unimodal", "dict"])
+def test_quick_start_and_spaces(make_env, obs_mode):
+    env = make_env(obs_mode=obs_mode, render_mode="rgb_array")
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    assert env.observation_space.contains(obs)
+    assert isinstance(reward, float) and not terminated and not truncated
+    assert env.action_space.shape == (7,) and env.action_space.dtype == np.float32
+    if obs_mode == "dict":
+        assert set(obs) == {"geometry", "tactile", "semantic"}
+        assert [obs[k].shape[0] for k in ("geometry", "tactile", "semantic")] == [39, 13, 6]
+    else:
+        assert obs.shape == (OBS_SIZES[obs_mode],) and obs.dtype == np.float32
+    for space in (env.observation_space.spaces.values() if obs_mode == "dict" else [env.observation_space]):
+        assert np.isfinite(space.low).all() and np.isfinite(space.high).all()
+
+
+def test_registered_with_time_limit(make_env):
+    env = make_env()
+    assert env.spec.max_episode_steps == MAX_EPISODE_STEPS
+    assert env.unwrapped.dt == pytest.approx(0.02)      # 50 Hz control
+    env.reset(seed=0)
+    for step in range(MAX_EPISODE_STEPS):
+        *_, terminated, truncated, _ = env.step(np.zeros(7, dtype=np.float32))
+        if terminated or truncated:
+            break
+    assert truncated and step == MAX_EPISODE_STEPS - 1
+
+
+def test_make_without_import_in_a_fresh_process():
+    code = ("import gymnasium, sys; env = gymnasium.make('gym_spacearm:SpaceArmGrasp-v0');"
+            "obs, _ = env.reset(seed=0); assert obs.shape == (58,);"
+            "assert 'gym_spacearm' in sys.modules; print('ok')")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().endswith("ok")
+
+
+@pytest.mark.filterwarnings("ignore:.*is different from the unwrapped version")
+@pytest.mark.parametrize("obs_mode", ["multimodal", "unimodal", "dict"])
+def test_gymnasium_and_sb3_env_checkers(obs_mode):
+    # Gymnasium's checker on the env with only the obs_mode wrapper (what make adds on top is its own).
+    env = apply_obs_mode(SpaceArmGraspEnv(), obs_mode)
+    gym_check_env(env, skip_render_check=True)
+    env.close()
+    env = gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode)
+    sb3_check_env(env, warn=True)
+    env.close()
+
+
+@pytest.mark.parametrize("control_mode,dim", [("ee_delta", 7), ("joint", 8)])
+def test_control_modes(make_env, control_mode, dim):
+    env = make_env(control_mode=control_mode)
+    env.reset(seed=0)
+    assert env.action_space.shape == (dim,)
+    q0 = env.unwrapped.data.qpos[:7].copy()
+    action = np.zeros(dim, dtype=np.float32)
+    action[0] = 1.0
+    for _ in range(5):
+        env.step(action)
+    assert np.abs(env.unwrapped.data.qpos[:7] - q0).max() > 0.01
+
+
+@pytest.mark.parametrize("stage", [1, 2, 3])
+def test_reward_is_the_sum_of_weighted_terms(make_env, stage):
+    env = make_env(stage=stage)
+    env.reset(seed=stage)
+    weights = env.unwrapped.stages[stage - 1].reward_weights
+    rng = np.random.default_rng(stage)
+    for _ in range(30):
+        _, reward, *_, info = env.step(rng.uniform(-1, 1, 7).astype(np.float32))
+        assert info["stage"] == stage
+        total = sum(info[f"reward_{t}"] for t in REWARD_TERMS)
+        assert reward == pytest.approx(total, abs=1e-9)
+        for t in REWARD_TERMS:
+            assert info[f"reward_{t}"] == pytest.approx(weights[t] * info[f"raw_{t}"])
+        for key in ("approached", "grasped", "lifted", "is_success"):
+            assert isinstance(info[key], bool)
+
+
+def test_stage_reward_channel():
+    """Stage 1 pays geo, sym, hover; stage 2 adds t_g; stage 3 adds p_l."""
+    from gym_spacearm.curriculum import DEFAULT_STAGES
+
+    paid = [{t for t, w in s.reward_weights.items() if w != 0} for s in DEFAULT_STAGES]
+    assert {"geo", "sym", "hover"} <= paid[0] and not {"t_g", "p_l"} & paid[0]
+    assert paid[1] - paid[0] == {"t_g"}
+    assert paid[2] - paid[1] == {"p_l"}
+    assert [s.success_key for s in DEFAULT_STAGES] == ["approached", "grasped", "lifted"]
+
+
+def test_set_stage_takes_effect_at_next_reset(make_env):
+    env = make_env(stage=1)
+    env.reset(seed=0)
+    env.unwrapped.set_stage(3)
+    *_, info = env.step(env.action_space.sample())
+    assert info["stage"] == 1
+    _, info = env.reset(seed=1)
+    assert info["stage"] == 3
+    *_, info = env.step(env.action_space.sample())
+    assert info["stage"] == 3 and env.unwrapped.stage == 3
+
+
+def test_same_seed_same_episode(make_env):
+    def rollout(env):
+        obs, info = env.reset(seed=42)
+        trace = [obs]
+        rng = np.random.default_rng(0)
+        for _ in range(25):
+            obs, reward, *_ = env.step(rng.uniform(-1, 1, 7).astype(np.float32))
+            trace += [obs, np.array([reward])]
+        return np.concatenate(trace), info["object_kind"]
+
+    a, kind_a = rollout(make_env())
+    b, kind_b = rollout(make_env())
+    assert kind_a == kind_b
+    np.testing.assert_array_equal(a, b)
+    env = make_env()
+    first, _ = env.reset(seed=1)
+    second, _ = env.reset(seed=2)
+    assert not np.array_equal(first, second)
+
+
+def test_reset_randomises_kind_and_position(make_env):
+    env = make_env(obs_mode="dict")
+    kinds, positions = set(), []
+    for seed in range(30):
+        _, info = env.reset(seed=seed)
+        kinds.add(info["object_kind"])
+        positions.append(env.unwrapped.data.xpos[env.unwrapped._obj_body].copy())
+    assert kinds == set(OBJECT_KIND_NAMES)
+    positions = np.array(positions)
+    assert np.ptp(positions[:, 0]) > 0.1 and np.ptp(positions[:, 1]) > 0.2
+
+
+@pytest.mark.parametrize("kwargs,argument", [
+    ({"obs_mode": "pixels"}, "obs_mode"),
+    ({"control_mode": "torque"}, "control_mode"),
+    ({"stage": 4}, "stage"),
+    ({"stage": 0}, "stage"),
+    ({"object_kind": "wrench"}, "object_kind"),
+    ({"object_mount": "glued"}, "object_mount"),
+    ({"initial_drift": -1.0}, "initial_drift"),
+    ({"render_mode": "ascii"}, "render_mode"),
+])
+def test_bad_arguments_name_the_argument_and_allowed_values(kwargs, argument):
+    with pytest.raises(ValueError, match=argument) as err:
+        gym.make("SpaceArmGrasp-v0", **kwargs)
+    if argument in ("obs_mode", "control_mode", "object_kind", "object_mount", "stage"):
+        assert "one of" in str(err.value)
+
+
+def test_set_stage_rejects_unknown_stage(make_env):
+    env = make_env()
+    with pytest.raises(ValueError, match=r"stage must be one of \[1, 2, 3\]"):
+        env.unwrapped.set_stage(7)
+
+
+def test_bad_actions(make_env):
+    env = make_env()
+    env.reset(seed=0)
+    for bad in (np.full(7, np.nan), np.array([0, 0, np.inf, 0, 0, 0, 0])):
+        with pytest.raises(ValueError, match="NaN or inf"):
+            env.step(bad.astype(np.float32))
+    with pytest.raises(ValueError, match=r"shape \(7,\)"):
+        env.step(np.zeros(6, dtype=np.float32))
+
+
+def test_out_of_range_actions_are_clipped(make_env):
+    a, b = make_env(), make_env()
+    a.reset(seed=3)
+    b.reset(seed=3)
+    big = np.array([5, -5, 3, 2, -9, 4, 7], dtype=np.float32)
+    oa, ra, *_ = a.step(big)
+    ob, rb, *_ = b.step(np.clip(big, -1, 1))
+    np.testing.assert_array_equal(oa, ob)
+    assert ra == rb
+
+
+def test_physics_divergence_truncates_and_reset_recovers(make_env):
+    env = make_env()
+    env.reset(seed=0)
+    base = env.unwrapped
+    base.data.qvel[base._obj_dadr] = 1e12          # a state MuJoCo flags as unstable
+    obs, reward, terminated, truncated, info = env.step(np.zeros(7, dtype=np.float32))
+    assert truncated and not terminated
+    assert "physics_error" in info and "BADQVEL" in info["physics_error"]
+    assert env.observation_space.contains(obs)
+    obs, info = env.reset(seed=1)
+    obs, reward, terminated, truncated, info = env.step(np.zeros(7, dtype=np.float32))
+    assert "physics_error" not in info and not truncated and np.isfinite(obs).all()
+
+
+def _doc_table(doc: str, header: str) -> list[list[str]]:
+    section = doc.split(f"## {header}")[1].split("\n    ## ")[0]
+    rows = [line.strip() for line in section.splitlines() if line.strip().startswith("|")]
+    return [[c.strip() for c in re.split(r"(?<!\\)\|", r)[1:-1]] for r in rows[2:]]
+
+
+def test_docstring_tables_match_the_code():
+    doc = SpaceArmGraspEnv.__doc__
+    obs_rows = _doc_table(doc, "Observation Space")
+    last = int(obs_rows[-1][0].split("-")[-1])
+    assert last + 1 == len(GEOMETRY_NAMES) + len(TACTILE_NAMES) + len(SEMANTIC_NAMES) == 58
+    by_modality = {}
+    for row in obs_rows:
+        lo, _, hi = row[0].partition("-")
+        by_modality[row[2]] = by_modality.get(row[2], 0) + int(hi or lo) - int(lo) + 1
+    assert by_modality == {"geometry": len(GEOMETRY_NAMES), "tactile": len(TACTILE_NAMES),
+                           "semantic": len(SEMANTIC_NAMES)}
+    assert "58-dim" in doc and "geometry only (39)" in doc
+    reward_terms = [row[0].strip("`") for row in _doc_table(doc, "Rewards")]
+    assert reward_terms == list(REWARD_TERMS)
+    action_rows = _doc_table(doc, "Action Space")
+    assert len(action_rows) == 7

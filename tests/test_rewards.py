@@ -1,0 +1,123 @@
+"""Reward terms and success criteria against hand-computed values of the paper's equations (2)-(6)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gym_spacearm import rewards as R
+from gym_spacearm.rewards import RewardConfig
+
+CFG = RewardConfig()
+
+
+def test_lift_axis_is_mujoco_z():
+    assert R.LIFT_AXIS == 2 and R.PLANE_AXES == (0, 1)
+
+
+def test_r_geo_matches_equation_2():
+    p_obj = np.array([0.5, 0.0, 0.14])
+    p_mid = p_obj + [0.03, 0.04, 0.12]        # |d| = 0.13, in-plane 0.05
+    p_lf = p_obj + [0.0, 0.0, 0.1]            # 0.1
+    p_rf = p_obj + [0.0, 0.2, 0.0]            # 0.2
+    d1 = (0.13 + 0.1 + 0.2) / 3
+    expected = (CFG.alpha_1 * (1 - math.tanh(CFG.lambda_1 * d1))
+                + CFG.alpha_2 * (1 - math.tanh(CFG.lambda_2 * 0.13))
+                + CFG.alpha_3 * (1 - math.tanh(CFG.lambda_3 * 0.05)))
+    assert R.r_geo(p_mid, p_lf, p_rf, p_obj, CFG) == pytest.approx(expected, rel=1e-12)
+
+
+def test_r_geo_is_maximal_at_the_object():
+    p = np.array([0.5, 0.0, 0.14])
+    assert R.r_geo(p, p, p, p, CFG) == pytest.approx(CFG.alpha_1 + CFG.alpha_2 + CFG.alpha_3)
+
+
+def test_r_sym_matches_equation_3():
+    p_obj = np.array([0.5, 0.0, 0.14])
+    p_lf = np.array([0.5, -0.03, 0.16])
+    p_rf = np.array([0.5, 0.03, 0.17])         # |y_lf - y_rf| = 0.01 (paper Y = world z)
+    p_mid = np.array([0.5, 0.0, 0.165])        # |y_mid - y_obj| = 0.025 < delta_1
+    expected = (CFG.alpha_4 * (1 - math.tanh(CFG.lambda_4 * 0.01))
+                + CFG.gamma_1 * (CFG.delta_1 - 0.025))
+    assert R.r_sym(p_mid, p_lf, p_rf, p_obj, CFG) == pytest.approx(expected, rel=1e-9)
+    far = p_mid + [0, 0, 0.5]
+    assert R.r_sym(far, p_lf, p_rf, p_obj, CFG) == pytest.approx(
+        CFG.alpha_4 * (1 - math.tanh(CFG.lambda_4 * 0.01)), rel=1e-9)
+
+
+def test_r_hover_matches_equation_4_and_is_clipped():
+    p_obj = np.array([0.5, 0.0, 0.14])
+    above = p_obj + [0.1, 0.0, 0.2]
+    assert R.r_hover(above, p_obj, CFG) == pytest.approx(-math.exp(CFG.lambda_5 * (0.2 - CFG.delta_2)))
+    way_above = p_obj + [0.0, 0.0, 5.0]
+    assert R.r_hover(way_above, p_obj, CFG) == pytest.approx(-math.exp(CFG.hover_max_exponent))
+
+
+def test_r_tactile_grasp_matches_equation_5():
+    side, gap = 0.05, 0.052
+    f_lf, f_rf = np.array([0.0, 8.0, 0.0]), np.array([0.0, -6.0, 0.0])
+    d_lf, d_rf = np.array([0.0, 1.0, 0.0]), np.array([0.0, -1.0, 0.0])
+    expected = (CFG.alpha_5 * math.exp(-CFG.lambda_6 * abs(gap - (side + CFG.epsilon)))
+                + 0.5 * ((1 - math.tanh(CFG.lambda_7 * 2.0))
+                         + (8.0 / CFG.force_scale + 6.0 / CFG.force_scale) + (1 + 1)))
+    got = R.r_tactile_grasp(gap, side, f_lf, f_rf, d_lf, d_rf, 1.0, 1.0, CFG)
+    assert got == pytest.approx(expected, rel=1e-12)
+
+
+def test_r_tactile_grasp_clips_force_products_and_gates_balance():
+    f = np.array([0.0, 100.0, 0.0])
+    d = np.array([0.0, 1.0, 0.0])
+    gap_term = CFG.alpha_5 * math.exp(-CFG.lambda_6 * CFG.epsilon)
+    # Huge aligned forces: each product saturates at 1.
+    assert R.r_tactile_grasp(0.05, 0.05, f, -f, d, -d, 1.0, 1.0, CFG) == pytest.approx(
+        gap_term + 0.5 * (1.0 + 2.0 + 2.0))
+    # No contact: the balance kernel (1 for two zero forces) is gated off.
+    zero = np.zeros(3)
+    assert R.r_tactile_grasp(0.05, 0.05, zero, zero, d, -d, 0.0, 0.0, CFG) == pytest.approx(gap_term)
+    ungated = RewardConfig(gate_symmetry_on_contact=False)
+    assert R.r_tactile_grasp(0.05, 0.05, zero, zero, d, -d, 0.0, 0.0, ungated) == pytest.approx(
+        gap_term + 0.5)
+
+
+def test_r_pose_lift_matches_equation_6():
+    down = np.array([0.0, 0.0, -1.0])
+    lift = 0.04
+    h = lift / CFG.lift_height
+    expected = CFG.alpha_8 * 1.0 + CFG.alpha_9 * min(CFG.gamma_2 * (h + CFG.delta_3), CFG.gamma_2)
+    assert R.r_pose_lift(down, lift, 1.0, CFG) == pytest.approx(expected)
+    # Capped at gamma_2 beyond the lift target; no lift reward without a grasp.
+    assert R.r_pose_lift(down, 0.5, 1.0, CFG) == pytest.approx(CFG.alpha_8 + CFG.alpha_9 * CFG.gamma_2)
+    assert R.r_pose_lift(down, 0.5, 0.0, CFG) == pytest.approx(CFG.alpha_8)
+    sideways = np.array([1.0, 0.0, 0.0])
+    assert R.r_pose_lift(sideways, 0.0, 0.0, CFG) == pytest.approx(0.0)
+
+
+def test_action_rate_penalty():
+    a, b = np.array([1.0, 0.0, -1.0, 0.5]), np.array([0.0, 0.0, 1.0, 0.5])
+    assert R.action_rate_penalty(a, b) == pytest.approx(-(1 + 0 + 4 + 0) / 4)
+
+
+def test_reward_terms_broadcast_over_a_batch():
+    rng = np.random.default_rng(0)
+    p = rng.normal(size=(5, 4, 3))
+    batched = R.r_geo(p[:, 0], p[:, 1], p[:, 2], p[:, 3], CFG)
+    assert batched.shape == (5,)
+    singles = [R.r_geo(p[i, 0], p[i, 1], p[i, 2], p[i, 3], CFG) for i in range(5)]
+    np.testing.assert_allclose(batched, singles)
+    assert R.r_hover(p[:, 0], p[:, 3], CFG).shape == (5,)
+    assert R.is_approached(p[:, 0], p[:, 3], CFG).shape == (5,)
+
+
+def test_success_criteria():
+    p = np.array([0.5, 0.0, 0.14])
+    assert R.is_approached(p + [0.0, 0.0, 0.019], p, CFG)
+    assert not R.is_approached(p + [0.0, 0.0, 0.021], p, CFG)
+    assert R.is_grasped(0.05, 0.05, 10.0, 9.0, CFG)
+    assert not R.is_grasped(0.05, 0.05, 10.0, 0.0, CFG)          # one pad only
+    assert not R.is_grasped(0.05, 0.05, 20.0, 5.0, CFG)          # unbalanced (15/25 > 0.35)
+    assert not R.is_grasped(0.075, 0.05, 10.0, 10.0, CFG)        # gap far from s_obj
+    assert R.is_lifted(True, CFG.lift_height, CFG)
+    assert not R.is_lifted(False, 1.0, CFG)
+    assert not R.is_lifted(True, CFG.lift_height - 1e-3, CFG)
