@@ -8,6 +8,7 @@ of the wall.
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 
@@ -26,12 +27,16 @@ def damped_least_squares(jacobian: np.ndarray, twist: np.ndarray, damping: float
     """
     jjt = jacobian @ jacobian.T
     jjt.flat[:: jjt.shape[0] + 1] += damping * damping
-    if posture_error is None or posture_gain <= 0.0:
-        return jacobian.T @ np.linalg.solve(jjt, twist)
-    # One solve for both right-hand sides: the task twist and the posture error's task component.
-    rhs = np.stack([twist, jacobian @ posture_error], axis=1)
-    sol = jacobian.T @ np.linalg.solve(jjt, rhs)
-    return sol[:, 0] + posture_gain * (posture_error - sol[:, 1])
+    # J J^T + lambda^2 I is symmetric positive definite: a Cholesky solve (MuJoCo's, allocation-free)
+    # costs a fraction of numpy.linalg.solve's overhead on a 6x6 system.
+    mujoco.mju_cholFactor(jjt, 0.0)
+    x = np.empty(jjt.shape[0])
+    mujoco.mju_cholSolve(x, jjt, twist)
+    dq = jacobian.T @ x
+    if posture_error is not None and posture_gain > 0.0:
+        mujoco.mju_cholSolve(x, jjt, jacobian @ posture_error)
+        dq += posture_gain * (posture_error - jacobian.T @ x)
+    return dq
 
 
 def rotation_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:

@@ -22,6 +22,11 @@ LIFT_AXIS = 2
 PLANE_AXES = (0, 1)
 
 
+def norm(vector: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis: ``(..., 3) -> (...)``."""
+    return np.sqrt((vector * vector).sum(-1))
+
+
 @dataclass(frozen=True)
 class RewardConfig:
     """Every weight, kernel width (1/m or 1/N) and threshold (m, N) of the reward and success terms.
@@ -80,11 +85,10 @@ def r_geo(p_mid: np.ndarray, p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarr
     ``d_1`` is the mean distance of gripper centre and both fingertips to the object, ``d_2`` the
     gripper-centre distance, ``d_3`` the gripper-centre distance in the paper's X-Z plane.
     """
-    rel = np.stack([p_mid, p_lf, p_rf], axis=-2) - np.expand_dims(p_obj, -2)  # (..., 3, 3)
-    dist = np.sqrt(np.sum(rel * rel, axis=-1))                                 # (..., 3)
-    d = dist[..., 0]
-    d_1 = np.mean(dist, axis=-1)
-    d_3 = np.sqrt(np.sum(np.square(rel[..., 0, PLANE_AXES]), axis=-1))
+    rel = p_mid - p_obj
+    d = norm(rel)
+    d_1 = (d + norm(p_lf - p_obj) + norm(p_rf - p_obj)) / 3.0
+    d_3 = np.hypot(rel[..., PLANE_AXES[0]], rel[..., PLANE_AXES[1]])
     return (cfg.alpha_1 * tanh_kernel(d_1, cfg.lambda_1)
             + cfg.alpha_2 * tanh_kernel(d, cfg.lambda_2)
             + cfg.alpha_3 * tanh_kernel(d_3, cfg.lambda_3))
@@ -123,12 +127,11 @@ def r_tactile_grasp(gap: np.ndarray, side: np.ndarray, f_lf: np.ndarray, f_rf: n
     :param dir_lf: ``(..., 3)`` unit direction from the left fingertip to the object centre.
     """
     gap_term = cfg.alpha_5 * np.exp(-cfg.lambda_6 * np.abs(gap - (side + cfg.epsilon)))
-    imbalance = np.abs(np.sqrt(np.sum(f_lf * f_lf, axis=-1)) - np.sqrt(np.sum(f_rf * f_rf, axis=-1)))
-    balance = tanh_kernel(imbalance, cfg.lambda_7)
+    balance = tanh_kernel(np.abs(norm(f_lf) - norm(f_rf)), cfg.lambda_7)
     if cfg.gate_symmetry_on_contact:
         balance = balance * contact_lf * contact_rf
-    push = (np.clip(np.sum(f_lf * dir_lf, axis=-1) / cfg.force_scale, -1.0, 1.0)
-            + np.clip(np.sum(f_rf * dir_rf, axis=-1) / cfg.force_scale, -1.0, 1.0))
+    push = (((f_lf * dir_lf).sum(-1) / cfg.force_scale).clip(-1.0, 1.0)
+            + ((f_rf * dir_rf).sum(-1) / cfg.force_scale).clip(-1.0, 1.0))
     return gap_term + 0.5 * (balance + push + contact_lf + contact_rf)
 
 
@@ -153,13 +156,14 @@ def r_pose_lift(approach_axis: np.ndarray, lift: np.ndarray, holding: np.ndarray
 
 def action_rate_penalty(action: np.ndarray, previous_action: np.ndarray) -> np.ndarray:
     """``-||a_t - a_{t-1}||^2 / dim``: discourages jerky commands; ``(..., n) -> (...)``."""
-    return -np.mean(np.square(action - previous_action), axis=-1)
+    delta = action - previous_action
+    return -(delta * delta).mean(-1)
 
 
 def is_approached(p_mid: np.ndarray, p_obj: np.ndarray, cfg: RewardConfig) -> np.ndarray:
     """Stage-1 success: the gripper centre is within ``approach_distance`` of the object centre."""
     rel = p_mid - p_obj
-    return np.sum(rel * rel, axis=-1) <= cfg.approach_distance ** 2
+    return (rel * rel).sum(-1) <= cfg.approach_distance ** 2
 
 
 def is_grasped(gap: np.ndarray, side: np.ndarray, f_lf_norm: np.ndarray, f_rf_norm: np.ndarray,

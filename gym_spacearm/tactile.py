@@ -29,7 +29,7 @@ TACTILE_FEATURE_NAMES: tuple[str, ...] = (
 
 def force_norm(force: np.ndarray) -> np.ndarray:
     """``||f_i||`` (N): shape ``(..., 3) -> (...)``."""
-    return np.sqrt(np.sum(force * force, axis=-1))
+    return np.sqrt((force * force).sum(-1))
 
 
 def force_symmetry(f_lf: np.ndarray, f_rf: np.ndarray) -> np.ndarray:
@@ -39,7 +39,7 @@ def force_symmetry(f_lf: np.ndarray, f_rf: np.ndarray) -> np.ndarray:
 
 def unit(vector: np.ndarray) -> np.ndarray:
     """``vector / ||vector||`` along the last axis; zero where the norm is (numerically) zero."""
-    return vector / np.maximum(np.sqrt(np.sum(vector * vector, axis=-1, keepdims=True)), _TINY)
+    return vector / np.maximum(np.sqrt((vector * vector).sum(-1, keepdims=True)), _TINY)
 
 
 def force_alignment(force: np.ndarray, tip_pos: np.ndarray, com: np.ndarray) -> np.ndarray:
@@ -49,7 +49,7 @@ def force_alignment(force: np.ndarray, tip_pos: np.ndarray, com: np.ndarray) -> 
     :param tip_pos: ``(..., 3)`` fingertip position ``p_i`` (m).
     :param com: ``(..., 3)`` the object's centre of mass ``c`` (m).
     """
-    return np.sum(unit(force) * unit(com - tip_pos), axis=-1)
+    return (unit(force) * unit(com - tip_pos)).sum(-1)
 
 
 def tactile_features(
@@ -70,11 +70,10 @@ def tactile_features(
     :param contact_threshold: force norm (N) at and above which a pad counts as in contact.
     :return: ``(..., 13)`` float array.
     """
-    forces = np.stack([f_lf, f_rf], axis=-2)                        # (..., 2, 3)
-    norms = np.sqrt(np.sum(forces * forces, axis=-1))               # (..., 2)
-    to_com = np.expand_dims(com, -2) - np.stack([p_lf, p_rf], axis=-2)
-    cos = np.sum(unit(forces) * unit(to_com), axis=-1)              # (..., 2)
-    sym = np.abs(norms[..., :1] - norms[..., 1:])                   # (..., 1)
-    contact = (norms >= contact_threshold).astype(float)            # (..., 2)
-    flat = forces.reshape(forces.shape[:-2] + (6,))
-    return np.concatenate([flat, norms, sym, cos, contact], axis=-1)
+    n_lf, n_rf = force_norm(f_lf), force_norm(f_rf)
+    scalars = [
+        n_lf, n_rf, np.abs(n_lf - n_rf),
+        force_alignment(f_lf, p_lf, com), force_alignment(f_rf, p_rf, com),
+        (n_lf >= contact_threshold).astype(float), (n_rf >= contact_threshold).astype(float),
+    ]
+    return np.concatenate([f_lf, f_rf] + [np.expand_dims(x, -1) for x in scalars], axis=-1)
