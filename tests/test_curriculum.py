@@ -11,7 +11,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNorm
 
 from gym_spacearm.curriculum import CurriculumSchedule
 from gym_spacearm.rewards import RewardConfig
-from sb3_snn.curriculum_callback import CurriculumCallback
+from sb3_snn.callbacks import CurriculumCallback
 
 # ---------------------------------------------------------------- the pure rule
 

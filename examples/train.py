@@ -1,0 +1,190 @@
+"""Train a PPO policy (spiking or its ANN twin) on SpaceArmGrasp-v0, with the paper's curriculum.
+
+The defaults are the README's main job: a multimodal SNN with the three-stage curriculum, about ten
+minutes on two CPU cores, then its grasp and lift success and the SNN-versus-ANN energy estimate.
+Checkpoints (model, VecNormalize statistics, curriculum stage) land in ``<out>/checkpoints`` every
+``--checkpoint-every`` steps; ``--resume`` continues from the latest one; Ctrl-C saves before it exits.
+
+    python examples/train.py                                    # the main job
+    python examples/train.py --policy ann --obs-mode unimodal   # another of the four models
+    python examples/train.py --total-timesteps 3000000          # the full budget
+    tensorboard --logdir runs                                   # curves
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import re
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import yaml
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+
+import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
+import sb3_snn  # noqa: F401  (registers "SNNPolicy" and "ANNPolicy")
+from gym_spacearm.curriculum import CurriculumSchedule
+from gym_spacearm.evaluation import evaluate_success
+from gym_spacearm.wrappers import OBS_MODES
+from sb3_snn.callbacks import CurriculumCallback, EnergyCallback
+
+POLICIES = {"snn": "SNNPolicy", "ann": "ANNPolicy"}
+HYPERPARAMS = Path(__file__).with_name("hyperparams.yml")
+CHECKPOINT_PREFIX = "model"
+
+
+@dataclass
+class TrainArgs:
+    """Arguments of a training run (each becomes a ``--flag``)."""
+
+    policy: str = field(default="snn", metadata={"help": f"network: one of {list(POLICIES)}"})
+    obs_mode: str = field(default="multimodal", metadata={"help": "observation: multimodal or unimodal"})
+    curriculum: bool = field(default=True, metadata={"help": "three-stage curriculum (else stage 3 only)"})
+    total_timesteps: int = field(default=120_000, metadata={"help": "env steps in all (3,000,000: full budget)"})
+    n_envs: int = field(default=2, metadata={"help": "parallel envs (SubprocVecEnv when more than one)"})
+    seed: int = field(default=0, metadata={"help": "random seed"})
+    out: Path = field(default=Path("runs/snn_multimodal"), metadata={"help": "output directory"})
+    checkpoint_every: int = field(default=50_000, metadata={"help": "env steps between checkpoints"})
+    resume: bool = field(default=False, metadata={"help": "continue from the latest checkpoint in --out"})
+    eval_episodes: int = field(default=50, metadata={"help": "episodes of the final evaluation"})
+    hyperparams: Path = field(default=HYPERPARAMS, metadata={"help": "YAML file of PPO hyperparameters"})
+    progress: bool = field(default=True, metadata={"help": "show a progress bar"})
+
+
+def parse_args(argv: list[str] | None = None) -> TrainArgs:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    for f in dataclasses.fields(TrainArgs):
+        flag = "--" + f.name.replace("_", "-")
+        if f.type in ("bool", bool):
+            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=f.default, help=f.metadata["help"])
+        else:
+            kind = {"int": int, "Path": Path, "str": str}[str(f.type)]
+            parser.add_argument(flag, type=kind, default=f.default, help=f.metadata["help"] + " (default: %(default)s)")
+    args = TrainArgs(**vars(parser.parse_args(argv)))
+    problems = []
+    if args.policy not in POLICIES:
+        problems.append(f"--policy must be one of {list(POLICIES)}, got {args.policy!r}")
+    if args.obs_mode not in OBS_MODES or args.obs_mode == "dict":
+        problems.append(f"--obs-mode must be one of ['multimodal', 'unimodal'], got {args.obs_mode!r}")
+    for name in ("total_timesteps", "n_envs", "checkpoint_every", "eval_episodes"):
+        if getattr(args, name) < 1:
+            problems.append(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    if not args.hyperparams.is_file():
+        problems.append(f"--hyperparams: no such file {args.hyperparams}")
+    if problems:
+        parser.error("; ".join(problems))
+    return args
+
+
+def make_venv(args: TrainArgs, stage: int, seed: int) -> SubprocVecEnv | DummyVecEnv:
+    vec_env_cls = SubprocVecEnv if args.n_envs > 1 else DummyVecEnv
+    return make_vec_env("SpaceArmGrasp-v0", n_envs=args.n_envs, seed=seed, vec_env_cls=vec_env_cls,
+                        env_kwargs={"obs_mode": args.obs_mode, "stage": stage})
+
+
+def latest_checkpoint(folder: Path) -> tuple[Path, Path] | None:
+    """The newest ``(model.zip, vecnormalize.pkl)`` pair written by ``CheckpointCallback``."""
+    found = []
+    for path in folder.glob(f"{CHECKPOINT_PREFIX}_*_steps.zip"):
+        steps = int(re.search(r"_(\d+)_steps\.zip$", path.name).group(1))
+        stats = folder / f"{CHECKPOINT_PREFIX}_vecnormalize_{steps}_steps.pkl"
+        if stats.is_file():
+            found.append((steps, path, stats))
+    return max(found)[1:] if found else None
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    config = yaml.safe_load(args.hyperparams.read_text())
+    ppo_kwargs = dict(config[args.policy])
+    schedule = CurriculumSchedule(**{k: tuple(v) if isinstance(v, list) else v
+                                     for k, v in config.get("curriculum", {}).items()})
+    checkpoints = args.out / "checkpoints"
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    # --- environments and model (fresh, or resumed from the latest checkpoint)
+    venv = make_venv(args, stage=1 if args.curriculum else 3, seed=args.seed)
+    resumed = latest_checkpoint(checkpoints) if args.resume else None
+    if args.resume and resumed is None:
+        print(f"--resume: no checkpoint in {checkpoints}", file=sys.stderr)
+        return 2
+    if resumed:
+        model_path, stats_path = resumed
+        venv = VecNormalize.load(str(stats_path), venv)
+        model = PPO.load(model_path, env=venv, device="cpu", tensorboard_log=str(args.out / "tb"))
+        print(f"resuming from {model_path.name} at {model.num_timesteps} steps")
+    else:
+        venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=ppo_kwargs.get("gamma", 0.99))
+        model = PPO(POLICIES[args.policy], venv, seed=args.seed, device="cpu", verbose=0,
+                    tensorboard_log=str(args.out / "tb"), **ppo_kwargs)
+    (args.out / "args.json").write_text(json.dumps(dataclasses.asdict(args), default=str, indent=2))
+
+    # --- callbacks: curriculum first (its state is on the model before a checkpoint saves it)
+    callbacks = []
+    curriculum = CurriculumCallback(schedule, verbose=1) if args.curriculum else None
+    if curriculum:
+        callbacks.append(curriculum)
+    energy = EnergyCallback()
+    callbacks += [energy, CheckpointCallback(max(args.checkpoint_every // args.n_envs, 1), str(checkpoints),
+                                             name_prefix=CHECKPOINT_PREFIX, save_vecnormalize=True)]
+
+    # --- train; Ctrl-C saves what was learned
+    remaining = args.total_timesteps - model.num_timesteps
+    start = time.perf_counter()
+    interrupted = False
+    try:
+        if remaining > 0:
+            model.learn(remaining, callback=CallbackList(callbacks), progress_bar=args.progress,
+                        reset_num_timesteps=not resumed, tb_log_name=f"{args.policy}_{args.obs_mode}")
+    except KeyboardInterrupt:
+        interrupted = True
+        print("interrupted: saving", file=sys.stderr)
+    wall = time.perf_counter() - start
+    model.save(args.out / "final_model")
+    venv.save(str(args.out / "final_vecnormalize.pkl"))
+    venv.close()
+    if interrupted:
+        print(f"saved {args.out / 'final_model.zip'} at {model.num_timesteps} steps")
+        return 130
+
+    # --- evaluate the full task (stage 3) with frozen normalisation statistics
+    eval_venv = VecNormalize.load(str(args.out / "final_vecnormalize.pkl"),
+                                  make_venv(args, stage=3, seed=args.seed + 10_000))
+    eval_venv.training, eval_venv.norm_reward = False, False
+    report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], eval_venv,
+                              args.eval_episodes)
+    eval_venv.close()
+
+    summary = {
+        "policy": args.policy, "obs_mode": args.obs_mode, "curriculum": args.curriculum,
+        "env_steps": model.num_timesteps, "wall_s": round(wall, 1),
+        "steps_per_s": round(max(remaining, 0) / wall, 1) if wall > 0 else None,
+        "final_stage": curriculum.stage if curriculum else 3,
+        **report.as_dict(), **energy.last,
+    }
+    (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
+    print(f"\n{args.policy.upper()} {args.obs_mode}, {model.num_timesteps} env steps in {wall / 60:.1f} min"
+          f" (curriculum stage reached: {summary['final_stage']})")
+    print(f"success over {report.episodes} episodes: approach {report.rate('approached'):.0%}, "
+          f"grasp {report.rate('grasped'):.0%}, lift {report.rate('lifted'):.0%}")
+    if "energy/snn_mJ_per_step" in energy.last:
+        e = energy.last
+        print(f"energy per inference: SNN {e['energy/snn_mJ_per_step'] * 1e6:.1f} nJ "
+              f"(spike rate {e['snn/spike_rate']:.2f}) vs ANN dense bound "
+              f"{e['energy/ann_mJ_per_step'] * 1e6:.1f} nJ: saving {e['energy/saving']:.1%}")
+    elif "energy/ann_mJ_per_step" in energy.last:
+        print(f"energy per inference: ANN {energy.last['energy/ann_mJ_per_step'] * 1e6:.1f} nJ")
+    print(f"wrote {args.out}/final_model.zip, summary.json; TensorBoard logs in {args.out / 'tb'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

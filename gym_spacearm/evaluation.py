@@ -1,0 +1,70 @@
+"""Grasp and lift success of any policy on SpaceArmGrasp-v0, from the environment's own flags."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+SUCCESS_FLAGS: tuple[str, ...] = ("approached", "grasped", "lifted")
+
+
+@dataclass
+class SuccessReport:
+    """Per-episode outcomes: a flag counts when it held at any step of the episode.
+
+    :param episodes: number of finished episodes.
+    :param counts: episodes in which each of ``approached``, ``grasped``, ``lifted`` fired.
+    :param held_at_end: episodes whose last step was still ``lifted`` (a lift that did not slip).
+    :param returns: the episodes' undiscounted returns.
+    """
+
+    episodes: int = 0
+    counts: dict[str, int] = field(default_factory=lambda: {k: 0 for k in SUCCESS_FLAGS})
+    held_at_end: int = 0
+    returns: list[float] = field(default_factory=list)
+
+    def rate(self, flag: str) -> float:
+        """Fraction of episodes in which ``flag`` fired."""
+        return self.counts[flag] / self.episodes if self.episodes else float("nan")
+
+    def as_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"episodes": self.episodes}
+        out.update({f"{k}_rate": self.rate(k) for k in SUCCESS_FLAGS})
+        out["held_at_end_rate"] = self.held_at_end / self.episodes if self.episodes else float("nan")
+        out["mean_return"] = float(np.mean(self.returns)) if self.returns else float("nan")
+        return out
+
+
+def evaluate_success(predict: Callable[[np.ndarray], np.ndarray], venv, n_episodes: int) -> SuccessReport:
+    """Run ``n_episodes`` on a vectorised env (SB3 ``VecEnv`` API) and count the success flags.
+
+    :param predict: maps a batch of observations ``(n_envs, ...)`` to actions ``(n_envs, act_dim)``,
+        e.g. ``lambda obs: model.predict(obs, deterministic=True)[0]``.
+    :param venv: the vectorised environment (a ``VecNormalize`` with ``training=False`` for models
+        trained with normalisation). Its envs should be in the stage to evaluate (3: the full task).
+    :param n_episodes: episodes to finish, counted over all envs.
+    """
+    if n_episodes < 1:
+        raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
+    report = SuccessReport()
+    n_envs = venv.num_envs
+    fired = [set() for _ in range(n_envs)]
+    returns = np.zeros(n_envs)
+    obs = venv.reset()
+    while report.episodes < n_episodes:
+        obs, rewards, dones, infos = venv.step(predict(obs))
+        returns += getattr(venv, "get_original_reward", lambda: rewards)()
+        for i, (done, info) in enumerate(zip(dones, infos)):
+            fired[i].update(k for k in SUCCESS_FLAGS if info.get(k))
+            if done and report.episodes < n_episodes:
+                report.episodes += 1
+                for k in fired[i]:
+                    report.counts[k] += 1
+                report.held_at_end += bool(info.get("lifted"))
+                report.returns.append(float(returns[i]))
+            if done:
+                fired[i].clear()
+                returns[i] = 0.0
+    return report

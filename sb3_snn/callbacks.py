@@ -1,0 +1,242 @@
+"""SB3 callbacks: the dual-channel curriculum and the spike-activity / energy instruments.
+
+``CurriculumCallback``: the rule of when to advance is
+:class:`gym_spacearm.curriculum.CurriculumSchedule` (pure data and a pure function); this callback
+only feeds it the finished episodes' ``info["is_success"]`` and switches the environments with
+``training_env.env_method("set_stage", k)``, which reaches through wrappers, ``DummyVecEnv``,
+``SubprocVecEnv`` and ``VecNormalize``. A new stage takes effect at each env's next reset; episodes
+still running in the old stage do not count towards the new one. The curriculum's state is kept on
+the model (``model.curriculum_state``), so ``model.save()`` stores it and a run resumed from the
+checkpoint continues in the stage it reached.
+
+``EnergyCallback``: at each rollout end, the activity measured on that rollout's real observations
+and the paper's energy model, logged to the SB3 logger (so to TensorBoard).
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict, deque
+from typing import Any
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+
+from gym_spacearm.curriculum import CurriculumSchedule
+from sb3_snn.activity import ActivityRecorder
+from sb3_snn.energy import ann_estimate, energy_saving, estimate_policy_energy
+from sb3_snn.policy import ANNPolicy, SNNPolicy
+
+#: Joules to millijoules.
+MJ_PER_J = 1e3
+
+#: Name of the model attribute that carries the curriculum's state through save and load.
+STATE_ATTRIBUTE = "curriculum_state"
+
+
+class CurriculumCallback(BaseCallback):
+    """Advance the curriculum stage from the rolling success rate, or on a timestep schedule.
+
+    Logs at each rollout end: ``curriculum/stage``, ``curriculum/success_rate`` (over the window, in
+    the current stage) and ``reward/<term>``, the mean per-episode sum of each weighted reward term
+    of the episodes finished during the rollout (from ``info["reward_<term>"]``).
+
+    :param schedule: when to advance; the default advances at success rates 0.8 and 0.6.
+    :param start_stage: the stage of a fresh run (a resumed run uses the saved one).
+    :param verbose: 1 prints each stage change.
+    """
+
+    def __init__(self, schedule: CurriculumSchedule | None = None, start_stage: int = 1,
+                 verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.schedule = schedule or CurriculumSchedule()
+        if not 1 <= start_stage <= self.schedule.n_stages:
+            raise ValueError(f"start_stage must be one of {list(range(1, self.schedule.n_stages + 1))}, "
+                             f"got {start_stage}")
+        self.start_stage = start_stage
+        self.stage = start_stage
+        self.stage_start_timestep = 0
+        self.successes: deque[bool] = deque(maxlen=self.schedule.window)
+        #: ``(num_timesteps, stage)`` at the start of the run and at every change.
+        self.history: list[tuple[int, int]] = []
+        self._episode_terms: list[dict[str, float]] = []
+        self._finished_terms: dict[str, list[float]] = defaultdict(list)
+
+    # ------------------------------------------------------------------ state
+    def _save_state(self) -> None:
+        setattr(self.model, STATE_ATTRIBUTE, {
+            "stage": self.stage, "stage_start_timestep": self.stage_start_timestep,
+            "history": list(self.history), "successes": list(self.successes),
+        })
+
+    def _on_training_start(self) -> None:
+        saved = getattr(self.model, STATE_ATTRIBUTE, None)
+        if saved:
+            self.stage = int(saved["stage"])
+            self.stage_start_timestep = int(saved["stage_start_timestep"])
+            self.history = [tuple(h) for h in saved["history"]]
+            self.successes.extend(bool(s) for s in saved["successes"])
+        else:
+            self.stage, self.stage_start_timestep = self.start_stage, self.num_timesteps
+            self.history = [(self.num_timesteps, self.stage)]
+        self._episode_terms = [defaultdict(float) for _ in range(self.training_env.num_envs)]
+        self._switch_envs(self.stage)
+        # The envs were reset by learn() before this callback ran: restart their episodes so the
+        # first rollout already runs in this stage.
+        current = self.training_env.get_attr("stage")
+        if any(int(s) != self.stage for s in current):
+            self.model._last_obs = self.training_env.reset()
+            self.model._last_episode_starts = np.ones(self.training_env.num_envs, dtype=bool)
+        self._save_state()
+
+    def _switch_envs(self, stage: int) -> None:
+        self.training_env.env_method("set_stage", stage)
+
+    # ------------------------------------------------------------------ per step
+    def _on_step(self) -> bool:
+        infos: list[dict[str, Any]] = self.locals["infos"]
+        dones = self.locals["dones"]
+        for i, (info, done) in enumerate(zip(infos, dones)):
+            terms = self._episode_terms[i]
+            for key, value in info.items():
+                if key.startswith("reward_"):
+                    terms[key[len("reward_"):]] += float(value)
+            if done:
+                if int(info.get("stage", -1)) == self.stage and "is_success" in info:
+                    self.successes.append(bool(info["is_success"]))
+                for term, total in terms.items():
+                    self._finished_terms[term].append(total)
+                self._episode_terms[i] = defaultdict(float)
+        new = self.schedule.next_stage(self.stage, self.successes,
+                                       self.num_timesteps - self.stage_start_timestep, self.num_timesteps)
+        if new != self.stage:
+            self._advance(new)
+        return True
+
+    def _advance(self, stage: int) -> None:
+        if self.verbose:
+            rate = float(np.mean(self.successes)) if self.successes else float("nan")
+            print(f"curriculum: stage {self.stage} -> {stage} at {self.num_timesteps} steps "
+                  f"(success rate {rate:.2f})")
+        self.stage = stage
+        self.stage_start_timestep = self.num_timesteps
+        self.successes.clear()
+        self.history.append((self.num_timesteps, stage))
+        self._switch_envs(stage)
+        self._save_state()
+
+    def _on_rollout_end(self) -> None:
+        self.logger.record("curriculum/stage", self.stage)
+        if self.successes:
+            self.logger.record("curriculum/success_rate", float(np.mean(self.successes)))
+        for term, totals in self._finished_terms.items():
+            self.logger.record(f"reward/{term}", float(np.mean(totals)))
+        self._finished_terms.clear()
+        self._save_state()
+
+
+class EnergyCallback(BaseCallback):
+    """Log spike sparsity and the analytical SNN-versus-ANN energy estimate at each rollout end.
+
+    The rates come from an :class:`~sb3_snn.activity.ActivityRecorder` attached to the trained
+    policy, which counts only the rollout's forward passes (run under ``no_grad``) on the real
+    observations. Energies are per env step: one inference on one observation (``B = 1``), ``T =
+    num_steps`` SNN time steps for the SNN and one pass for the ANN, in millijoules.
+
+    Logged keys, for an :class:`~sb3_snn.policy.SNNPolicy`: ``snn/spike_rate`` (mean over the
+    actor's LIF layers) and ``snn/spike_rate/<layer>``, ``snn/dead_fraction``,
+    ``snn/saturated_fraction``, ``snn/out_active_rate`` (``r_mem`` of the action readout),
+    ``energy/snn_mJ_per_step``, ``energy/ann_mJ_per_step``, ``energy/saving``,
+    ``energy/ann_measured`` (1 when the ANN figure was measured on a twin, 0 when it is the twin's
+    dense upper bound ``r_in = r_out = 1``) and the operation counts ``energy/snn_macs_per_step``,
+    ``energy/snn_acs_per_step``, ``energy/ann_macs_per_step``. For an
+    :class:`~sb3_snn.policy.ANNPolicy`: ``ann/active_rate`` (and per layer), ``ann/dead_fraction``,
+    ``energy/ann_mJ_per_step`` (measured) and ``energy/ann_macs_per_step``.
+
+    :param ann_twin: an equal-sized :class:`~sb3_snn.policy.ANNPolicy` (or a model holding one) to
+        run on the rollout's observations for a measured ANN figure; without it, the dense bound.
+    :param max_twin_samples: at most this many rollout observations are fed to the twin.
+    """
+
+    def __init__(self, ann_twin: ANNPolicy | BaseAlgorithm | None = None, max_twin_samples: int = 4096,
+                 verbose: int = 0) -> None:
+        super().__init__(verbose)
+        twin = ann_twin.policy if isinstance(ann_twin, BaseAlgorithm) else ann_twin
+        if twin is not None and not isinstance(twin, ANNPolicy):
+            raise ValueError(f"ann_twin must be an ANNPolicy or a model with one, got {type(twin).__name__}")
+        self.ann_twin = twin
+        self.max_twin_samples = max_twin_samples
+        self.recorder: ActivityRecorder | None = None
+        self.twin_recorder: ActivityRecorder | None = None
+        #: The figures logged at the last rollout end.
+        self.last: dict[str, float] = {}
+
+    def _on_training_start(self) -> None:
+        policy = self.model.policy
+        if not isinstance(policy, (SNNPolicy, ANNPolicy)):
+            raise ValueError(f"EnergyCallback needs an SNNPolicy or ANNPolicy, got {type(policy).__name__}")
+        if self.recorder is None:
+            self.recorder = ActivityRecorder().attach(policy)
+        if self.ann_twin is not None and self.twin_recorder is None:
+            self.twin_recorder = ActivityRecorder().attach(self.ann_twin)
+
+    def _on_training_end(self) -> None:
+        for recorder in (self.recorder, self.twin_recorder):
+            if recorder is not None:
+                recorder.detach()
+        self.recorder = self.twin_recorder = None
+
+    def _on_rollout_start(self) -> None:
+        self.recorder.reset()
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        policy = self.model.policy
+        figures: dict[str, float] = {}
+        layers = [self.recorder.activity_of(layer) for layer in policy.mlp_extractor.actor.layers]
+        if layers[0].samples == 0:
+            return
+        own = estimate_policy_energy(self.recorder, policy, batch_size=1)
+        if isinstance(policy, SNNPolicy):
+            rates = [layer.rate for layer in layers]
+            figures["snn/spike_rate"] = float(np.mean(rates))
+            for layer, rate in zip(layers, rates):
+                figures[f"snn/spike_rate/{layer.name}"] = rate
+            figures["snn/dead_fraction"] = float(np.mean([layer.dead_fraction for layer in layers]))
+            figures["snn/saturated_fraction"] = float(np.mean([layer.saturated_fraction for layer in layers]))
+            figures["snn/out_active_rate"] = self.recorder.activity_of(policy.action_net).rate
+            figures["energy/snn_mJ_per_step"] = own.energy_j * MJ_PER_J
+            figures["energy/snn_macs_per_step"] = own.ops.macs
+            figures["energy/snn_acs_per_step"] = own.ops.acs
+            ann = self._ann_estimate(policy)
+            figures["energy/ann_mJ_per_step"] = ann.energy_j * MJ_PER_J
+            figures["energy/ann_macs_per_step"] = ann.ops.macs
+            figures["energy/ann_measured"] = float(self.ann_twin is not None)
+            figures["energy/saving"] = energy_saving(own.energy_j, ann.energy_j)
+        else:
+            rates = [layer.rate for layer in layers]
+            figures["ann/active_rate"] = float(np.mean(rates))
+            for layer, rate in zip(layers, rates):
+                figures[f"ann/active_rate/{layer.name}"] = rate
+            figures["ann/dead_fraction"] = float(np.mean([layer.dead_fraction for layer in layers]))
+            figures["energy/ann_mJ_per_step"] = own.energy_j * MJ_PER_J
+            figures["energy/ann_macs_per_step"] = own.ops.macs
+        for key, value in figures.items():
+            self.logger.record(key, value)
+        self.last = figures
+
+    def _ann_estimate(self, policy: SNNPolicy):
+        """The twin measured on this rollout's observations, or the dense bound of its sizes."""
+        sizes = policy.actor_layer_sizes
+        if self.ann_twin is None:
+            return ann_estimate(1, 1, sizes, 1.0, [1.0] * (len(sizes) - 2))
+        obs = self.model.rollout_buffer.observations
+        obs = obs.reshape(-1, *obs.shape[2:])[: self.max_twin_samples]
+        self.twin_recorder.reset()
+        with th.no_grad():
+            self.ann_twin.predict_values(th.as_tensor(obs, dtype=th.float32, device=self.ann_twin.device))
+            self.ann_twin.get_distribution(th.as_tensor(obs, dtype=th.float32, device=self.ann_twin.device))
+        return estimate_policy_energy(self.twin_recorder, self.ann_twin, batch_size=1)

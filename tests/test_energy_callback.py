@@ -1,0 +1,89 @@
+"""EnergyCallback: spike sparsity and energy logged from real rollouts, read back from TensorBoard."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import pytest
+from stable_baselines3 import PPO
+
+import sb3_snn  # noqa: F401  (registers the policy aliases)
+from sb3_snn.callbacks import EnergyCallback
+from sb3_snn.energy import ann_energy
+
+SMALL = {"hidden_sizes": [32]}
+
+
+def _env():
+    return gym.make("SpaceArmGrasp-v0", max_episode_steps=32)
+
+
+def _ppo(policy, tmp_path):
+    return PPO(policy, _env(), n_steps=64, batch_size=32, n_epochs=1, seed=0, policy_kwargs=SMALL,
+               tensorboard_log=str(tmp_path / "tb"), device="cpu")
+
+
+def _scalars(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    (run,) = (tmp_path / "tb").iterdir()
+    events = EventAccumulator(str(run))
+    events.Reload()
+    return {tag: [e.value for e in events.Scalars(tag)] for tag in events.Tags()["scalars"]}
+
+
+def test_snn_energy_keys_in_tensorboard_with_dense_ann_bound(tmp_path):
+    model = _ppo("SNNPolicy", tmp_path)
+    callback = EnergyCallback()
+    model.learn(128, callback=callback, tb_log_name="snn")
+    logged = _scalars(tmp_path)
+    for key in ("snn/spike_rate", "snn/dead_fraction", "snn/out_active_rate", "energy/snn_mJ_per_step",
+                "energy/ann_mJ_per_step", "energy/saving", "energy/ann_measured"):
+        assert key in logged and len(logged[key]) == 2, key
+    assert any(k.startswith("snn/spike_rate/") for k in logged)
+    rate = logged["snn/spike_rate"][-1]
+    assert 0.0 < rate < 1.0
+    # Without a twin, the ANN figure is the dense bound of the same sizes: r_in = r_out = 1.
+    n0 = model.observation_space.shape[0]
+    dense = ann_energy(1, 1, n0, 32, 7, 1.0, 1.0) * 1e3
+    assert logged["energy/ann_mJ_per_step"][-1] == pytest.approx(dense, rel=1e-5)
+    assert logged["energy/ann_measured"][-1] == 0.0
+    assert callback.last["energy/saving"] == pytest.approx(
+        1 - callback.last["energy/snn_mJ_per_step"] / callback.last["energy/ann_mJ_per_step"])
+
+
+def test_measured_ann_twin(tmp_path):
+    twin = _ppo("ANNPolicy", tmp_path / "twin")
+    model = _ppo("SNNPolicy", tmp_path)
+    callback = EnergyCallback(ann_twin=twin)
+    model.learn(64, callback=callback, tb_log_name="snn")
+    assert callback.last["energy/ann_measured"] == 1.0
+    n0 = model.observation_space.shape[0]
+    dense = ann_energy(1, 1, n0, 32, 7, 1.0, 1.0) * 1e3
+    # ReLU sparsity makes the measured twin cheaper than its dense bound.
+    assert 0 < callback.last["energy/ann_mJ_per_step"] < dense
+
+
+def test_energy_callback_on_ann_policy(tmp_path):
+    model = _ppo("ANNPolicy", tmp_path)
+    callback = EnergyCallback()
+    model.learn(64, callback=callback, tb_log_name="ann")
+    logged = _scalars(tmp_path)
+    assert {"ann/active_rate", "ann/dead_fraction", "energy/ann_mJ_per_step"} <= set(logged)
+    assert not any(k.startswith("snn/") for k in logged)
+
+
+def test_energy_callback_leaves_training_unchanged(tmp_path):
+    """The instruments only read tensors: the same seed gives the same parameters with and without."""
+    import torch as th
+
+    a = _ppo("SNNPolicy", tmp_path / "a")        # each model seeds the global RNGs: build, then learn
+    a.learn(64)
+    b = _ppo("SNNPolicy", tmp_path / "b")
+    b.learn(64, callback=EnergyCallback())
+    for pa, pb in zip(a.policy.parameters(), b.policy.parameters()):
+        assert th.equal(pa, pb)
+
+
+def test_rejects_a_non_ann_twin():
+    with pytest.raises(ValueError, match="ann_twin must be an ANNPolicy"):
+        EnergyCallback(ann_twin="MlpPolicy")

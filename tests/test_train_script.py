@@ -1,0 +1,76 @@
+"""examples/train.py end to end, as a subprocess with a tiny budget: outputs, --resume, bad arguments."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+TRAIN = ROOT / "examples" / "train.py"
+
+
+def _tiny_hyperparams(tmp_path: Path) -> Path:
+    config = yaml.safe_load((ROOT / "examples" / "hyperparams.yml").read_text())
+    for block in ("snn", "ann"):
+        config[block].update(n_steps=64, batch_size=64, n_epochs=1)
+        config[block]["policy_kwargs"]["hidden_sizes"] = [32]
+    config["curriculum"].update(window=2, min_steps=0)
+    path = tmp_path / "tiny.yml"
+    path.write_text(yaml.safe_dump(config))
+    return path
+
+
+def _train(*args: str, timeout: int = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(TRAIN), "--no-progress", *args], capture_output=True,
+                          text=True, timeout=timeout, cwd=ROOT)
+
+
+def test_train_then_resume(tmp_path):
+    out, hp = tmp_path / "run", _tiny_hyperparams(tmp_path)
+    common = ["--out", str(out), "--hyperparams", str(hp), "--n-envs", "1", "--checkpoint-every", "128",
+              "--eval-episodes", "2"]
+    first = _train("--total-timesteps", "256", *common)
+    assert first.returncode == 0, first.stderr
+    assert "success over 2 episodes" in first.stdout and "energy per inference: SNN" in first.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["env_steps"] == 256 and "energy/saving" in summary and "lifted_rate" in summary
+    assert (out / "final_model.zip").is_file() and (out / "final_vecnormalize.pkl").is_file()
+    assert sorted(p.name for p in (out / "checkpoints").iterdir()) == [
+        "model_128_steps.zip", "model_256_steps.zip",
+        "model_vecnormalize_128_steps.pkl", "model_vecnormalize_256_steps.pkl"]
+    assert list((out / "tb").rglob("events.out.tfevents.*"))
+
+    second = _train("--total-timesteps", "512", "--resume", *common)
+    assert second.returncode == 0, second.stderr
+    assert "resuming from model_256_steps.zip at 256 steps" in second.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["env_steps"] == 512
+    # The curriculum carried on: its history starts in the first run.
+    import sb3_snn  # noqa: F401
+    from stable_baselines3 import PPO
+
+    model = PPO.load(out / "final_model.zip", device="cpu")
+    assert model.curriculum_state["history"][0] == [0, 1]
+    assert summary["final_stage"] == model.curriculum_state["stage"]
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--policy", "rnn"], "--policy must be one of ['snn', 'ann']"),
+    (["--obs-mode", "pixels"], "--obs-mode must be one of ['multimodal', 'unimodal']"),
+    (["--total-timesteps", "0"], "--total-timesteps must be >= 1"),
+    (["--n-envs", "two"], "invalid int value"),
+])
+def test_bad_arguments_exit_non_zero_with_a_message(args, message):
+    result = _train(*args, timeout=60)
+    assert result.returncode == 2
+    assert message in result.stderr
+
+
+def test_resume_without_checkpoint(tmp_path):
+    result = _train("--resume", "--out", str(tmp_path / "empty"), timeout=60)
+    assert result.returncode == 2 and "no checkpoint" in result.stderr
