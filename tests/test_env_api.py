@@ -199,7 +199,8 @@ def test_out_of_range_actions_are_clipped(make_env):
     assert ra == rb
 
 
-def test_physics_divergence_truncates_and_reset_recovers(make_env):
+def test_physics_divergence_truncates_and_reset_recovers(make_env, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)                     # MuJoCo writes MUJOCO_LOG.TXT into the cwd
     env = make_env()
     env.reset(seed=0)
     base = env.unwrapped

@@ -1,0 +1,218 @@
+"""The paper's energy table for trained models, measured on the same evaluation observations.
+
+Function: :func:`energy_table` takes policies and a batch of observations, runs each policy on them
+with an :class:`~sb3_snn.activity.ActivityRecorder` attached, and returns one :class:`EnergyRow` per
+model: the measured rates, the sizes, the energy of processing those ``B`` observations and its
+saving against the ANN row. :func:`to_markdown` and :func:`to_csv` format it.
+
+CLI (the evaluation observations come from scripted approach-grasp-lift episodes of
+``SpaceArmGrasp-v0``, so every model sees the same states; each model's own ``VecNormalize``
+statistics, if given, normalise them)::
+
+    python -m sb3_snn.energy_report snn=runs/snn/final_model.zip:runs/snn/final_vecnormalize.pkl \\
+        ann=runs/ann/final_model.zip:runs/ann/final_vecnormalize.pkl --episodes 4 --csv energy.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import sys
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Callable, Mapping
+
+import numpy as np
+import torch as th
+
+from sb3_snn.activity import ActivityRecorder
+from sb3_snn.energy import energy_saving, estimate_policy_energy
+from sb3_snn.policy import ANNPolicy, SNNPolicy
+
+#: Joules to millijoules.
+MJ_PER_J = 1e3
+COLUMNS = ("model", "r (r_in)", "r_mem (r_out)", "B", "T", "N0", "N1", "N2", "E (mJ)", "MACs", "ACs", "saving")
+
+
+@dataclass(frozen=True)
+class EnergyRow:
+    """One line of the table.
+
+    :param model: the model's name.
+    :param kind: ``"snn"`` or ``"ann"``.
+    :param rate: SNN: hidden spike rate ``r`` (mean over LIF layers); ANN: input rate ``r_in``.
+    :param out_rate: SNN: readout ``r_mem``; ANN: hidden rate ``r_out`` (mean over layers).
+    :param batch: ``B``, observations processed.
+    :param steps: ``T``, time steps per inference (``num_steps`` for the SNN, 1 for the ANN).
+    :param sizes: ``(N0, N1, ..., N2)`` of the actor path.
+    :param energy_mj: energy of the ``B`` inferences, mJ.
+    :param macs: multiply-accumulates (charged 4.6 pJ).
+    :param acs: additions / synaptic operations (charged 0.9 pJ).
+    :param saving: ``1 - E / E_ann`` against the table's ANN row (``None`` for the ANN, or without one).
+    """
+
+    model: str
+    kind: str
+    rate: float
+    out_rate: float
+    batch: int
+    steps: int
+    sizes: tuple[int, ...]
+    energy_mj: float
+    macs: float
+    acs: float
+    saving: float | None = None
+
+    def cells(self) -> list[str]:
+        hidden = "-".join(str(n) for n in self.sizes[1:-1])
+        saving = "" if self.saving is None else f"{self.saving:.2%}"
+        return [self.model, f"{self.rate:.3f}", f"{self.out_rate:.3f}", str(self.batch), str(self.steps),
+                str(self.sizes[0]), hidden, str(self.sizes[-1]), f"{self.energy_mj:.6g}",
+                f"{self.macs:.4g}", f"{self.acs:.4g}", saving]
+
+
+def measure_row(name: str, policy: SNNPolicy | ANNPolicy, observations: np.ndarray) -> EnergyRow:
+    """Run ``policy``'s actor on ``observations`` ``(B, N0)`` and estimate its energy."""
+    if not isinstance(policy, (SNNPolicy, ANNPolicy)):
+        raise ValueError(f"model {name!r}: the energy table needs an SNNPolicy or ANNPolicy, "
+                         f"got {type(policy).__name__}")
+    obs = th.as_tensor(np.asarray(observations), dtype=th.float32, device=policy.device)
+    with ActivityRecorder().attach(policy) as recorder, th.no_grad():
+        policy.get_distribution(obs)
+    estimate = estimate_policy_energy(recorder, policy)
+    layers = [recorder.activity_of(layer) for layer in policy.mlp_extractor.actor.layers]
+    if isinstance(policy, SNNPolicy):
+        kind, steps = "snn", policy.num_steps
+        rate = float(np.mean([layer.rate for layer in layers]))
+        out_rate = recorder.activity_of(policy.action_net).rate
+    else:
+        kind, steps = "ann", 1
+        rate = layers[0].input_nonzero_rate
+        out_rate = float(np.mean([layer.rate for layer in layers]))
+    return EnergyRow(name, kind, rate, out_rate, len(obs), steps, tuple(policy.actor_layer_sizes),
+                     estimate.energy_j * MJ_PER_J, estimate.ops.macs, estimate.ops.acs)
+
+
+def energy_table(policies: Mapping[str, SNNPolicy | ANNPolicy],
+                 observations: Mapping[str, np.ndarray] | np.ndarray) -> list[EnergyRow]:
+    """One row per policy; the saving column compares each SNN with the (first) ANN row.
+
+    :param policies: name -> policy.
+    :param observations: the batch each policy sees, ``(B, N0)``, one array for all or per name
+        (the same states seen through different observation modes or normalisations).
+    """
+    rows = []
+    for name, policy in policies.items():
+        obs = observations[name] if isinstance(observations, Mapping) else observations
+        rows.append(measure_row(name, policy, obs))
+    ann = next((r for r in rows if r.kind == "ann"), None)
+    if ann is None:
+        return rows
+    return [r if r.kind == "ann" else EnergyRow(**{**asdict(r), "saving": energy_saving(r.energy_mj, ann.energy_mj)})
+            for r in rows]
+
+
+def to_markdown(rows: list[EnergyRow]) -> str:
+    """The table as GitHub Markdown."""
+    lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+    lines += ["| " + " | ".join(row.cells()) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def to_csv(rows: list[EnergyRow]) -> str:
+    """The table as CSV (full precision)."""
+    out = io.StringIO()
+    writer = csv.writer(out)
+    writer.writerow(["model", "kind", "rate", "out_rate", "B", "T", "sizes", "energy_mJ", "macs", "acs", "saving"])
+    for r in rows:
+        writer.writerow([r.model, r.kind, r.rate, r.out_rate, r.batch, r.steps, "-".join(map(str, r.sizes)),
+                         r.energy_mj, r.macs, r.acs, "" if r.saving is None else r.saving])
+    return out.getvalue()
+
+
+# ---------------------------------------------------------------------------- observations and CLI
+
+
+def collect_observations(episodes: int, seed: int = 0) -> list[dict[str, np.ndarray]]:
+    """Raw ``Dict`` observations of scripted approach-grasp-lift episodes of SpaceArmGrasp-v0."""
+    import gymnasium as gym
+
+    import gym_spacearm  # noqa: F401
+    from gym_spacearm.scripted import ScriptedGraspPolicy
+
+    env = gym.make("SpaceArmGrasp-v0", obs_mode="dict")
+    policy = ScriptedGraspPolicy(env)
+    observations = []
+    for episode in range(episodes):
+        obs, _ = env.reset(seed=seed + episode)
+        policy.reset()
+        done = False
+        while not done:
+            observations.append(obs)
+            obs, _, terminated, truncated, _ = env.step(policy())
+            done = terminated or truncated
+    env.close()
+    return observations
+
+
+def flatten_for(observations: list[dict[str, np.ndarray]], n_inputs: int) -> np.ndarray:
+    """Flatten dict observations for a model with ``n_inputs`` inputs (58 multimodal, 39 unimodal)."""
+    from gym_spacearm.wrappers import OBS_MODES
+
+    for mode, modalities in OBS_MODES.items():
+        if modalities and sum(observations[0][m].size for m in modalities) == n_inputs:
+            return np.stack([np.concatenate([o[m] for m in modalities]) for o in observations])
+    raise ValueError(f"no obs_mode of SpaceArmGrasp-v0 has {n_inputs} inputs")
+
+
+def _load(spec: str) -> tuple[str, SNNPolicy | ANNPolicy, Callable[[np.ndarray], np.ndarray]]:
+    import sb3_snn  # noqa: F401  (policy aliases for loading)
+    from stable_baselines3 import PPO
+
+    name, _, paths = spec.partition("=")
+    if not paths:
+        raise ValueError(f"model spec must be NAME=MODEL.zip[:VECNORMALIZE.pkl], got {spec!r}")
+    model_path, _, stats_path = paths.partition(":")
+    model = PPO.load(model_path, device="cpu")
+    normalize = lambda x: x  # noqa: E731
+    if stats_path:
+        import pickle
+
+        with open(stats_path, "rb") as f:
+            stats = pickle.load(f)
+        normalize = lambda x: stats.normalize_obs(x)  # noqa: E731
+    return name, model.policy, normalize
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="The paper's energy table for trained models.")
+    parser.add_argument("models", nargs="+", help="NAME=MODEL.zip[:VECNORMALIZE.pkl], one per model")
+    parser.add_argument("--episodes", type=int, default=4, help="scripted episodes of evaluation observations")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
+    parser.add_argument("--csv", type=Path, help="also write the table as CSV here")
+    parser.add_argument("--markdown", type=Path, help="also write the table as Markdown here")
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    try:
+        loaded = [_load(spec) for spec in args.models]
+    except (ValueError, FileNotFoundError) as err:
+        parser.error(str(err))
+    raw = collect_observations(args.episodes, args.seed)
+    policies, batches = {}, {}
+    for name, policy, normalize in loaded:
+        policies[name] = policy
+        batches[name] = normalize(flatten_for(raw, policy.observation_space.shape[0]))
+    rows = energy_table(policies, batches)
+    table = to_markdown(rows)
+    print(table, end="")
+    if args.csv:
+        args.csv.write_text(to_csv(rows))
+    if args.markdown:
+        args.markdown.write_text(table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

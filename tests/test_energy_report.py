@@ -1,0 +1,81 @@
+"""The energy table: measured rates on shared observations, formatted as Markdown and CSV."""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+import sb3_snn  # noqa: F401
+from sb3_snn.energy import ann_energy, snn_energy
+from sb3_snn.energy_report import collect_observations, energy_table, flatten_for, main, to_csv, to_markdown
+
+SMALL = {"hidden_sizes": [32]}
+
+
+def _model(policy, obs_mode="multimodal"):
+    return PPO(policy, gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode), n_steps=64, batch_size=32,
+               policy_kwargs=SMALL, seed=0, device="cpu")
+
+
+@pytest.fixture(scope="module")
+def raw_observations():
+    return collect_observations(episodes=1)
+
+
+def test_rows_match_the_energy_formulas(raw_observations):
+    snn, ann = _model("SNNPolicy"), _model("ANNPolicy")
+    obs = flatten_for(raw_observations, 58)
+    rows = energy_table({"SNN": snn.policy, "ANN": ann.policy}, obs)
+    s, a = rows
+    assert (s.kind, a.kind) == ("snn", "ann")
+    assert s.batch == a.batch == len(obs) == 200
+    assert s.steps == snn.policy.num_steps and a.steps == 1
+    assert s.sizes == a.sizes == (58, 32, 7)
+    assert 0 < s.rate < 1 and 0 < s.out_rate <= 1
+    assert s.energy_mj == pytest.approx(snn_energy(200, s.steps, 58, 32, 7, s.rate, s.out_rate) * 1e3, rel=1e-6)
+    assert a.energy_mj == pytest.approx(ann_energy(200, 1, 58, 32, 7, a.rate, a.out_rate) * 1e3, rel=1e-6)
+    assert s.saving == pytest.approx(1 - s.energy_mj / a.energy_mj)
+    assert a.saving is None
+    md = to_markdown(rows)
+    assert md.splitlines()[0].startswith("| model | r (r_in) | r_mem (r_out) | B | T | N0 | N1 | N2 | E (mJ)")
+    assert len(md.splitlines()) == 4
+    parsed = list(csv.DictReader(io.StringIO(to_csv(rows))))
+    assert [r["model"] for r in parsed] == ["SNN", "ANN"]
+    assert float(parsed[0]["energy_mJ"]) == pytest.approx(s.energy_mj)
+
+
+def test_flatten_for_each_obs_mode(raw_observations):
+    assert flatten_for(raw_observations, 58).shape == (200, 58)
+    uni = flatten_for(raw_observations, 39)
+    np.testing.assert_array_equal(uni, flatten_for(raw_observations, 58)[:, :39])
+    with pytest.raises(ValueError, match="no obs_mode"):
+        flatten_for(raw_observations, 12)
+
+
+def test_cli_with_vecnormalize_stats(tmp_path, capsys):
+    snn = _model("SNNPolicy")
+    snn.save(tmp_path / "snn")
+    ann = _model("ANNPolicy", obs_mode="unimodal")
+    ann.save(tmp_path / "ann")
+    stats = VecNormalize(DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v0", obs_mode="unimodal")]))
+    stats.save(str(tmp_path / "ann_stats.pkl"))
+    code = main([f"snn={tmp_path / 'snn.zip'}", f"ann={tmp_path / 'ann.zip'}:{tmp_path / 'ann_stats.pkl'}",
+                 "--episodes", "1", "--csv", str(tmp_path / "t.csv"), "--markdown", str(tmp_path / "t.md")])
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "| snn |" in out and "| ann |" in out and "%" in out
+    assert (tmp_path / "t.csv").read_text().startswith("model,kind,rate")
+    assert (tmp_path / "t.md").read_text() == out
+
+
+def test_cli_rejects_a_bad_spec(capsys):
+    with pytest.raises(SystemExit) as err:
+        main(["just_a_path.zip"])
+    assert err.value.code == 2
+    assert "NAME=MODEL.zip" in capsys.readouterr().err
