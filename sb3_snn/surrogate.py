@@ -11,9 +11,11 @@ Dirac delta ``dH/dx`` by a smooth function of ``x = mem - threshold``:
 * ``"fast_sigmoid"``: ``1 / (slope * |x| + 1) ** 2`` (snnTorch
   ``surrogate.fast_sigmoid``, default slope 25, peak gradient 1).
 
-Each surrogate is a :class:`torch.autograd.Function` (``ATan.apply(x, slope)``)
-and also exposes its derivative as :meth:`derivative`, which the fused LIF time
-loop in :mod:`sb3_snn.neurons` uses for its hand-written backward pass.
+Each surrogate is a :class:`torch.autograd.Function` (``ATan.apply(x, slope)``).
+It also exposes its derivative as ``derivative(x, slope)`` (the reference formula)
+and ``scale_grad(grad, x, slope) = grad * derivative(x, slope)`` in as few kernels
+as possible, which the fused LIF time loop in :mod:`sb3_snn.neurons` uses for its
+hand-written backward pass.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ def heaviside(x: th.Tensor) -> th.Tensor:
     """
     Heaviside step ``1.0 where x > 0 else 0.0`` in the dtype of ``x``.
 
-    Computed as ``sign(x).clamp(min=0)``, which is bit-identical to
+    Computed as ``relu(sign(x))``, which equals
     ``(x > 0).to(x.dtype)`` for every non-NaN input but avoids the bool
     intermediate; on the CPUs this package was tuned on, a comparison plus a
     bool-to-float cast costs about 10x an addition.  (NaN maps to NaN.)
@@ -40,7 +42,7 @@ def heaviside(x: th.Tensor) -> th.Tensor:
     :param x: any tensor, e.g. ``mem - threshold``
     :return: tensor of the same shape and dtype with values in {0, 1}
     """
-    return th.sign(x).clamp_(min=0.0)
+    return th.sign(x).relu_()
 
 
 class ATan(th.autograd.Function):

@@ -1,0 +1,64 @@
+"""Spiking actor-critic policies for Stable-Baselines3.
+
+Importing this package registers the policy aliases ``"SNNPolicy"`` and ``"ANNPolicy"``
+with :class:`stable_baselines3.PPO` and :class:`stable_baselines3.A2C`, so that
+``PPO("SNNPolicy", env)`` works; SB3's own aliases (``"MlpPolicy"`` ...) are kept.
+"""
+
+from __future__ import annotations
+
+from stable_baselines3 import A2C, PPO
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+
+from sb3_snn.activity import ActivityRecorder, LayerActivity
+from sb3_snn.energy import (
+    EnergyEstimate,
+    OpCounts,
+    ann_energy,
+    ann_estimate,
+    ann_layer_ops,
+    energy_saving,
+    estimate_policy_energy,
+    snn_energy,
+    snn_estimate,
+    snn_layer_ops,
+)
+from sb3_snn.neurons import LIF, NonSpikingLIF
+from sb3_snn.policy import ANNPolicy, SNNPolicy
+
+#: Aliases added to the on-policy algorithms.
+POLICY_ALIASES = {"SNNPolicy": SNNPolicy, "ANNPolicy": ANNPolicy}
+
+
+def register_policies(*algorithms: type[OnPolicyAlgorithm]) -> None:
+    """
+    Add :data:`POLICY_ALIASES` to the ``policy_aliases`` of ``algorithms`` (default: PPO and A2C).
+
+    The class attribute is replaced by an extended copy, so SB3's own dictionary is not mutated.
+    """
+    for algorithm in algorithms or (PPO, A2C):
+        algorithm.policy_aliases = {**algorithm.policy_aliases, **POLICY_ALIASES}
+
+
+register_policies()
+
+__all__ = [
+    "ANNPolicy",
+    "ActivityRecorder",
+    "EnergyEstimate",
+    "LIF",
+    "LayerActivity",
+    "NonSpikingLIF",
+    "OpCounts",
+    "POLICY_ALIASES",
+    "SNNPolicy",
+    "ann_energy",
+    "ann_estimate",
+    "ann_layer_ops",
+    "energy_saving",
+    "estimate_policy_energy",
+    "register_policies",
+    "snn_energy",
+    "snn_estimate",
+    "snn_layer_ops",
+]
