@@ -329,6 +329,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         self._twist_scale = np.array([cc.max_translation] * 3 + [cc.max_rotation] * 3)
         self._tip_sites = np.array([self._grip_site, self._lf_site, self._rf_site])
         self._qpos_scale = 2.0 / (self._arm_range[:, 1] - self._arm_range[:, 0])
+        self._geometry = np.zeros(len(GEOMETRY_NAMES))
         self._grip_vel = np.zeros(6)
         self._obj_vel = np.zeros(6)
         self.model.dof_damping[self._obj_dadr:self._obj_dadr + 6] = self.reset_config.air_drag
@@ -470,13 +471,30 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     def _measure(self) -> dict[str, Any]:
         """Every quantity observations, rewards and success criteria need, from the current state.
 
-        Positions in m (world frame), velocities in m/s and rad/s, forces in N.
+        Positions in m (world frame), velocities in m/s and rad/s, forces in N. The geometry
+        modality is written in place into one buffer (in the order of :data:`GEOMETRY_LAYOUT`) and
+        the vectors returned are views of it or of MuJoCo's arrays: valid until the next step.
         """
-        m, d, st, cfg = self.model, self.data, self._state, self.reward_config
-        p_mid, p_lf, p_rf = d.site_xpos[self._tip_sites]
+        m, d, st, cfg, g = self.model, self.data, self._state, self.reward_config, self._geometry
+        tips = d.site_xpos[self._tip_sites]                   # (3, 3): gripper centre, left, right
         p_obj = d.xpos[self._obj_body].copy()
-        grip_rot = d.site_xmat[self._grip_site]
+        g[0:9] = (tips - p_obj).ravel()
+        g[9:12] = d.site_xmat[self._grip_site, 2::3]          # approach axis: the site's z column
+        closing = tips[2] - tips[1]
+        gap = math.sqrt(closing @ closing)
+        g[12:15] = closing / max(gap, 1e-9)
+        g[15] = gap
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, self._obj_body, self._obj_vel, 0)
+        g[16:19] = self._obj_vel[3:]
+        g[19:22] = self._obj_vel[:3]
         obj_rot = d.xmat[self._obj_body]
+        g[22:25] = obj_rot[0::3]
+        g[25:28] = obj_rot[2::3]
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, self._grip_site, self._grip_vel, 0)
+        g[28:31] = self._grip_vel[3:]
+        lift = float(p_obj[R.LIFT_AXIS] - st.object_start[R.LIFT_AXIS])
+        g[31] = lift
+        g[32:39] = (d.qpos[self._arm_qadr] - self._arm_range[:, 0]) * self._qpos_scale - 1.0
         # The contact sensors (geom1 = pad, body2 = object, reduce="netforce") report the net
         # world-frame force that the pad exerts on the object: pushing the object into a pad gives a
         # force pointing from that pad into the object (checked in tests/test_tactile.py).
@@ -485,21 +503,16 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         f_rf = sd[self._rf_sensor + 1:self._rf_sensor + 4].copy()
         n_lf = math.sqrt(f_lf @ f_lf)
         n_rf = math.sqrt(f_rf @ f_rf)
-        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, self._grip_site, self._grip_vel, 0)
-        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, self._obj_body, self._obj_vel, 0)
         side = OBJECT_KINDS[st.kind].side
-        tips = p_rf - p_lf
-        gap = math.sqrt(tips @ tips)
-        lift = float(p_obj[R.LIFT_AXIS] - st.object_start[R.LIFT_AXIS])
         grasped = bool(R.is_grasped(gap, side, n_lf, n_rf, cfg))
         drift = p_obj - st.object_start
+        p_mid = tips[0]
         return {
-            "p_mid": p_mid, "p_lf": p_lf, "p_rf": p_rf, "p_obj": p_obj,
-            "approach_axis": grip_rot[[2, 5, 8]], "closing_axis": tips / max(gap, 1e-9),
-            "obj_x_axis": obj_rot[[0, 3, 6]], "obj_z_axis": obj_rot[[2, 5, 8]],
+            "p_mid": p_mid, "p_lf": tips[1], "p_rf": tips[2], "p_obj": p_obj,
+            "approach_axis": g[9:12], "closing_axis": g[12:15],
+            "obj_x_axis": g[22:25], "obj_z_axis": g[25:28],
             "gap": gap, "lift": lift, "side": side,
-            "obj_linvel": self._obj_vel[3:].copy(), "obj_angvel": self._obj_vel[:3].copy(),
-            "grip_linvel": self._grip_vel[3:].copy(),
+            "obj_linvel": g[16:19], "obj_angvel": g[19:22], "grip_linvel": g[28:31],
             "f_lf": f_lf, "f_rf": f_rf, "f_lf_norm": n_lf, "f_rf_norm": n_rf,
             "contact_lf": float(n_lf >= cfg.contact_force), "contact_rf": float(n_rf >= cfg.contact_force),
             "approached": bool(R.is_approached(p_mid, p_obj, cfg)),
@@ -511,19 +524,11 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
 
     def _observation(self, f: dict[str, Any]) -> dict[str, np.ndarray]:
         """The three modalities (float32, clipped into their bounds) of the measured frame ``f``."""
-        p_obj = f["p_obj"]
-        geometry = np.concatenate([
-            f["p_mid"] - p_obj, f["p_lf"] - p_obj, f["p_rf"] - p_obj,
-            f["approach_axis"], f["closing_axis"], (f["gap"],),
-            f["obj_linvel"], f["obj_angvel"], f["obj_x_axis"], f["obj_z_axis"],
-            f["grip_linvel"], (f["lift"],),
-            (self.data.qpos[self._arm_qadr] - self._arm_range[:, 0]) * self._qpos_scale - 1.0,
-        ])
-        tactile = tactile_features(f["f_lf"], f["f_rf"], f["p_lf"], f["p_rf"], p_obj,
+        tactile = tactile_features(f["f_lf"], f["f_rf"], f["p_lf"], f["p_rf"], f["p_obj"],
                                    self.reward_config.contact_force)
         return {
-            "geometry": np.clip(geometry, self._geo_low, self._geo_high).astype(np.float32),
-            "tactile": np.clip(tactile, self._tac_low, self._tac_high).astype(np.float32),
+            "geometry": self._geometry.clip(self._geo_low, self._geo_high).astype(np.float32),
+            "tactile": tactile.clip(self._tac_low, self._tac_high).astype(np.float32),
             "semantic": self._semantic.copy(),
         }
 
