@@ -48,7 +48,7 @@ class TrainArgs:
     policy: str = field(default="snn", metadata={"help": f"network: one of {list(POLICIES)}"})
     obs_mode: str = field(default="multimodal", metadata={"help": "observation: multimodal or unimodal"})
     curriculum: bool = field(default=True, metadata={"help": "three-stage curriculum (else stage 3 only)"})
-    total_timesteps: int = field(default=120_000, metadata={"help": "env steps in all (3,000,000: full budget)"})
+    total_timesteps: int = field(default=200_000, metadata={"help": "env steps in all (3,000,000: full budget)"})
     n_envs: int = field(default=2, metadata={"help": "parallel envs (SubprocVecEnv when more than one)"})
     seed: int = field(default=0, metadata={"help": "random seed"})
     out: Path = field(default=Path("runs/snn_multimodal"), metadata={"help": "output directory"})

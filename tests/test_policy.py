@@ -20,8 +20,8 @@ from sb3_snn.policy import DEFAULT_INIT_FIRING_RATE, ANNPolicy, NLIFReadout, SNN
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
-# Environments of the PPO smoke test (extend the list for new envs).
-ENV_IDS = ["Pendulum-v1", "SpaceArmGrasp-v0"]
+# Environments of the PPO smoke test (extend the list for new envs); "ID/obs_mode" picks an obs_mode.
+ENV_IDS = ["Pendulum-v1", "SpaceArmGrasp-v0", "SpaceArmGrasp-v0/unimodal"]
 # Healthy range of the fraction of hidden neurons spiking per time step at init.
 INIT_RATE_RANGE = (0.10, 0.30)
 TINY_PPO = dict(n_steps=64, batch_size=32, n_epochs=2)
@@ -30,6 +30,9 @@ TINY_PPO = dict(n_steps=64, batch_size=32, n_epochs=2)
 def make_env(env_id: str) -> gym.Env:
     if env_id.startswith("SpaceArm"):
         import gym_spacearm  # noqa: F401  (registers the env)
+
+        env_id, _, obs_mode = env_id.partition("/")
+        return gym.make(env_id, obs_mode=obs_mode or "multimodal")
     return gym.make(env_id)
 
 
