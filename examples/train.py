@@ -22,7 +22,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import gymnasium as gym
+import torch as th
 import yaml
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
@@ -57,6 +57,8 @@ class TrainArgs:
     eval_episodes: int = field(default=50, metadata={"help": "episodes of the final evaluation"})
     hyperparams: Path = field(default=HYPERPARAMS, metadata={"help": "YAML file of PPO hyperparameters"})
     progress: bool = field(default=True, metadata={"help": "show a progress bar"})
+    torch_threads: int = field(default=1, metadata={"help": "torch CPU threads (batch-1 inference is "
+                                                            "fastest on one)"})
 
 
 def parse_args(argv: list[str] | None = None) -> TrainArgs:
@@ -74,7 +76,7 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
         problems.append(f"--policy must be one of {list(POLICIES)}, got {args.policy!r}")
     if args.obs_mode not in OBS_MODES or args.obs_mode == "dict":
         problems.append(f"--obs-mode must be one of ['multimodal', 'unimodal'], got {args.obs_mode!r}")
-    for name in ("total_timesteps", "n_envs", "checkpoint_every", "eval_episodes"):
+    for name in ("total_timesteps", "n_envs", "checkpoint_every", "eval_episodes", "torch_threads"):
         if getattr(args, name) < 1:
             problems.append(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
     if not args.hyperparams.is_file():
@@ -103,6 +105,7 @@ def latest_checkpoint(folder: Path) -> tuple[Path, Path] | None:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    th.set_num_threads(args.torch_threads)
     config = yaml.safe_load(args.hyperparams.read_text())
     ppo_kwargs = dict(config[args.policy])
     schedule = CurriculumSchedule(**{k: tuple(v) if isinstance(v, list) else v
