@@ -91,7 +91,7 @@ def main() -> None:
 
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"mujoco {mujoco.__version__}, gymnasium {gym.__version__}")
-    print(f"\n| what | env steps/s | real-time factor |\n|---|---|---|")
+    print("\n| what | env steps/s | real-time factor |\n|---|---|---|")
     for name, rate in results.items():
         step_dt = rtf.get(name, dt)
         print(f"| {name} | {rate:,.0f} | {rate * step_dt:,.0f} |")

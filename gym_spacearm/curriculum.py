@@ -77,12 +77,9 @@ DEFAULT_STAGE = 3
 def check_stage(stage: int, stages: tuple[Stage, ...] = DEFAULT_STAGES) -> int:
     """Return ``stage`` as an int if it numbers one of ``stages`` (1-based), else raise ``ValueError``."""
     allowed = list(range(1, len(stages) + 1))
-    if isinstance(stage, bool) or not isinstance(stage, (int,)) and not hasattr(stage, "__index__"):
+    if isinstance(stage, bool) or not hasattr(stage, "__index__") or int(stage) not in allowed:
         raise ValueError(f"stage must be one of {allowed}, got {stage!r}")
-    stage = int(stage)
-    if stage not in allowed:
-        raise ValueError(f"stage must be one of {allowed}, got {stage!r}")
-    return stage
+    return int(stage)
 
 
 @dataclass(frozen=True)
