@@ -1,0 +1,212 @@
+"""Evaluate a trained SpaceArmGrasp-v0 policy: grasp and lift success, energy, figures and a video.
+
+The paper's protocol: K independent trials, each a batch of N environments with randomised object
+positions; a trial's success rate is the fraction of its envs whose episode grasped (lifted) the cube.
+
+    python examples/evaluate.py runs/snn_multimodal/final_model.zip            # 10 trials x 10 envs
+    python examples/evaluate.py MODEL.zip --trials 10 --n-envs 10 --out runs/eval
+
+Writes to ``--out``: ``success.csv`` (one row per trial), ``summary.json``, ``energy.md`` /
+``energy.csv`` (the paper's energy table), ``trajectory.png`` (the gripper approaching the cube, and
+the cube's lift over time) and ``episode.gif`` (rendered from the env; headless: ``MUJOCO_GL=osmesa``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import json
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "osmesa")
+os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+
+import gymnasium as gym  # noqa: E402
+import matplotlib  # noqa: E402
+import numpy as np  # noqa: E402
+import torch as th  # noqa: E402
+from stable_baselines3 import PPO  # noqa: E402
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+import gym_spacearm  # noqa: E402,F401
+import sb3_snn  # noqa: E402,F401
+from gym_spacearm.evaluation import evaluate_success  # noqa: E402
+from sb3_snn.energy_report import collect_observations, energy_table, flatten_for, to_csv, to_markdown  # noqa: E402
+
+OBS_MODE_BY_SIZE = {58: "multimodal", 39: "unimodal"}
+
+
+@dataclass
+class EvalArgs:
+    """Arguments of an evaluation (each becomes a ``--flag``; ``model`` is positional)."""
+
+    model: Path = field(metadata={"help": "a saved model (.zip)"})
+    vecnormalize: Path | None = field(default=None, metadata={
+        "help": "its VecNormalize statistics (default: final_vecnormalize.pkl beside the model, if any)"})
+    trials: int = field(default=10, metadata={"help": "independent trials K"})
+    n_envs: int = field(default=10, metadata={"help": "environments (episodes) per trial N"})
+    seed: int = field(default=1_000_000, metadata={"help": "seed of the first env of the first trial"})
+    out: Path = field(default=Path("runs/eval"), metadata={"help": "output directory"})
+    figure_episodes: int = field(default=3, metadata={"help": "episodes drawn in trajectory.png"})
+    video_episodes: int = field(default=1, metadata={"help": "episodes in episode.gif (0: no video)"})
+    video_size: int = field(default=320, metadata={"help": "video frame width in pixels"})
+    energy_episodes: int = field(default=2, metadata={"help": "scripted episodes of observations for the energy table"})
+
+
+def parse_args(argv: list[str] | None = None) -> EvalArgs:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("model", type=Path, help=EvalArgs.__dataclass_fields__["model"].metadata["help"])
+    for f in dataclasses.fields(EvalArgs)[1:]:
+        kind = Path if f.name in ("vecnormalize", "out") else int
+        parser.add_argument("--" + f.name.replace("_", "-"), type=kind, default=f.default,
+                            help=f.metadata["help"] + " (default: %(default)s)")
+    args = EvalArgs(**vars(parser.parse_args(argv)))
+    if not args.model.is_file():
+        parser.error(f"model: no such file {args.model}")
+    if args.vecnormalize is None and (args.model.parent / "final_vecnormalize.pkl").is_file():
+        args.vecnormalize = args.model.parent / "final_vecnormalize.pkl"
+    if args.vecnormalize is not None and not args.vecnormalize.is_file():
+        parser.error(f"--vecnormalize: no such file {args.vecnormalize}")
+    for name in ("trials", "n_envs"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    for name in ("figure_episodes", "video_episodes", "energy_episodes"):
+        if getattr(args, name) < 0:
+            parser.error(f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
+    return args
+
+
+def make_venv(obs_mode: str, n_envs: int, seed: int, stats: Path | None, **env_kwargs) -> DummyVecEnv:
+    """N envs of the full task (stage 3), seeded ``seed, seed + 1, ...``, normalised like in training."""
+    venv = DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode, stage=3, **env_kwargs)] * n_envs)
+    venv.seed(seed)
+    if stats is not None:
+        venv = VecNormalize.load(str(stats), venv)
+        venv.training, venv.norm_reward = False, False
+    return venv
+
+
+def record_episodes(model, obs_mode: str, args: EvalArgs, episodes: int, render: bool):
+    """Roll ``episodes`` out in one env: per step the gripper-centre and cube positions, the lift, frames."""
+    kwargs = {"render_mode": "rgb_array", "width": args.video_size, "height": args.video_size * 3 // 4} if render else {}
+    venv = make_venv(obs_mode, 1, args.seed - 1, args.vecnormalize, **kwargs)
+    base = venv.venv.envs[0].unwrapped if isinstance(venv, VecNormalize) else venv.envs[0].unwrapped
+    traces, frames = [], []
+    obs = venv.reset()
+    for _ in range(episodes):
+        trace = {"p_mid": [], "p_obj": [], "lift": [], "flags": []}
+        done = False
+        while not done:
+            f = base.last_frame
+            trace["p_mid"].append(f["p_mid"].copy())
+            trace["p_obj"].append(f["p_obj"].copy())
+            trace["lift"].append(f["lift"])
+            if render:
+                frames.append(base.render())
+            obs, _, dones, infos = venv.step(model.predict(obs, deterministic=True)[0])
+            done = bool(dones[0])
+            trace["flags"].append({k: bool(infos[0].get(k)) for k in ("approached", "grasped", "lifted")})
+        traces.append({k: np.asarray(v) if k != "flags" else v for k, v in trace.items()})
+    venv.close()
+    return traces, frames
+
+
+def plot_trajectories(traces, dt: float, lift_height: float, path: Path) -> None:
+    fig, (ax_xy, ax_z, ax_lift) = plt.subplots(1, 3, figsize=(15, 4.2))
+    for i, tr in enumerate(traces):
+        rel = tr["p_mid"] - tr["p_obj"]
+        t = np.arange(len(rel)) * dt
+        ax_xy.plot(rel[:, 0] * 100, rel[:, 1] * 100, label=f"episode {i + 1}")
+        ax_xy.plot(rel[-1, 0] * 100, rel[-1, 1] * 100, "o", color=ax_xy.lines[-1].get_color())
+        ax_z.plot(t, np.linalg.norm(rel, axis=1) * 100)
+        ax_lift.plot(t, tr["lift"] * 100)
+    ax_xy.plot(0, 0, "k*", markersize=12, label="cube centre")
+    ax_xy.set(xlabel="x (cm, world)", ylabel="y (cm, world)", title="gripper centre relative to the cube (X-Z plane)")
+    ax_xy.axis("equal")
+    ax_xy.legend(fontsize=8)
+    ax_z.axhline(2.0, color="gray", ls="--", label="approach radius")
+    ax_z.set(xlabel="time (s)", ylabel="distance (cm)", title="gripper centre to cube centre")
+    ax_z.legend(fontsize=8)
+    ax_lift.axhline(lift_height * 100, color="gray", ls="--", label="lift target h")
+    ax_lift.set(xlabel="time (s)", ylabel="lift (cm, along the paper's Y)", title="cube height over time")
+    ax_lift.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    th.set_num_threads(1)
+    args.out.mkdir(parents=True, exist_ok=True)
+    model = PPO.load(args.model, device="cpu")
+    n_inputs = model.observation_space.shape[0]
+    if n_inputs not in OBS_MODE_BY_SIZE:
+        print(f"model: {n_inputs} inputs match no obs_mode of SpaceArmGrasp-v0 ({OBS_MODE_BY_SIZE})", file=sys.stderr)
+        return 2
+    obs_mode = OBS_MODE_BY_SIZE[n_inputs]
+
+    # --- K trials of N envs
+    rows = []
+    for k in range(args.trials):
+        venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, args.vecnormalize)
+        report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], venv, args.n_envs)
+        venv.close()
+        rows.append({"trial": k + 1, **report.as_dict()})
+    with open(args.out / "success.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    summary = {"model": str(args.model), "obs_mode": obs_mode, "trials": args.trials, "n_envs": args.n_envs,
+               "episodes": args.trials * args.n_envs}
+    for key in ("approached_rate", "grasped_rate", "lifted_rate", "held_at_end_rate", "mean_return"):
+        values = [r[key] for r in rows]
+        summary[key] = float(np.mean(values))
+        summary[key + "_std"] = float(np.std(values))
+
+    # --- the energy table on shared scripted observations
+    table = []
+    if args.energy_episodes:
+        raw = collect_observations(args.energy_episodes)
+        obs = flatten_for(raw, n_inputs)
+        if args.vecnormalize is not None:
+            obs = VecNormalize.load(str(args.vecnormalize), make_venv(obs_mode, 1, 0, None)).normalize_obs(obs)
+        table = energy_table({args.model.parent.name or "model": model.policy}, obs)
+        (args.out / "energy.md").write_text(to_markdown(table))
+        (args.out / "energy.csv").write_text(to_csv(table))
+        summary["energy_mJ_per_inference"] = table[0].energy_mj / table[0].batch
+
+    # --- figures and video
+    if args.figure_episodes or args.video_episodes:
+        episodes = max(args.figure_episodes, args.video_episodes)
+        traces, frames = record_episodes(model, obs_mode, args, episodes, render=args.video_episodes > 0)
+        env = gym.make("SpaceArmGrasp-v0")
+        dt, lift_height = env.unwrapped.dt, env.unwrapped.reward_config.lift_height
+        env.close()
+        if args.figure_episodes:
+            plot_trajectories(traces[: args.figure_episodes], dt, lift_height, args.out / "trajectory.png")
+        if args.video_episodes:
+            import imageio
+
+            steps = sum(len(tr["lift"]) for tr in traces[: args.video_episodes])
+            imageio.mimsave(args.out / "episode.gif", frames[:steps][::2], duration=2 * dt * 1000, loop=0)
+    (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
+
+    print(f"{args.model}: {obs_mode}, {args.trials} trials x {args.n_envs} envs")
+    for key, name in (("approached_rate", "approach"), ("grasped_rate", "grasp"), ("lifted_rate", "lift")):
+        print(f"  {name:8s} success {summary[key]:6.1%} +- {summary[key + '_std']:.1%} (std over trials)")
+    if table:
+        print(to_markdown(table), end="")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,48 @@
+"""examples/evaluate.py end to end on a small saved model: success CSV, energy table, figure, video."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+import sb3_snn  # noqa: F401
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_evaluate_writes_every_output(tmp_path):
+    venv = VecNormalize(DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v0", obs_mode="unimodal")]))
+    model = PPO("SNNPolicy", venv, n_steps=64, batch_size=32, policy_kwargs={"hidden_sizes": [32]}, seed=0,
+                device="cpu")
+    model.save(tmp_path / "final_model")
+    venv.save(str(tmp_path / "final_vecnormalize.pkl"))
+    out = tmp_path / "eval"
+    result = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "evaluate.py"), str(tmp_path / "final_model.zip"),
+         "--trials", "2", "--n-envs", "2", "--out", str(out), "--figure-episodes", "1",
+         "--video-episodes", "1", "--video-size", "64", "--energy-episodes", "1"],
+        capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert result.returncode == 0, result.stderr
+    assert "unimodal, 2 trials x 2 envs" in result.stdout
+    with open(out / "success.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["trial"] for r in rows] == ["1", "2"] and all(r["episodes"] == "2" for r in rows)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["episodes"] == 4 and 0.0 <= summary["lifted_rate"] <= 1.0
+    assert summary["energy_mJ_per_inference"] > 0
+    assert "| N0 |" in (out / "energy.md").read_text() and "| 39 |" in (out / "energy.md").read_text()
+    assert (out / "trajectory.png").stat().st_size > 10_000
+    assert (out / "episode.gif").read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+
+
+def test_evaluate_rejects_a_missing_model(tmp_path):
+    result = subprocess.run([sys.executable, str(ROOT / "examples" / "evaluate.py"), str(tmp_path / "nope.zip")],
+                            capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert result.returncode == 2 and "no such file" in result.stderr
