@@ -23,8 +23,9 @@
           iterations="50" ls_iterations="10"/>
   <!-- Grasp stability: elliptic friction cones, box pads (box-box contacts give up to 4 points per
        pad), condim 4 (torsional friction) on the pads. impratio 10 (the modeling guide's slip remedy)
-       made the Newton solver miss convergence within 50 iterations during a squeeze and eject the
-       cube (0 of 8 scripted lifts held); with impratio 1 all 30 of 30 held (tests/test_scripted.py). -->
+       kept the Newton solver from converging during a squeeze and ejected the cube: 1 of 30 scripted
+       lifts held with 50 or 100 iterations, against 30 of 30 with impratio 1
+       (python benchmarks/grasp_stability.py). -->
   <size memory="2M"/>
 
   <visual>
