@@ -70,10 +70,12 @@ def tactile_features(
     :param contact_threshold: force norm (N) at and above which a pad counts as in contact.
     :return: ``(..., 13)`` float array.
     """
-    n_lf, n_rf = force_norm(f_lf), force_norm(f_rf)
-    scalars = [
-        n_lf, n_rf, np.abs(n_lf - n_rf),
-        force_alignment(f_lf, p_lf, com), force_alignment(f_rf, p_rf, com),
-        (n_lf >= contact_threshold).astype(float), (n_rf >= contact_threshold).astype(float),
-    ]
-    return np.concatenate([f_lf, f_rf] + [np.expand_dims(x, -1) for x in scalars], axis=-1)
+    forces = np.stack([f_lf, f_rf], axis=-2)                              # (..., 2, 3)
+    to_com = np.expand_dims(com, -2) - np.stack([p_lf, p_rf], axis=-2)    # (..., 2, 3)
+    norms = np.sqrt((forces * forces).sum(-1))                            # (..., 2)
+    # cos(theta_i) = f_i . (c - p_i) / (||f_i|| ||c - p_i||); a zero force gives 0.
+    cos = (forces * to_com).sum(-1) / np.maximum(norms * np.sqrt((to_com * to_com).sum(-1)), _TINY)
+    return np.concatenate([
+        forces.reshape(forces.shape[:-2] + (6,)), norms, np.abs(norms[..., :1] - norms[..., 1:]), cos,
+        (norms >= contact_threshold).astype(float),
+    ], axis=-1)
