@@ -31,9 +31,7 @@ import numpy as np
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).parent))
-import evaluate  # noqa: E402
-import train  # noqa: E402
+from spacearm_examples import evaluate, train  # noqa: E402  (this folder, installed by pip)
 
 MODELS = (("snn", "multimodal"), ("ann", "multimodal"), ("snn", "unimodal"), ("ann", "unimodal"))
 TERMS = ("geo", "sym", "hover", "t_g", "p_l", "success")

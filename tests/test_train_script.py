@@ -74,3 +74,11 @@ def test_bad_arguments_exit_non_zero_with_a_message(args, message):
 def test_resume_without_checkpoint(tmp_path):
     result = _train("--resume", "--out", str(tmp_path / "empty"), timeout=60)
     assert result.returncode == 2 and "no checkpoint" in result.stderr
+
+
+@pytest.mark.parametrize("command", ["spacearm-train", "spacearm-evaluate", "spacearm-study", "spacearm-render"])
+def test_console_entry_points(command):
+    result = subprocess.run([str(Path(sys.executable).parent / command), "--help"], capture_output=True,
+                            text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("usage: " + command)
