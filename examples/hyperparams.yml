@@ -29,6 +29,6 @@ ann:
     hidden_sizes: [256]  # the SNN's twin: same sizes, ReLU
     log_std_init: -0.5
 curriculum:
-  success_thresholds: [0.8, 0.6]   # rolling success rate to leave stage 1 (approach), stage 2 (grasp)
+  success_thresholds: [0.6, 0.6]   # rolling success rate to leave stage 1 (approach), stage 2 (grasp); 0.8 plateaued at 0.69 in stage 1 (docs/results.md)
   window: 100                      # finished episodes in the rolling window
   min_steps: 50000                 # env steps at least spent in a stage
