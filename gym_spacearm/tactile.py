@@ -71,10 +71,9 @@ def tactile_features(
     :return: ``(..., 13)`` float array.
     """
     forces = np.stack([f_lf, f_rf], axis=-2)                              # (..., 2, 3)
-    to_com = np.expand_dims(com, -2) - np.stack([p_lf, p_rf], axis=-2)    # (..., 2, 3)
-    norms = np.sqrt((forces * forces).sum(-1))                            # (..., 2)
-    # cos(theta_i) = f_i . (c - p_i) / (||f_i|| ||c - p_i||); a zero force gives 0.
-    cos = (forces * to_com).sum(-1) / np.maximum(norms * np.sqrt((to_com * to_com).sum(-1)), _TINY)
+    tips = np.stack([p_lf, p_rf], axis=-2)                                # (..., 2, 3)
+    norms = force_norm(forces)                                            # (..., 2)
+    cos = force_alignment(forces, tips, np.expand_dims(com, -2))          # (..., 2)
     return np.concatenate([
         forces.reshape(forces.shape[:-2] + (6,)), norms, np.abs(norms[..., :1] - norms[..., 1:]), cos,
         (norms >= contact_threshold).astype(float),
