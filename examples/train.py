@@ -37,6 +37,9 @@ from gym_spacearm.wrappers import OBS_MODES
 from sb3_snn.callbacks import CurriculumCallback, EnergyCallback
 
 POLICIES = {"snn": "SNNPolicy", "ann": "ANNPolicy"}
+#: ``--vec-env`` choices. On 2 cores, 8 envs in one ``DummyVecEnv`` gave 1,995 PPO env steps/s
+#: against 1,500 for 8 ``SubprocVecEnv`` workers and 715 for 2 (docs/performance.md).
+VEC_ENVS = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}
 HYPERPARAMS = Path(__file__).with_name("hyperparams.yml")
 CHECKPOINT_PREFIX = "model"
 
@@ -49,7 +52,11 @@ class TrainArgs:
     obs_mode: str = field(default="multimodal", metadata={"help": "observation: multimodal or unimodal"})
     curriculum: bool = field(default=True, metadata={"help": "three-stage curriculum (else stage 3 only)"})
     total_timesteps: int = field(default=200_000, metadata={"help": "env steps in all (3,000,000: full budget)"})
-    n_envs: int = field(default=2, metadata={"help": "parallel envs (SubprocVecEnv when more than one)"})
+    n_envs: int = field(default=8, metadata={"help": "environments stepped together (the policy runs on "
+                                                     "their batch)"})
+    vec_env: str = field(default="dummy", metadata={"help": f"how the envs run: one of {list(VEC_ENVS)} "
+                                                             "(dummy: in this process, fastest on 2 cores; "
+                                                             "subproc: one process per env)"})
     seed: int = field(default=0, metadata={"help": "random seed"})
     out: Path = field(default=Path("runs/snn_multimodal"), metadata={"help": "output directory"})
     checkpoint_every: int = field(default=50_000, metadata={"help": "env steps between checkpoints"})
@@ -76,6 +83,8 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
         problems.append(f"--policy must be one of {list(POLICIES)}, got {args.policy!r}")
     if args.obs_mode not in OBS_MODES or args.obs_mode == "dict":
         problems.append(f"--obs-mode must be one of ['multimodal', 'unimodal'], got {args.obs_mode!r}")
+    if args.vec_env not in VEC_ENVS:
+        problems.append(f"--vec-env must be one of {list(VEC_ENVS)}, got {args.vec_env!r}")
     for name in ("total_timesteps", "n_envs", "checkpoint_every", "eval_episodes", "torch_threads"):
         if getattr(args, name) < 1:
             problems.append(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
@@ -87,7 +96,7 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
 
 
 def make_venv(args: TrainArgs, stage: int, seed: int) -> SubprocVecEnv | DummyVecEnv:
-    vec_env_cls = SubprocVecEnv if args.n_envs > 1 else DummyVecEnv
+    vec_env_cls = VEC_ENVS[args.vec_env] if args.n_envs > 1 else DummyVecEnv
     return make_vec_env("SpaceArmGrasp-v0", n_envs=args.n_envs, seed=seed, vec_env_cls=vec_env_cls,
                         env_kwargs={"obs_mode": args.obs_mode, "stage": stage})
 

@@ -16,7 +16,8 @@ from gym_spacearm import rewards as R
 from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, REWARD_TERMS, SUCCESS_KEYS, Stage, check_stage
 from gym_spacearm.ik import damped_least_squares
 from gym_spacearm.objects import OBJECT_KINDS, object_kind_index
-from gym_spacearm.tactile import TACTILE_FEATURE_NAMES, tactile_features, unit
+from gym_spacearm.tactile import TACTILE_FEATURE_NAMES, pad_features
+from gym_spacearm.vecmath import unit
 
 #: The scene, shipped inside the package.
 MODEL_PATH = Path(__file__).parent / "assets" / "spacearm_grasp.xml"
@@ -322,6 +323,8 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         self._lf_sensor = m.sensor_adr[m.sensor("left_pad_contact").id]
         self._rf_sensor = m.sensor_adr[m.sensor("right_pad_contact").id]
         self._cabin_sensor = m.sensor_adr[m.sensor("arm_cabin_contact").id]
+        # A contact sensor's netforce reading is (found, fx, fy, fz, ...): both pads' forces, (2, 3).
+        self._pad_force_idx = np.array([self._lf_sensor, self._rf_sensor])[:, None] + np.arange(1, 4)
         self._jacp = np.zeros((3, m.nv))
         self._jacr = np.zeros((3, m.nv))
         self._jac = np.zeros((6, N_ARM_JOINTS))
@@ -499,10 +502,10 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         # world-frame force that the pad exerts on the object: pushing the object into a pad gives a
         # force pointing from that pad into the object (checked in tests/test_tactile.py).
         sd = d.sensordata
-        f_lf = sd[self._lf_sensor + 1:self._lf_sensor + 4].copy()
-        f_rf = sd[self._rf_sensor + 1:self._rf_sensor + 4].copy()
-        n_lf = math.sqrt(f_lf @ f_lf)
-        n_rf = math.sqrt(f_rf @ f_rf)
+        forces = sd[self._pad_force_idx]                      # (2, 3): left, right pad on the object
+        tip_to_com = unit(p_obj - tips[1:])                   # (2, 3): fingertip -> object centre
+        tactile = pad_features(forces, tip_to_com, cfg.contact_force)
+        n_lf, n_rf = float(tactile[6]), float(tactile[7])
         side = OBJECT_KINDS[st.kind].side
         grasped = bool(R.is_grasped(gap, side, n_lf, n_rf, cfg))
         drift = p_obj - st.object_start
@@ -513,8 +516,9 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
             "obj_x_axis": g[22:25], "obj_z_axis": g[25:28],
             "gap": gap, "lift": lift, "side": side,
             "obj_linvel": g[16:19], "obj_angvel": g[19:22], "grip_linvel": g[28:31],
-            "f_lf": f_lf, "f_rf": f_rf, "f_lf_norm": n_lf, "f_rf_norm": n_rf,
-            "contact_lf": float(n_lf >= cfg.contact_force), "contact_rf": float(n_rf >= cfg.contact_force),
+            "tactile": tactile, "dir_lf": tip_to_com[0], "dir_rf": tip_to_com[1],
+            "f_lf": forces[0], "f_rf": forces[1], "f_lf_norm": n_lf, "f_rf_norm": n_rf,
+            "contact_lf": float(tactile[11]), "contact_rf": float(tactile[12]),
             "approached": bool(R.is_approached(p_mid, p_obj, cfg)),
             "grasped": grasped,
             "lifted": bool(R.is_lifted(grasped, lift, cfg)),
@@ -524,11 +528,9 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
 
     def _observation(self, f: dict[str, Any]) -> dict[str, np.ndarray]:
         """The three modalities (float32, clipped into their bounds) of the measured frame ``f``."""
-        tactile = tactile_features(f["f_lf"], f["f_rf"], f["p_lf"], f["p_rf"], f["p_obj"],
-                                   self.reward_config.contact_force)
         return {
             "geometry": self._geometry.clip(self._geo_low, self._geo_high).astype(np.float32),
-            "tactile": tactile.clip(self._tac_low, self._tac_high).astype(np.float32),
+            "tactile": f["tactile"].clip(self._tac_low, self._tac_high).astype(np.float32),
             "semantic": self._semantic.copy(),
         }
 
@@ -551,7 +553,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
             "sym": float(R.r_sym(f["p_mid"], f["p_lf"], f["p_rf"], p_obj, cfg)),
             "hover": float(R.r_hover(f["p_mid"], p_obj, cfg)),
             "t_g": float(R.r_tactile_grasp(f["gap"], f["side"], f["f_lf"], f["f_rf"],
-                                           unit(p_obj - f["p_lf"]), unit(p_obj - f["p_rf"]),
+                                           f["dir_lf"], f["dir_rf"],
                                            f["contact_lf"], f["contact_rf"], cfg)),
             "p_l": float(R.r_pose_lift(f["approach_axis"], f["lift"],
                                        f["contact_lf"] * f["contact_rf"], cfg)),

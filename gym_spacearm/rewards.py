@@ -16,15 +16,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gym_spacearm.vecmath import norm
+
 #: Index of the paper's Y (lift) axis in MuJoCo world coordinates (z).
 LIFT_AXIS = 2
 #: Indices of the paper's X-Z plane in MuJoCo world coordinates (x, y).
 PLANE_AXES = (0, 1)
-
-
-def norm(vector: np.ndarray) -> np.ndarray:
-    """Euclidean norm over the last axis: ``(..., 3) -> (...)``."""
-    return np.sqrt((vector * vector).sum(-1))
 
 
 @dataclass(frozen=True)
@@ -40,7 +37,7 @@ class RewardConfig:
     alpha_1: float = 0.4    # weight of the mean gripper/fingertip distance kernel d_1
     alpha_2: float = 0.4    # weight of the gripper-centre distance kernel d_2
     alpha_3: float = 0.2    # weight of the in-plane (paper X-Z) distance kernel d_3
-    lambda_1: float = 10.0  # 1/m; 1 - tanh(10 d) is 0.24 at 10 cm, 0.9 at 1 cm
+    lambda_1: float = 4.0   # 1/m: wide, so the start (0.2-0.4 m away) already has a gradient: 1 - tanh(4 d) is 0.1 at 30 cm, 0.62 at 10 cm
     lambda_2: float = 10.0  # 1/m
     lambda_3: float = 20.0  # 1/m: sharper, in-plane alignment must be precise before descending
     # --- r_sym, eq. (3): fingertips level, gripper centre at the object's height

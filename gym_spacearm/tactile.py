@@ -13,8 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Norms below this (N, or m for directions) count as zero when normalising.
-_TINY = 1e-9
+from gym_spacearm.vecmath import norm, unit
 
 #: Layout of the tactile feature vector returned by :func:`tactile_features` (13 values).
 TACTILE_FEATURE_NAMES: tuple[str, ...] = (
@@ -27,19 +26,13 @@ TACTILE_FEATURE_NAMES: tuple[str, ...] = (
 )
 
 
-def force_norm(force: np.ndarray) -> np.ndarray:
-    """``||f_i||`` (N): shape ``(..., 3) -> (...)``."""
-    return np.sqrt((force * force).sum(-1))
+#: ``||f_i||`` (N): shape ``(..., 3) -> (...)``.
+force_norm = norm
 
 
 def force_symmetry(f_lf: np.ndarray, f_rf: np.ndarray) -> np.ndarray:
     """``s = | ||f_lf|| - ||f_rf|| |`` (N): the force imbalance, 0 for a balanced grasp."""
     return np.abs(force_norm(f_lf) - force_norm(f_rf))
-
-
-def unit(vector: np.ndarray) -> np.ndarray:
-    """``vector / ||vector||`` along the last axis; zero where the norm is (numerically) zero."""
-    return vector / np.maximum(np.sqrt((vector * vector).sum(-1, keepdims=True)), _TINY)
 
 
 def force_alignment(force: np.ndarray, tip_pos: np.ndarray, com: np.ndarray) -> np.ndarray:
@@ -72,9 +65,23 @@ def tactile_features(
     """
     forces = np.stack([f_lf, f_rf], axis=-2)                              # (..., 2, 3)
     tips = np.stack([p_lf, p_rf], axis=-2)                                # (..., 2, 3)
+    return pad_features(forces, unit(np.expand_dims(com, -2) - tips), contact_threshold)
+
+
+def pad_features(forces: np.ndarray, tip_to_com: np.ndarray, contact_threshold: float) -> np.ndarray:
+    """The 13 tactile features from both pads at once (what :func:`tactile_features` computes).
+
+    The environment calls this form: it reads both pad forces as one array and reuses the
+    fingertip-to-centre directions for the tactile-grasp reward.
+
+    :param forces: ``(..., 2, 3)`` left and right pad forces on the object (N).
+    :param tip_to_com: ``(..., 2, 3)`` unit directions from each fingertip to the object's centre.
+    :param contact_threshold: force norm (N) at and above which a pad counts as in contact.
+    :return: ``(..., 13)`` float array.
+    """
     norms = force_norm(forces)                                            # (..., 2)
-    cos = force_alignment(forces, tips, np.expand_dims(com, -2))          # (..., 2)
+    cos = (unit(forces) * tip_to_com).sum(-1)                             # (..., 2)
     return np.concatenate([
         forces.reshape(forces.shape[:-2] + (6,)), norms, np.abs(norms[..., :1] - norms[..., 1:]), cos,
-        (norms >= contact_threshold).astype(float),
+        norms >= contact_threshold,
     ], axis=-1)

@@ -1,0 +1,130 @@
+# The documentation site: `mkdocs serve` (live preview) or `mkdocs build --strict` (into site/).
+#
+# Why MkDocs + Material + mkdocstrings: the reference content is already Markdown in docs/ (it reads
+# the same on GitHub), and mkdocstrings[python] renders the code's reST-style docstrings
+# (`:param x:`, `:return:`) into the API pages with `docstring_style: sphinx`, so nothing has to be
+# converted. The tutorial pages include their scripts with pymdownx.snippets: the code shown is the
+# code the tests run. Install: `pip install -e ".[dev]"` (or `.[docs]`).
+site_name: spacearm-snn
+site_description: SpaceArmGrasp-v0, a microgravity approach-grasp-lift MuJoCo task, and sb3_snn, spiking actor-critic policies for Stable-Baselines3
+docs_dir: docs
+site_dir: site
+# Every warning (a broken link, a missing anchor, a docstring griffe cannot parse, a page left out
+# of the nav) fails the build.
+strict: true
+
+validation:
+  nav:
+    omitted_files: warn
+    not_found: warn
+    absolute_links: warn
+  links:
+    not_found: warn
+    anchors: warn
+    absolute_links: warn
+    unrecognized_links: warn
+
+# Not pages: the image script, and the tutorial scripts' byte-code if something left it there.
+exclude_docs: |
+  scripts/
+  __pycache__/
+
+theme:
+  name: material
+  # No web fonts: the site reads the same offline.
+  font: false
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+    - toc.follow
+  palette:
+    - scheme: default
+      toggle:
+        icon: material/brightness-7
+        name: Dark mode
+    - scheme: slate
+      toggle:
+        icon: material/brightness-4
+        name: Light mode
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.details
+  - pymdownx.highlight
+  - pymdownx.inlinehilite
+  # `--8<-- "docs/tutorials/01_train_first_snn.py"`: paths relative to the repository root; a
+  # missing file is an error, not an empty block.
+  - pymdownx.snippets:
+      base_path: ["."]
+      check_paths: true
+  - pymdownx.superfences:
+      custom_fences:
+        - name: mermaid
+          class: mermaid
+          format: !!python/name:pymdownx.superfences.fence_code_format
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: ["."]
+          options:
+            docstring_style: sphinx
+            # reST roles (:class:`X`) and `.. code-block::` directives, turned into Markdown
+            extensions:
+              - docs/scripts/griffe_rest_roles.py
+            heading_level: 2
+            show_root_heading: false
+            show_root_toc_entry: false
+            show_source: false
+            show_signature_annotations: true
+            separate_signature: true
+            members_order: source
+            show_if_no_docstring: false
+            merge_init_into_class: true
+            filters: ["!^_"]
+
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - Reference:
+      - Environment: environment.md
+      - Policy: policy.md
+      - Energy model: energy.md
+      - Curriculum: curriculum.md
+  - Tutorials:
+      - tutorials/index.md
+      - 1. Train your first SNN: tutorials/01_train_first_snn.md
+      - 2. Unimodal vs multimodal: tutorials/02_unimodal_vs_multimodal.md
+      - 3. Spikes and energy in TensorBoard: tutorials/03_spikes_and_energy_in_tensorboard.md
+      - 4. A custom stage and reward term: tutorials/04_custom_curriculum_stage_and_reward_term.md
+      - 5. CleanRL-style PPO in plain torch: tutorials/05_cleanrl_style_ppo.md
+  - Results: results.md
+  - API:
+      - gym_spacearm:
+          - gym_spacearm: api/gym_spacearm.md
+          - env: api/gym_spacearm.env.md
+          - rewards: api/gym_spacearm.rewards.md
+          - curriculum: api/gym_spacearm.curriculum.md
+          - tactile: api/gym_spacearm.tactile.md
+          - wrappers: api/gym_spacearm.wrappers.md
+          - objects: api/gym_spacearm.objects.md
+          - evaluation: api/gym_spacearm.evaluation.md
+          - scripted: api/gym_spacearm.scripted.md
+          - ik: api/gym_spacearm.ik.md
+      - sb3_snn:
+          - sb3_snn: api/sb3_snn.md
+          - policy: api/sb3_snn.policy.md
+          - neurons: api/sb3_snn.neurons.md
+          - surrogate: api/sb3_snn.surrogate.md
+          - activity: api/sb3_snn.activity.md
+          - energy: api/sb3_snn.energy.md
+          - energy_report: api/sb3_snn.energy_report.md
+          - callbacks: api/sb3_snn.callbacks.md
