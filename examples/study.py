@@ -14,7 +14,7 @@ For every (policy, obs_mode, seed) it trains with ``train.py`` (the curriculum o
 A run whose ``summary.json`` exists is not trained again, so a study can be continued later.
 
     python examples/study.py --seeds 0 1 2 --total-timesteps 3000000      # the full study
-    python examples/study.py --total-timesteps 20000 --trials 2 --n-envs 2 # a quick look
+    python examples/study.py --total-timesteps 20000 --trials 2 --n-envs 4 # a quick look
 """
 
 from __future__ import annotations
@@ -41,7 +41,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="training seeds (default: 0)")
     parser.add_argument("--total-timesteps", type=int, default=200_000, help="env steps per run")
-    parser.add_argument("--n-envs", type=int, default=2, help="training envs per run")
+    parser.add_argument("--n-envs", type=int, default=train.TrainArgs.n_envs, help="training envs per run "
+                        "(default: %(default)s, train.py's)")
     parser.add_argument("--trials", type=int, default=10, help="evaluation trials K")
     parser.add_argument("--eval-envs", type=int, default=10, help="evaluation envs per trial N")
     parser.add_argument("--hyperparams", type=Path, default=train.HYPERPARAMS, help="PPO hyperparameters YAML")

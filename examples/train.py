@@ -27,19 +27,22 @@ import yaml
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor, VecNormalize
 
 import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
 import sb3_snn  # noqa: F401  (registers "SNNPolicy" and "ANNPolicy")
 from gym_spacearm.curriculum import CurriculumSchedule
 from gym_spacearm.evaluation import evaluate_success
+from gym_spacearm.vector import SpaceArmGraspVectorEnv
 from gym_spacearm.wrappers import OBS_MODES
 from sb3_snn.callbacks import CurriculumCallback, EnergyCallback
+from sb3_snn.vec_env import VectorEnvAdapter
 
 POLICIES = {"snn": "SNNPolicy", "ann": "ANNPolicy"}
-#: ``--vec-env`` choices. On 2 cores, 8 envs in one ``DummyVecEnv`` gave 1,995 PPO env steps/s
-#: against 1,500 for 8 ``SubprocVecEnv`` workers and 715 for 2 (docs/performance.md).
-VEC_ENVS = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}
+#: ``--vec-env`` choices: ``batched`` steps the N worlds together (one batched step,
+#: :class:`gym_spacearm.vector.SpaceArmGraspVectorEnv`), ``dummy`` loops over N single envs in this
+#: process, ``subproc`` runs one process per env. Measured figures in docs/performance.md.
+VEC_ENVS = ("batched", "dummy", "subproc")
 HYPERPARAMS = Path(__file__).with_name("hyperparams.yml")
 CHECKPOINT_PREFIX = "model"
 
@@ -52,11 +55,12 @@ class TrainArgs:
     obs_mode: str = field(default="multimodal", metadata={"help": "observation: multimodal or unimodal"})
     curriculum: bool = field(default=True, metadata={"help": "three-stage curriculum (else stage 3 only)"})
     total_timesteps: int = field(default=200_000, metadata={"help": "env steps in all (3,000,000: full budget)"})
-    n_envs: int = field(default=8, metadata={"help": "environments stepped together (the policy runs on "
-                                                     "their batch)"})
-    vec_env: str = field(default="dummy", metadata={"help": f"how the envs run: one of {list(VEC_ENVS)} "
-                                                             "(dummy: in this process, fastest on 2 cores; "
-                                                             "subproc: one process per env)"})
+    n_envs: int = field(default=16, metadata={"help": "environments stepped together (the policy runs on "
+                                                      "their batch)"})
+    vec_env: str = field(default="batched", metadata={"help": f"how the envs run: one of {list(VEC_ENVS)} "
+                                                               "(batched: one batched step for all, fastest; "
+                                                               "dummy: a loop over single envs; "
+                                                               "subproc: one process per env)"})
     seed: int = field(default=0, metadata={"help": "random seed"})
     out: Path = field(default=Path("runs/snn_multimodal"), metadata={"help": "output directory"})
     checkpoint_every: int = field(default=50_000, metadata={"help": "env steps between checkpoints"})
@@ -95,10 +99,16 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
     return args
 
 
-def make_venv(args: TrainArgs, stage: int, seed: int) -> SubprocVecEnv | DummyVecEnv:
-    vec_env_cls = VEC_ENVS[args.vec_env] if args.n_envs > 1 else DummyVecEnv
+def make_venv(args: TrainArgs, stage: int, seed: int) -> VecEnv:
+    """``args.n_envs`` environments in ``stage``, seeded ``seed, seed + 1, ...``, with episode statistics."""
+    env_kwargs = {"obs_mode": args.obs_mode, "stage": stage}
+    if args.vec_env == "batched":
+        venv = VecMonitor(VectorEnvAdapter(SpaceArmGraspVectorEnv(args.n_envs, **env_kwargs)))
+        venv.seed(seed)
+        return venv
+    vec_env_cls = SubprocVecEnv if args.vec_env == "subproc" and args.n_envs > 1 else DummyVecEnv
     return make_vec_env("SpaceArmGrasp-v0", n_envs=args.n_envs, seed=seed, vec_env_cls=vec_env_cls,
-                        env_kwargs={"obs_mode": args.obs_mode, "stage": stage})
+                        env_kwargs=env_kwargs)
 
 
 def latest_checkpoint(folder: Path) -> tuple[Path, Path] | None:

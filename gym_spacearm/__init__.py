@@ -1,7 +1,9 @@
 """gym_spacearm: ``SpaceArmGrasp-v0``, a microgravity approach-grasp-lift task on MuJoCo.
 
 ``import gym_spacearm`` registers the environment; ``gymnasium.make("gym_spacearm:SpaceArmGrasp-v0")``
-works without the import.
+works without the import. ``gymnasium.make_vec("SpaceArmGrasp-v0", num_envs=N)`` gives
+:class:`gym_spacearm.vector.SpaceArmGraspVectorEnv` (N worlds, one batched step); pass
+``vectorization_mode="sync"`` or ``"async"`` for Gymnasium's own vector envs of the single env.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ def make_spacearm_env(obs_mode: str = "multimodal", **kwargs) -> gymnasium.Env:
 
 if ENV_ID not in gymnasium.registry:
     gymnasium.register(id=ENV_ID, entry_point="gym_spacearm:make_spacearm_env",
+                       vector_entry_point="gym_spacearm.vector:SpaceArmGraspVectorEnv",
                        max_episode_steps=MAX_EPISODE_STEPS)
 
 __all__ = [

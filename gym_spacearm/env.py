@@ -15,8 +15,9 @@ from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 from gym_spacearm import rewards as R
 from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, REWARD_TERMS, SUCCESS_KEYS, Stage, check_stage
 from gym_spacearm.ik import damped_least_squares
+from gym_spacearm.measure import Readings, measure
 from gym_spacearm.objects import OBJECT_KINDS, object_kind_index
-from gym_spacearm.tactile import TACTILE_FEATURE_NAMES, pad_features
+from gym_spacearm.tactile import TACTILE_FEATURE_NAMES
 from gym_spacearm.vecmath import unit
 
 #: The scene, shipped inside the package.
@@ -121,6 +122,29 @@ MODALITIES: tuple[str, ...] = ("geometry", "tactile", "semantic")
 
 _DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
                         mujoco.mjtWarning.mjWARN_BADQVEL)
+
+
+def joint_targets(action: np.ndarray, q: np.ndarray, ctrl: np.ndarray, jacobian: np.ndarray | None,
+                  env: "SpaceArmGraspEnv") -> tuple[np.ndarray, np.ndarray]:
+    """Position-actuator targets for a normalised action; broadcasts over a leading batch shape ``B``.
+
+    :param action: ``(B, n_act)`` clipped action.
+    :param q: ``(B, 7)`` measured arm joints (rad); ``ctrl`` ``(B, 7)`` their current targets.
+    :param jacobian: ``(B, 6, 7)`` gripper-centre Jacobian (``ee_delta`` mode) or ``None`` (``joint``).
+    :param env: supplies the control mode, :class:`ControlConfig` and joint ranges.
+    :return: arm joint targets ``(B, 7)`` (rad) and the finger target ``(B,)`` (m).
+    """
+    cc = env.control_config
+    if jacobian is not None:
+        dq = damped_least_squares(jacobian, action[..., :6] * env._twist_scale, cc.ik_damping,
+                                  HOME_ARM_QPOS - q, cc.posture_gain)
+    else:
+        dq = action[..., :N_ARM_JOINTS] * cc.max_joint_step
+    # Joint targets integrate the deltas (so the arm moves by the commanded amount despite the
+    # position servo's lag), bounded to a lead over the measured joints (no wind-up on contact).
+    target = np.clip(ctrl + dq, q - cc.max_target_lead, q + cc.max_target_lead)
+    target = np.clip(target, env._arm_range[:, 0], env._arm_range[:, 1])
+    return target, (action[..., -1] + 1.0) * 0.5 * cc.finger_opening
 
 
 @dataclass
@@ -327,14 +351,10 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         self._pad_force_idx = np.array([self._lf_sensor, self._rf_sensor])[:, None] + np.arange(1, 4)
         self._jacp = np.zeros((3, m.nv))
         self._jacr = np.zeros((3, m.nv))
-        self._jac = np.zeros((6, N_ARM_JOINTS))
         cc = self.control_config
         self._twist_scale = np.array([cc.max_translation] * 3 + [cc.max_rotation] * 3)
         self._tip_sites = np.array([self._grip_site, self._lf_site, self._rf_site])
         self._qpos_scale = 2.0 / (self._arm_range[:, 1] - self._arm_range[:, 0])
-        self._geometry = np.zeros(len(GEOMETRY_NAMES))
-        self._grip_vel = np.zeros(6)
-        self._obj_vel = np.zeros(6)
         self.model.dof_damping[self._obj_dadr:self._obj_dadr + 6] = self.reset_config.air_drag
         self.model.actuator_gainprm[self._adhesion_act, 0] = self.reset_config.adhesion
         self._geo_low, self._geo_high = GEOMETRY_SPACE.low, GEOMETRY_SPACE.high
@@ -431,21 +451,26 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
 
     def _apply_action(self, action: np.ndarray) -> None:
         """Turn a normalised action into position-actuator targets."""
-        m, d, cc = self.model, self.data, self.control_config
-        q = d.qpos[self._arm_qadr]
-        if self.control_mode == "ee_delta":
+        q, ctrl = np.empty(N_ARM_JOINTS), np.empty(N_ARM_JOINTS)
+        jac = np.empty((6, N_ARM_JOINTS)) if self.control_mode == "ee_delta" else None
+        self._control_inputs_into(q, ctrl, jac, ())
+        self._write_controls(*joint_targets(action, q, ctrl, jac, self))
+
+    def _control_inputs_into(self, q: np.ndarray, ctrl: np.ndarray, jac: np.ndarray | None,
+                             i: int | tuple[()]) -> None:
+        """Write row ``i`` of the control inputs: the arm joints ``q`` (rad), their current targets
+        ``ctrl`` and, in ``ee_delta`` mode, the gripper centre's ``(6, 7)`` Jacobian ``jac``."""
+        m, d = self.model, self.data
+        q[i] = d.qpos[self._arm_qadr]
+        ctrl[i] = d.ctrl[self._arm_act]
+        if jac is not None:
             mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self._grip_site)
-            self._jac[:3] = self._jacp[:, self._arm_dadr]
-            self._jac[3:] = self._jacr[:, self._arm_dadr]
-            dq = damped_least_squares(self._jac, action[:6] * self._twist_scale, cc.ik_damping,
-                                      HOME_ARM_QPOS - q, cc.posture_gain)
-        else:
-            dq = action[:N_ARM_JOINTS] * cc.max_joint_step
-        # Joint targets integrate the deltas (so the arm moves by the commanded amount despite the
-        # position servo's lag), bounded to a lead over the measured joints (no wind-up on contact).
-        target = np.clip(d.ctrl[self._arm_act] + dq, q - cc.max_target_lead, q + cc.max_target_lead)
-        d.ctrl[self._arm_act] = np.clip(target, self._arm_range[:, 0], self._arm_range[:, 1])
-        d.ctrl[self._finger_act] = (action[-1] + 1.0) * 0.5 * cc.finger_opening
+            jac[i][:3] = self._jacp[:, self._arm_dadr]
+            jac[i][3:] = self._jacr[:, self._arm_dadr]
+
+    def _write_controls(self, arm_target: np.ndarray, finger_target: np.ndarray) -> None:
+        self.data.ctrl[self._arm_act] = arm_target
+        self.data.ctrl[self._finger_act] = finger_target
 
     def _physics_error(self) -> str:
         """A description of a physics divergence in the last step, or ``""``.
@@ -454,8 +479,9 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         the data. Both leave a trace read here: the warning counters and, for safety, the state.
         """
         d = self.data
+        counts = d.warning.number
         for warning in _DIVERGENCE_WARNINGS:
-            if d.warning[warning].number > 0:
+            if counts[warning] > 0:
                 return f"MuJoCo warning {warning.name} at t={d.time:.3f}s"
         if not math.isfinite(d.qvel.sum() + d.qpos.sum()):
             return f"non-finite state at t={d.time:.3f}s"
@@ -471,65 +497,36 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         return obs, 0.0, False, True, info
 
     # ------------------------------------------------------------------ observe
-    def _measure(self) -> dict[str, Any]:
-        """Every quantity observations, rewards and success criteria need, from the current state.
+    def _read(self) -> Readings:
+        """This step's raw readings from MuJoCo, in new arrays (a frame outlives the next step)."""
+        readings = Readings.empty()
+        self._read_into(readings, ())
+        return readings
 
-        Positions in m (world frame), velocities in m/s and rad/s, forces in N. The geometry
-        modality is written in place into one buffer (in the order of :data:`GEOMETRY_LAYOUT`) and
-        the vectors returned are views of it or of MuJoCo's arrays: valid until the next step.
-        """
-        m, d, st, cfg, g = self.model, self.data, self._state, self.reward_config, self._geometry
-        tips = d.site_xpos[self._tip_sites]                   # (3, 3): gripper centre, left, right
-        p_obj = d.xpos[self._obj_body].copy()
-        g[0:9] = (tips - p_obj).ravel()
-        g[9:12] = d.site_xmat[self._grip_site, 2::3]          # approach axis: the site's z column
-        closing = tips[2] - tips[1]
-        gap = math.sqrt(closing @ closing)
-        g[12:15] = closing / max(gap, 1e-9)
-        g[15] = gap
-        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, self._obj_body, self._obj_vel, 0)
-        g[16:19] = self._obj_vel[3:]
-        g[19:22] = self._obj_vel[:3]
-        obj_rot = d.xmat[self._obj_body]
-        g[22:25] = obj_rot[0::3]
-        g[25:28] = obj_rot[2::3]
-        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, self._grip_site, self._grip_vel, 0)
-        g[28:31] = self._grip_vel[3:]
-        lift = float(p_obj[R.LIFT_AXIS] - st.object_start[R.LIFT_AXIS])
-        g[31] = lift
-        g[32:39] = (d.qpos[self._arm_qadr] - self._arm_range[:, 0]) * self._qpos_scale - 1.0
-        # The contact sensors (geom1 = pad, body2 = object, reduce="netforce") report the net
-        # world-frame force that the pad exerts on the object: pushing the object into a pad gives a
-        # force pointing from that pad into the object (checked in tests/test_tactile.py).
+    def _read_into(self, r: Readings, i: int | tuple[()]) -> None:
+        """Write this step's raw readings into row ``i`` of ``r`` (``()`` for unbatched readings)."""
+        m, d = self.model, self.data
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, self._obj_body, r.obj_vel[i], 0)
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, self._grip_site, r.grip_vel[i], 0)
         sd = d.sensordata
-        forces = sd[self._pad_force_idx]                      # (2, 3): left, right pad on the object
-        tip_to_com = unit(p_obj - tips[1:])                   # (2, 3): fingertip -> object centre
-        tactile = pad_features(forces, tip_to_com, cfg.contact_force)
-        n_lf, n_rf = float(tactile[6]), float(tactile[7])
-        side = OBJECT_KINDS[st.kind].side
-        grasped = bool(R.is_grasped(gap, side, n_lf, n_rf, cfg))
-        drift = p_obj - st.object_start
-        p_mid = tips[0]
-        return {
-            "p_mid": p_mid, "p_lf": tips[1], "p_rf": tips[2], "p_obj": p_obj,
-            "approach_axis": g[9:12], "closing_axis": g[12:15],
-            "obj_x_axis": g[22:25], "obj_z_axis": g[25:28],
-            "gap": gap, "lift": lift, "side": side,
-            "obj_linvel": g[16:19], "obj_angvel": g[19:22], "grip_linvel": g[28:31],
-            "tactile": tactile, "dir_lf": tip_to_com[0], "dir_rf": tip_to_com[1],
-            "f_lf": forces[0], "f_rf": forces[1], "f_lf_norm": n_lf, "f_rf_norm": n_rf,
-            "contact_lf": float(tactile[11]), "contact_rf": float(tactile[12]),
-            "approached": bool(R.is_approached(p_mid, p_obj, cfg)),
-            "grasped": grasped,
-            "lifted": bool(R.is_lifted(grasped, lift, cfg)),
-            "collision": float(sd[self._cabin_sensor] > 0),
-            "out_of_workspace": bool(drift @ drift > cfg.workspace_radius ** 2),
-        }
+        r.tips[i] = d.site_xpos[self._tip_sites]
+        r.grip_xmat[i] = d.site_xmat[self._grip_site]
+        r.obj_pos[i] = d.xpos[self._obj_body]
+        r.obj_xmat[i] = d.xmat[self._obj_body]
+        r.arm_qpos[i] = d.qpos[self._arm_qadr]
+        r.pad_forces[i] = sd[self._pad_force_idx]
+        r.cabin_force[i] = sd[self._cabin_sensor]
+
+    def _measure(self) -> dict[str, Any]:
+        """The frame (:func:`gym_spacearm.measure.measure`) of the current state, no batch axis."""
+        st = self._state
+        return measure(self._read(), st.object_start, OBJECT_KINDS[st.kind].side, self._arm_range[:, 0],
+                       self._qpos_scale, self.reward_config)
 
     def _observation(self, f: dict[str, Any]) -> dict[str, np.ndarray]:
         """The three modalities (float32, clipped into their bounds) of the measured frame ``f``."""
         return {
-            "geometry": self._geometry.clip(self._geo_low, self._geo_high).astype(np.float32),
+            "geometry": f["geometry"].clip(self._geo_low, self._geo_high).astype(np.float32),
             "tactile": f["tactile"].clip(self._tac_low, self._tac_high).astype(np.float32),
             "semantic": self._semantic.copy(),
         }
@@ -545,23 +542,10 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     # ------------------------------------------------------------------ reward
     def raw_reward_terms(self, f: dict[str, np.ndarray], action: np.ndarray) -> dict[str, float]:
         """Every reward term of :data:`REWARD_TERMS`, unweighted, for the measured frame ``f``."""
-        cfg, st = self.reward_config, self._state
-        p_obj = f["p_obj"]
-        success_key = self.stages[st.stage - 1].success_key
-        return {
-            "geo": float(R.r_geo(f["p_mid"], f["p_lf"], f["p_rf"], p_obj, cfg)),
-            "sym": float(R.r_sym(f["p_mid"], f["p_lf"], f["p_rf"], p_obj, cfg)),
-            "hover": float(R.r_hover(f["p_mid"], p_obj, cfg)),
-            "t_g": float(R.r_tactile_grasp(f["gap"], f["side"], f["f_lf"], f["f_rf"],
-                                           f["dir_lf"], f["dir_rf"],
-                                           f["contact_lf"], f["contact_rf"], cfg)),
-            "p_l": float(R.r_pose_lift(f["approach_axis"], f["lift"],
-                                       f["contact_lf"] * f["contact_rf"], cfg)),
-            "success": float(f[success_key]),
-            "action_rate": float(R.action_rate_penalty(action, st.previous_action)),
-            "collision": -f["collision"],
-            "workspace": -float(f["out_of_workspace"]),
-        }
+        st = self._state
+        success = f[self.stages[st.stage - 1].success_key]
+        raw = R.raw_reward_terms(f, action, st.previous_action, success, self.reward_config)
+        return {term: float(value) for term, value in raw.items()}
 
     def _get_rew(self, f: dict[str, np.ndarray], action: np.ndarray) -> tuple[float, dict[str, Any]]:
         st = self._state
@@ -577,7 +561,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
             info[f"raw_{term}"] = value
         st.success_latched = st.success_latched or bool(f[stage.success_key])
         info.update(
-            approached=f["approached"], grasped=f["grasped"], lifted=f["lifted"],
-            is_success=st.success_latched, stage=st.stage, lift=f["lift"],
+            approached=bool(f["approached"]), grasped=bool(f["grasped"]), lifted=bool(f["lifted"]),
+            is_success=st.success_latched, stage=st.stage, lift=float(f["lift"]),
         )
         return reward, info

@@ -17,14 +17,18 @@ def damped_least_squares(jacobian: np.ndarray, twist: np.ndarray, damping: float
                          posture_gain: float = 0.0) -> np.ndarray:
     """Joint displacement that realises ``twist`` at the site whose ``jacobian`` is given.
 
-    :param jacobian: ``(6, n)`` stacked translational and rotational Jacobian (world frame).
-    :param twist: ``(6,)`` desired displacement: ``[dx, dy, dz]`` (m) and rotation vector (rad).
+    Broadcasts over a leading batch shape ``B`` (``()`` for one arm).
+
+    :param jacobian: ``(B, 6, n)`` stacked translational and rotational Jacobian (world frame).
+    :param twist: ``(B, 6)`` desired displacement: ``[dx, dy, dz]`` (m) and rotation vector (rad).
     :param damping: ``lambda`` (same units as the twist): trades accuracy for bounded joint steps
         near singularities.
-    :param posture_error: ``(n,)`` ``q_rest - q`` (rad), projected onto the null space.
+    :param posture_error: ``(B, n)`` ``q_rest - q`` (rad), projected onto the null space.
     :param posture_gain: fraction of ``posture_error`` corrected per call.
-    :return: ``(n,)`` joint displacement (rad).
+    :return: ``(B, n)`` joint displacement (rad).
     """
+    if jacobian.ndim > 2:
+        return _damped_least_squares_batch(jacobian, twist, damping, posture_error, posture_gain)
     jjt = jacobian @ jacobian.T
     jjt.flat[:: jjt.shape[0] + 1] += damping * damping
     # J J^T + lambda^2 I is symmetric positive definite: a Cholesky solve (MuJoCo's, allocation-free)
@@ -36,6 +40,22 @@ def damped_least_squares(jacobian: np.ndarray, twist: np.ndarray, damping: float
     if posture_error is not None and posture_gain > 0.0:
         mujoco.mju_cholSolve(x, jjt, jacobian @ posture_error)
         dq += posture_gain * (posture_error - jacobian.T @ x)
+    return dq
+
+
+def _damped_least_squares_batch(jacobian, twist, damping, posture_error, posture_gain):
+    """:func:`damped_least_squares` for ``(N, 6, n)`` Jacobians: one batched solve for all arms."""
+    jt = np.swapaxes(jacobian, -1, -2)
+    jjt = jacobian @ jt + damping * damping * np.eye(jacobian.shape[-2])
+    rhs = twist[..., None]
+    pose = posture_error is not None and posture_gain > 0.0
+    if pose:
+        rhs = np.concatenate([rhs, (jacobian @ posture_error[..., None])], axis=-1)
+    x = np.linalg.solve(jjt, rhs)                                   # (N, 6, 1 or 2)
+    jtx = jt @ x                                                    # (N, n, 1 or 2)
+    dq = jtx[..., 0]
+    if pose:
+        dq = dq + posture_gain * (posture_error - jtx[..., 1])
     return dq
 
 

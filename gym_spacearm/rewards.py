@@ -179,3 +179,27 @@ def is_grasped(gap: np.ndarray, side: np.ndarray, f_lf_norm: np.ndarray, f_rf_no
 def is_lifted(grasped: np.ndarray, lift: np.ndarray, cfg: RewardConfig) -> np.ndarray:
     """Stage-3 success: grasped while the object has moved at least ``lift_height`` along the lift axis."""
     return grasped & (lift >= cfg.lift_height)
+
+
+def raw_reward_terms(f: dict[str, np.ndarray], action: np.ndarray, previous_action: np.ndarray,
+                     success: np.ndarray, cfg: RewardConfig) -> dict[str, np.ndarray]:
+    """Every term of :data:`gym_spacearm.curriculum.REWARD_TERMS`, unweighted, in that order.
+
+    :param f: a frame of :func:`gym_spacearm.measure.measure` (batch shape ``B``).
+    :param action: ``(B, n)`` the clipped action of this step; ``previous_action`` the last one.
+    :param success: ``(B,)`` the current stage's success flag (the ``success`` bonus).
+    :return: term name -> ``(B,)`` float array.
+    """
+    p_mid, p_lf, p_rf, p_obj = f["p_mid"], f["p_lf"], f["p_rf"], f["p_obj"]
+    return {
+        "geo": r_geo(p_mid, p_lf, p_rf, p_obj, cfg),
+        "sym": r_sym(p_mid, p_lf, p_rf, p_obj, cfg),
+        "hover": r_hover(p_mid, p_obj, cfg),
+        "t_g": r_tactile_grasp(f["gap"], f["side"], f["f_lf"], f["f_rf"], f["dir_lf"], f["dir_rf"],
+                               f["contact_lf"], f["contact_rf"], cfg),
+        "p_l": r_pose_lift(f["approach_axis"], f["lift"], f["contact_lf"] * f["contact_rf"], cfg),
+        "success": np.asarray(success, dtype=float),
+        "action_rate": action_rate_penalty(action, previous_action),
+        "collision": -f["collision"],
+        "workspace": -np.asarray(f["out_of_workspace"], dtype=float),
+    }

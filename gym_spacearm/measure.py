@@ -1,0 +1,114 @@
+"""From the simulator's raw readings to everything observations, rewards and success need.
+
+:class:`Readings` holds what one step reads out of MuJoCo (site and body poses, velocities, the
+pad contact sensors); :func:`measure` turns it into the *frame*: the geometry modality, the tactile
+features of eq. (1) and the success flags. Every array has a leading batch shape ``B``: ``()`` for
+the single environment, ``(N,)`` for :class:`~gym_spacearm.vector.SpaceArmGraspVectorEnv`, which
+therefore computes exactly what N single environments would.
+
+Units: positions in m (world frame), velocities in m/s and rad/s, forces in N.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from gym_spacearm import rewards as R
+from gym_spacearm.tactile import pad_features
+from gym_spacearm.vecmath import TINY, unit
+
+
+@dataclass
+class Readings:
+    """One step's raw simulator readings, leading batch shape ``B``.
+
+    :param tips: ``(B, 3, 3)`` positions of the gripper centre, left and right fingertip sites.
+    :param grip_xmat: ``(B, 9)`` the gripper-centre site's rotation matrix, row-major.
+    :param obj_pos: ``(B, 3)`` the object's position (its centre).
+    :param obj_xmat: ``(B, 9)`` the object's rotation matrix, row-major.
+    :param obj_vel: ``(B, 6)`` the object's velocity, ``[angular, linear]``, world frame.
+    :param grip_vel: ``(B, 6)`` the gripper-centre site's velocity, ``[angular, linear]``.
+    :param arm_qpos: ``(B, 7)`` the arm's joint positions (rad).
+    :param pad_forces: ``(B, 2, 3)`` the force each pad (left, right) applies to the object.
+    :param cabin_force: ``(B,)`` the arm-cabin contact sensor's reading (> 0 while touching).
+    """
+
+    tips: np.ndarray
+    grip_xmat: np.ndarray
+    obj_pos: np.ndarray
+    obj_xmat: np.ndarray
+    obj_vel: np.ndarray
+    grip_vel: np.ndarray
+    arm_qpos: np.ndarray
+    pad_forces: np.ndarray
+    cabin_force: np.ndarray
+
+    @classmethod
+    def empty(cls, batch: tuple[int, ...] = ()) -> "Readings":
+        """Uninitialised readings of batch shape ``batch``, to be filled in place."""
+        shapes = {"tips": (3, 3), "grip_xmat": (9,), "obj_pos": (3,), "obj_xmat": (9,), "obj_vel": (6,),
+                  "grip_vel": (6,), "arm_qpos": (7,), "pad_forces": (2, 3), "cabin_force": ()}
+        return cls(**{name: np.empty(batch + shape) for name, shape in shapes.items()})
+
+
+def measure(r: Readings, object_start: np.ndarray, side: np.ndarray, arm_low: np.ndarray,
+            arm_scale: np.ndarray, cfg: R.RewardConfig) -> dict[str, Any]:
+    """The frame: the geometry modality, tactile features and success flags of readings ``r``.
+
+    :param r: the readings, batch shape ``B``.
+    :param object_start: ``(B, 3)`` the object's position at reset.
+    :param side: ``(B,)`` the object's side ``s_obj`` (m).
+    :param arm_low: ``(7,)`` lower joint limits (rad); with ``arm_scale`` (``2 / range``, 1/rad) the
+        joint positions are scaled to [-1, 1] over their range.
+    :param cfg: thresholds of the success criteria.
+    :return: a dict of arrays: ``geometry`` ``(B, 39)`` in the order of
+        :data:`gym_spacearm.env.GEOMETRY_LAYOUT`, ``tactile`` ``(B, 13)``, the named pieces
+        (``p_mid``, ``gap``, ``f_lf``, ...), the flags ``approached``, ``grasped``, ``lifted``,
+        ``collision`` and ``out_of_workspace``.
+    """
+    tips, p_obj = r.tips, r.obj_pos
+    batch = p_obj.shape[:-1]
+    p_mid, p_lf, p_rf = tips[..., 0, :], tips[..., 1, :], tips[..., 2, :]
+    closing = p_rf - p_lf
+    gap = np.sqrt((closing * closing).sum(-1))
+    lift = p_obj[..., R.LIFT_AXIS] - object_start[..., R.LIFT_AXIS]
+    geometry = np.concatenate([
+        (tips - p_obj[..., None, :]).reshape(batch + (9,)),  # mid, left, right relative to the object
+        r.grip_xmat[..., 2::3],                               # approach axis: the site's z column
+        closing / np.maximum(gap, TINY)[..., None],           # closing axis
+        gap[..., None],
+        r.obj_vel[..., 3:], r.obj_vel[..., :3],               # object linear, angular velocity
+        r.obj_xmat[..., 0::3], r.obj_xmat[..., 2::3],         # object x and z axes
+        r.grip_vel[..., 3:],                                  # gripper-centre linear velocity
+        lift[..., None],
+        (r.arm_qpos - arm_low) * arm_scale - 1.0,
+    ], axis=-1)
+    # The contact sensors (geom1 = pad, body2 = object, reduce="netforce") report the net
+    # world-frame force that the pad exerts on the object: pushing the object into a pad gives a
+    # force pointing from that pad into the object (checked in tests/test_tactile.py).
+    forces = r.pad_forces
+    tip_to_com = unit(p_obj[..., None, :] - tips[..., 1:, :])  # (B, 2, 3): fingertip -> object centre
+    tactile = pad_features(forces, tip_to_com, cfg.contact_force)
+    n_lf, n_rf = tactile[..., 6], tactile[..., 7]
+    grasped = R.is_grasped(gap, side, n_lf, n_rf, cfg)
+    drift = p_obj - object_start
+    return {
+        "geometry": geometry, "tactile": tactile,
+        "p_mid": p_mid, "p_lf": p_lf, "p_rf": p_rf, "p_obj": p_obj,
+        "approach_axis": geometry[..., 9:12], "closing_axis": geometry[..., 12:15],
+        "obj_x_axis": geometry[..., 22:25], "obj_z_axis": geometry[..., 25:28],
+        "gap": gap, "lift": lift, "side": side,
+        "obj_linvel": geometry[..., 16:19], "obj_angvel": geometry[..., 19:22],
+        "grip_linvel": geometry[..., 28:31],
+        "dir_lf": tip_to_com[..., 0, :], "dir_rf": tip_to_com[..., 1, :],
+        "f_lf": forces[..., 0, :], "f_rf": forces[..., 1, :], "f_lf_norm": n_lf, "f_rf_norm": n_rf,
+        "contact_lf": tactile[..., 11], "contact_rf": tactile[..., 12],
+        "approached": R.is_approached(p_mid, p_obj, cfg),
+        "grasped": grasped,
+        "lifted": R.is_lifted(grasped, lift, cfg),
+        "collision": (r.cabin_force > 0).astype(float),
+        "out_of_workspace": (drift * drift).sum(-1) > cfg.workspace_radius ** 2,
+    }
