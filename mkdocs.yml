@@ -24,7 +24,7 @@ validation:
     absolute_links: warn
     unrecognized_links: warn
 
-# Not pages: the image script, and the tutorial scripts' byte-code if something left it there.
+# Not pages: the docs tooling (image script, hooks), and the tutorial scripts' byte-code if something left it there.
 exclude_docs: |
   scripts/
   __pycache__/
@@ -68,6 +68,9 @@ markdown_extensions:
           class: mermaid
           format: !!python/name:pymdownx.superfences.fence_code_format
 
+hooks:
+  - docs/scripts/markdown_pipes.py
+
 plugins:
   - search
   - mkdocstrings:
@@ -77,15 +80,18 @@ plugins:
           paths: ["."]
           options:
             docstring_style: sphinx
-            # reST roles (:class:`X`) and `.. code-block::` directives, turned into Markdown
+            # reST roles (:class:`X`) and directives as Markdown, `#:` and trailing attribute comments
+            # as docstrings: see the extension's module docstring
             extensions:
               - docs/scripts/griffe_rest_roles.py
-            heading_level: 2
-            show_root_heading: false
-            show_root_toc_entry: false
+            # one module per page: the module is the page's title, its members are sections
+            heading_level: 1
+            show_root_heading: true
             show_source: false
             show_signature_annotations: true
             separate_signature: true
+            signature_crossrefs: true
+            line_length: 88
             members_order: source
             show_if_no_docstring: false
             merge_init_into_class: true
@@ -111,6 +117,8 @@ nav:
       - gym_spacearm:
           - gym_spacearm: api/gym_spacearm.md
           - env: api/gym_spacearm.env.md
+          - vector: api/gym_spacearm.vector.md
+          - measure: api/gym_spacearm.measure.md
           - rewards: api/gym_spacearm.rewards.md
           - curriculum: api/gym_spacearm.curriculum.md
           - tactile: api/gym_spacearm.tactile.md
@@ -119,6 +127,7 @@ nav:
           - evaluation: api/gym_spacearm.evaluation.md
           - scripted: api/gym_spacearm.scripted.md
           - ik: api/gym_spacearm.ik.md
+          - vecmath: api/gym_spacearm.vecmath.md
       - sb3_snn:
           - sb3_snn: api/sb3_snn.md
           - policy: api/sb3_snn.policy.md
@@ -128,3 +137,4 @@ nav:
           - energy: api/sb3_snn.energy.md
           - energy_report: api/sb3_snn.energy_report.md
           - callbacks: api/sb3_snn.callbacks.md
+          - vec_env: api/sb3_snn.vec_env.md

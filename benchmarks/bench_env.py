@@ -1,16 +1,20 @@
-"""Environment speed: SpaceArmGrasp-v0 against its own raw physics and against Gymnasium's Pusher-v5.
+"""Environment speed: SpaceArmGrasp-v0 (single and batched) against its own physics and the peers.
 
-    python benchmarks/bench_env.py [--steps 3000] [--repeats 3]
+    python benchmarks/bench_env.py [--steps 3000] [--repeats 3] [--num-envs 16]
 
 All figures come from one run, measured side by side (interleaved repeats, best of each), because
 these machines are noisy:
 
-* ``env.step()`` per second with random actions, for ``obs_mode`` multimodal and unimodal, and the
-  real-time factor (simulated seconds per wall second);
-* the raw ``mj_step`` rate of the same model and state distribution (``frame_skip`` physics steps per
-  control step, the same random joint targets), hence the step's overhead over the physics it runs;
-* the peer ``Pusher-v5`` (Gymnasium), and ``FetchPickAndPlace-v4`` when ``gymnasium_robotics`` imports
-  (it needs ``mujoco<3.12``, so usually its own virtual environment).
+* ``env.step()`` per second with random actions, for ``obs_mode`` multimodal and unimodal, and for
+  :class:`gym_spacearm.vector.SpaceArmGraspVectorEnv` (``--num-envs`` worlds per batched step;
+  its rate counts world steps), with the real-time factor (simulated seconds per wall second);
+* the physics time *in situ*: every ``mujoco.mj_step`` call of the run is timed, so
+  ``step time / physics time`` is the overhead of the Python step over the exact physics it ran
+  (the same model, states and controls);
+* the peers ``Pusher-v5`` (Gymnasium) and ``FetchPickAndPlace-v4`` when ``gymnasium_robotics``
+  runs, measured the same way. gymnasium-robotics 1.4.2 needs ``mujoco<3.12``:
+  ``benchmarks/peer_venv.sh`` makes a virtual environment with mujoco 3.11, gymnasium-robotics and
+  this package, in which this script measures ours and Fetch side by side.
 """
 
 from __future__ import annotations
@@ -20,89 +24,143 @@ import os
 import platform
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
 import gym_spacearm  # noqa: F401
+from gym_spacearm.vector import SpaceArmGraspVectorEnv
 
 
-def steps_per_second(env: gym.Env, n: int, seed: int = 0) -> float:
-    """Random-action ``env.step`` calls per wall second (resets excluded from the timing)."""
+@dataclass
+class Measurement:
+    """One timed run: env steps (world steps for a vector env), wall and in-situ physics seconds."""
+
+    steps: int
+    wall_s: float
+    physics_s: float
+
+    @property
+    def rate(self) -> float:
+        return self.steps / self.wall_s
+
+    @property
+    def overhead(self) -> float:
+        """Step time over the physics time it contains."""
+        return self.wall_s / self.physics_s
+
+
+class PhysicsClock:
+    """Time every ``mujoco.mj_step`` call made while the context is open (by any env)."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self._original = mujoco.mj_step
+
+    def _timed(self, *args, **kwargs):
+        start = time.perf_counter()
+        self._original(*args, **kwargs)
+        self.seconds += time.perf_counter() - start
+
+    def __enter__(self) -> "PhysicsClock":
+        mujoco.mj_step = self._timed
+        return self
+
+    def __exit__(self, *exc) -> None:
+        mujoco.mj_step = self._original
+
+
+def measure_env(env: gym.Env, n: int, seed: int = 0) -> Measurement:
+    """Random-action ``env.step`` calls (resets excluded from the timing)."""
     env.reset(seed=seed)
     env.action_space.seed(seed)
     actions = [env.action_space.sample() for _ in range(n)]
-    elapsed = 0.0
-    start = time.perf_counter()
-    for action in actions:
-        _, _, terminated, truncated, _ = env.step(action)
-        if terminated or truncated:
-            elapsed += time.perf_counter() - start
-            env.reset()
-            start = time.perf_counter()
-    elapsed += time.perf_counter() - start
-    return n / elapsed
+    wall = 0.0
+    with PhysicsClock() as clock:
+        start = time.perf_counter()
+        for action in actions:
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                wall += time.perf_counter() - start
+                env.reset()
+                start = time.perf_counter()
+        wall += time.perf_counter() - start
+    return Measurement(n, wall, clock.seconds)
 
 
-def raw_physics_rate(env: gym.Env, n: int, seed: int = 0) -> float:
-    """Control steps per second of bare ``mj_step`` (``frame_skip`` each) on the env's own model."""
-    base = env.unwrapped
-    env.reset(seed=seed)
-    m, d = base.model, base.data
+def measure_vector_env(venv: SpaceArmGraspVectorEnv, n: int, seed: int = 0) -> Measurement:
+    """Random-action batched steps, ``n`` world steps in all (autoresets included, as in training)."""
+    venv.reset(seed=seed)
     rng = np.random.default_rng(seed)
-    targets = d.qpos[:7] + rng.uniform(-0.05, 0.05, (n, 7))
-    start = time.perf_counter()
-    for target in targets:
-        d.ctrl[:7] = target
-        mujoco.mj_step(m, d, nstep=base.frame_skip)
-    return n / (time.perf_counter() - start)
+    batches = max(n // venv.num_envs, 1)
+    actions = rng.uniform(-1, 1, (batches,) + venv.action_space.shape).astype(np.float32)
+    with PhysicsClock() as clock:
+        start = time.perf_counter()
+        for action in actions:
+            venv.step(action)
+        wall = time.perf_counter() - start
+    return Measurement(batches * venv.num_envs, wall, clock.seconds)
 
 
-def best(fn: Callable[[], float], repeats: int) -> float:
-    return max(fn() for _ in range(repeats))
+def best(fn: Callable[[], Measurement], repeats: int) -> Measurement:
+    return max((fn() for _ in range(repeats)), key=lambda m: m.rate)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> dict[str, Measurement]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=3000, help="env steps per measurement")
     parser.add_argument("--repeats", type=int, default=3, help="repeats (best is kept)")
-    args = parser.parse_args()
+    parser.add_argument("--num-envs", type=int, default=16, help="worlds of the batched env")
+    args = parser.parse_args(argv)
 
+    envs: dict[str, tuple[Callable[[], Measurement], float]] = {}
     multimodal = gym.make("SpaceArmGrasp-v0", obs_mode="multimodal")
     unimodal = gym.make("SpaceArmGrasp-v0", obs_mode="unimodal")
-    pusher = gym.make("Pusher-v5")
+    batched = SpaceArmGraspVectorEnv(args.num_envs, obs_mode="multimodal")
     dt = multimodal.unwrapped.dt
-    results = {
-        "SpaceArmGrasp-v0 multimodal": best(lambda: steps_per_second(multimodal, args.steps), args.repeats),
-        "SpaceArmGrasp-v0 unimodal": best(lambda: steps_per_second(unimodal, args.steps), args.repeats),
-        "SpaceArmGrasp-v0 raw mj_step": best(lambda: raw_physics_rate(multimodal, args.steps), args.repeats),
-        "Pusher-v5": best(lambda: steps_per_second(pusher, args.steps), args.repeats),
-    }
-    rtf = {"Pusher-v5": pusher.unwrapped.dt}
+    pusher = gym.make("Pusher-v5")
+    envs["SpaceArmGrasp-v0 multimodal"] = (lambda: measure_env(multimodal, args.steps), dt)
+    envs["SpaceArmGrasp-v0 unimodal"] = (lambda: measure_env(unimodal, args.steps), dt)
+    envs[f"SpaceArmGraspVectorEnv x{args.num_envs} multimodal"] = (
+        lambda: measure_vector_env(batched, args.steps), dt)
+    envs["Pusher-v5"] = (lambda: measure_env(pusher, args.steps), pusher.unwrapped.dt)
     try:
         import gymnasium_robotics  # noqa: F401
 
         fetch = gym.make("FetchPickAndPlace-v4")
-        results["FetchPickAndPlace-v4"] = best(lambda: steps_per_second(fetch, args.steps), args.repeats)
-        rtf["FetchPickAndPlace-v4"] = fetch.unwrapped.dt
+        fetch.reset(seed=0)  # gymnasium-robotics 1.4.2 fails here on mujoco >= 3.12
+        fetch.step(fetch.action_space.sample())
+        envs["FetchPickAndPlace-v4"] = (lambda: measure_env(fetch, args.steps), fetch.unwrapped.dt)
     except Exception as err:  # noqa: BLE001  (an optional peer: report why it is missing)
         print(f"FetchPickAndPlace-v4 not measured: {type(err).__name__}: {err}")
 
+    # Interleaved repeats: each repeat measures every env once.
+    runs: dict[str, list[Measurement]] = {name: [] for name in envs}
+    for _ in range(args.repeats):
+        for name, (fn, _) in envs.items():
+            runs[name].append(fn())
+    results = {name: max(ms, key=lambda m: m.rate) for name, ms in runs.items()}
+
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"mujoco {mujoco.__version__}, gymnasium {gym.__version__}")
-    print("\n| what | env steps/s | real-time factor |\n|---|---|---|")
-    for name, rate in results.items():
-        step_dt = rtf.get(name, dt)
-        print(f"| {name} | {rate:,.0f} | {rate * step_dt:,.0f} |")
-    ours = results["SpaceArmGrasp-v0 multimodal"]
-    raw = results["SpaceArmGrasp-v0 raw mj_step"]
-    print(f"\nstep time / raw physics time (multimodal): {raw / ours:.2f}x")
-    print(f"Python time per step outside physics: {(1 / ours - 1 / raw) * 1e6:.0f} us")
+          f"mujoco {mujoco.__version__}, gymnasium {gym.__version__}; best of {args.repeats}, "
+          f"{args.steps} steps each")
+    print("\n| what | env steps/s | real-time factor | step / in-situ physics time | "
+          "Python us per step |\n|---|---|---|---|---|")
+    for name, m in results.items():
+        python_us = (m.wall_s - m.physics_s) / m.steps * 1e6
+        print(f"| {name} | {m.rate:,.0f} | {m.rate * envs[name][1]:,.0f} | {m.overhead:.2f}x | {python_us:.0f} |")
+    single = results["SpaceArmGrasp-v0 multimodal"]
+    vector = results[f"SpaceArmGraspVectorEnv x{args.num_envs} multimodal"]
+    print(f"\nbatched / single env steps/s: {vector.rate / single.rate:.2f}x")
     if "FetchPickAndPlace-v4" in results:
-        fetch_rtf = results["FetchPickAndPlace-v4"] * rtf["FetchPickAndPlace-v4"]
-        print(f"real-time factor, ours / Fetch: {ours * dt / fetch_rtf:.2f}x")
-    print(f"env steps/s, ours / Pusher-v5: {ours / results['Pusher-v5']:.2f}x")
+        fetch_rtf = results["FetchPickAndPlace-v4"].rate * envs["FetchPickAndPlace-v4"][1]
+        print(f"real-time factor, ours / Fetch: single {single.rate * dt / fetch_rtf:.2f}x, "
+              f"batched {vector.rate * dt / fetch_rtf:.2f}x")
+    print(f"env steps/s, ours / Pusher-v5: single {single.rate / results['Pusher-v5'].rate:.2f}x, "
+          f"batched {vector.rate / results['Pusher-v5'].rate:.2f}x")
+    return results
 
 
 if __name__ == "__main__":

@@ -58,6 +58,11 @@ class Stage:
             raise ValueError(f"success_key must be one of {list(SUCCESS_KEYS)}, got {self.success_key!r}")
         object.__setattr__(self, "reward_weights", _frozen(dict(self.reward_weights)))
 
+    def __reduce__(self):
+        # The read-only weight mapping cannot be pickled or deep-copied (gymnasium.make copies its
+        # kwargs, SubprocVecEnv pickles them): rebuild the stage from a plain dict instead.
+        return (Stage, (self.name, self.success_key, dict(self.reward_weights)))
+
 
 # Penalties and the success bonus weigh the same in every stage.
 _COMMON = {"success": 1.0, "action_rate": 0.05, "collision": 0.5, "workspace": 10.0}

@@ -111,7 +111,7 @@ SEMANTIC_LAYOUT: tuple[tuple[str, int, float, float], ...] = (
     ("kind_onehot", len(OBJECT_KINDS), 0.0, 1.0),  # object class
     ("side", 1, 0.0, 0.1),                         # s_obj (m)
     ("mass", 1, 0.0, 2.0),                         # kg
-    ("attached", 1, 0.0, 1.0),                     # 1 while the velcro attachment is on
+    ("attached", 1, 0.0, 1.0),                     # 1 if the object is mounted on velcro (object_mount)
 )
 GEOMETRY_SPACE, GEOMETRY_NAMES = _box(list(GEOMETRY_LAYOUT))
 TACTILE_SPACE, TACTILE_NAMES = _box(list(TACTILE_LAYOUT))

@@ -63,7 +63,7 @@ class RewardConfig:
     delta_3: float = 0.0    # offset added to the normalised lift h before the cap
     # --- success criteria (the curriculum's success channel)
     approach_distance: float = 0.02  # m: gripper centre within this of the object centre
-    contact_force: float = 0.5       # N: a pad counts as in contact above this force
+    contact_force: float = 0.5       # N: a pad counts as in contact at and above this force
     balance_tolerance: float = 0.35  # max s / (||f_lf|| + ||f_rf||) for a balanced grasp
     lift_height: float = 0.10        # m: h, displacement along the lift axis that counts as lifted
     # --- penalties

@@ -128,3 +128,22 @@ def test_logged_keys_read_back_from_tensorboard(tmp_path):
     assert events.Scalars("curriculum/success_rate")[-1].value == pytest.approx(1.0)
     # Stage 1 pays no t_g: its logged episode mean is exactly zero.
     assert all(e.value == 0.0 for e in events.Scalars("reward/t_g"))
+
+
+def test_custom_stages_pass_through_make_and_subprocesses():
+    """gymnasium.make deep-copies its kwargs and SubprocVecEnv pickles them: a Stage survives both."""
+    import copy
+    import pickle
+
+    from gym_spacearm.curriculum import Stage
+
+    stages = (Stage("reach", "approached", {"geo": 2.0}), Stage("hold", "grasped", {"t_g": 1.0, "success": 3.0}))
+    assert pickle.loads(pickle.dumps(stages)) == stages and copy.deepcopy(stages) == stages
+    env = gym.make("SpaceArmGrasp-v0", stages=stages, stage=2)
+    env.reset(seed=0)
+    _, reward, *_, info = env.step(env.action_space.sample())
+    assert reward == pytest.approx(info["raw_t_g"] + 3.0 * info["raw_success"])
+    venv = SubprocVecEnv([lambda: gym.make("SpaceArmGrasp-v0", stages=stages, stage=1)] * 2)
+    venv.reset()
+    assert venv.get_attr("stages")[0] == stages
+    venv.close()

@@ -32,7 +32,7 @@ def _train(*args: str, timeout: int = 300) -> subprocess.CompletedProcess:
 
 def test_train_then_resume(tmp_path):
     out, hp = tmp_path / "run", _tiny_hyperparams(tmp_path)
-    common = ["--out", str(out), "--hyperparams", str(hp), "--n-envs", "1", "--checkpoint-every", "128",
+    common = ["--out", str(out), "--hyperparams", str(hp), "--n-envs", "2", "--checkpoint-every", "128",
               "--eval-episodes", "2"]
     first = _train("--total-timesteps", "256", *common)
     assert first.returncode == 0, first.stderr
@@ -64,11 +64,21 @@ def test_train_then_resume(tmp_path):
     (["--obs-mode", "pixels"], "--obs-mode must be one of ['multimodal', 'unimodal']"),
     (["--total-timesteps", "0"], "--total-timesteps must be >= 1"),
     (["--n-envs", "two"], "invalid int value"),
+    (["--vec-env", "threads"], "--vec-env must be one of ['batched', 'dummy', 'subproc']"),
 ])
 def test_bad_arguments_exit_non_zero_with_a_message(args, message):
     result = _train(*args, timeout=60)
     assert result.returncode == 2
     assert message in result.stderr
+
+
+@pytest.mark.parametrize("vec_env", ["dummy", "subproc"])
+def test_train_with_single_envs_per_process_or_subprocess(tmp_path, vec_env):
+    out = tmp_path / vec_env
+    result = _train("--vec-env", vec_env, "--n-envs", "2", "--total-timesteps", "128", "--eval-episodes", "1",
+                    "--hyperparams", str(_tiny_hyperparams(tmp_path)), "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    assert json.loads((out / "summary.json").read_text())["env_steps"] == 128
 
 
 def test_resume_without_checkpoint(tmp_path):

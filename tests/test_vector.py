@@ -1,0 +1,150 @@
+"""SpaceArmGraspVectorEnv: per world, the same episodes as the single env; Gymnasium and SB3 APIs."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+import gym_spacearm  # noqa: F401
+import sb3_snn  # noqa: F401
+from gym_spacearm.curriculum import REWARD_TERMS
+from gym_spacearm.ik import damped_least_squares
+from gym_spacearm.vector import SpaceArmGraspVectorEnv
+from sb3_snn.vec_env import VectorEnvAdapter
+
+TOL = 1e-9
+
+
+def _step_both(venv, singles, actions):
+    obs, rewards, terminated, truncated, infos = venv.step(actions)
+    for i, env in enumerate(singles):
+        s_obs, s_rew, s_term, s_trunc, s_info = env.step(actions[i])
+        assert (terminated[i], truncated[i]) == (s_term, s_trunc)
+        assert rewards[i] == pytest.approx(s_rew, abs=TOL)
+        source = infos
+        if s_term or s_trunc:
+            assert infos["_final_obs"][i]
+            np.testing.assert_allclose(infos["final_obs"][i], s_obs, atol=TOL)
+            source = infos["final_info"]
+            s_obs, _ = env.reset()
+        for key in ("is_success", "approached", "grasped", "lifted", "stage"):
+            assert source[key][i] == s_info[key], key
+        for term in REWARD_TERMS:
+            assert source[f"reward_{term}"][i] == pytest.approx(s_info[f"reward_{term}"], abs=TOL)
+        np.testing.assert_allclose(obs[i], s_obs, atol=TOL)
+    return infos
+
+
+@pytest.mark.parametrize("obs_mode", ["multimodal", "unimodal"])
+def test_each_world_matches_a_single_env_across_autoresets(obs_mode):
+    n = 3
+    venv = SpaceArmGraspVectorEnv(n, obs_mode=obs_mode, stage=2, max_episode_steps=60)
+    singles = [gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode, stage=2, max_episode_steps=60) for _ in range(n)]
+    obs, info = venv.reset(seed=7)
+    for i, env in enumerate(singles):
+        s_obs, s_info = env.reset(seed=7 + i)
+        np.testing.assert_array_equal(obs[i], s_obs)
+        assert info["object_kind"][i] == s_info["object_kind"]
+    rng = np.random.default_rng(0)
+    resets = 0
+    for _ in range(130):  # two autoresets per world
+        infos = _step_both(venv, singles, rng.uniform(-1, 1, (n, 7)).astype(np.float32))
+        resets += int(infos.get("_final_obs", np.zeros(n, bool)).sum())
+    assert resets == 2 * n
+
+
+def test_scripted_grasp_lifts_in_every_world():
+    """The batched step carries real contact physics: a scripted grasp run through it lifts."""
+    from gym_spacearm.scripted import ScriptedGraspPolicy
+
+    n = 3
+    venv = SpaceArmGraspVectorEnv(n, stage=3)
+    venv.reset(seed=1)
+    singles = [gym.make("SpaceArmGrasp-v0", stage=3) for _ in range(n)]
+    for i, env in enumerate(singles):
+        env.reset(seed=1 + i)
+    controllers = [ScriptedGraspPolicy(env) for env in singles]
+    lifted = np.zeros(n, dtype=bool)
+    for _ in range(199):
+        actions = np.stack([c() for c in controllers])
+        _, _, _, truncated, infos = venv.step(actions)
+        for env, a in zip(singles, actions):
+            env.step(a)
+        lifted |= infos["lifted"]
+        assert not truncated.any()
+    assert lifted.all()
+
+
+def test_batched_ik_equals_the_single_arm_solution():
+    rng = np.random.default_rng(3)
+    jac, twist, posture = rng.normal(size=(5, 6, 7)), rng.normal(size=(5, 6)), rng.normal(size=(5, 7))
+    batched = damped_least_squares(jac, twist, 0.05, posture, 0.05)
+    for i in range(5):
+        np.testing.assert_allclose(batched[i], damped_least_squares(jac[i], twist[i], 0.05, posture[i], 0.05),
+                                   atol=1e-10)
+
+
+def test_make_vec_gives_the_batched_env_and_set_stage_applies_at_reset():
+    venv = gym.make_vec("SpaceArmGrasp-v0", num_envs=2, stage=1)
+    assert isinstance(venv, SpaceArmGraspVectorEnv)
+    assert venv.observation_space.shape == (2, 58) and venv.action_space.shape == (2, 7)
+    venv.reset(seed=0)
+    venv.set_stage(3)
+    assert list(venv.stage) == [1, 1]
+    venv.reset()
+    assert list(venv.stage) == [3, 3]
+    dict_env = SpaceArmGraspVectorEnv(2, obs_mode="dict")
+    obs, _ = dict_env.reset(seed=0)
+    assert obs["tactile"].shape == (2, 13) and dict_env.observation_space.contains(obs)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"num_envs": 0}, "num_envs must be an int >= 1"),
+    ({"num_envs": 2, "obs_mode": "stereo"}, "obs_mode must be one of"),
+    ({"num_envs": 2, "render_mode": "rgb_array"}, "render_mode must be None"),
+    ({"num_envs": 2, "max_episode_steps": 0}, "max_episode_steps must be an int >= 1"),
+    ({"num_envs": 2, "stage": 4}, r"stage must be one of \[1, 2, 3\]"),
+])
+def test_bad_arguments_are_named(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        SpaceArmGraspVectorEnv(**kwargs)
+
+
+def test_bad_actions_are_named():
+    venv = SpaceArmGraspVectorEnv(2)
+    venv.reset(seed=0)
+    with pytest.raises(ValueError, match=r"actions must have shape \(2, 7\)"):
+        venv.step(np.zeros(7))
+    with pytest.raises(ValueError, match="NaN or inf"):
+        venv.step(np.full((2, 7), np.nan))
+
+
+def test_sb3_adapter_trains_ppo_and_reaches_the_worlds():
+    venv = VecNormalize(VecMonitor(VectorEnvAdapter(SpaceArmGraspVectorEnv(4, stage=1, max_episode_steps=40))))
+    venv.seed(0)
+    model = PPO("SNNPolicy", venv, n_steps=32, batch_size=64, n_epochs=1, device="cpu",
+                policy_kwargs={"hidden_sizes": [32], "num_steps": 2})
+    model.learn(256)
+    assert model.num_timesteps == 256
+    # VecMonitor saw every finished episode: 64 steps per world, one 40-step episode each
+    assert [int(e["l"]) for e in model.ep_info_buffer] == [40] * 4
+    assert venv.get_attr("stage") == [1, 1, 1, 1]
+    venv.env_method("set_stage", 2, indices=[1])
+    assert [env._pending_stage for env in venv.venv.venv.vector_env.envs] == [1, 2, 1, 1]
+
+
+def test_sb3_adapter_reports_terminal_observation_and_truncation():
+    venv = VectorEnvAdapter(SpaceArmGraspVectorEnv(2, max_episode_steps=3))
+    venv.seed(0)
+    venv.reset()
+    for _ in range(3):
+        obs, rewards, dones, infos = venv.step(np.zeros((2, 7), np.float32))
+    assert dones.all() and rewards.dtype == np.float32
+    for info in infos:
+        assert info["TimeLimit.truncated"] is True
+        assert info["terminal_observation"].shape == (58,)
+        assert set(info) >= {"is_success", "lifted", "reward_geo", "stage"}
+    assert venv.reset_infos[0]["object_kind"] in {"sample_vial_case", "tool_box", "battery_pack"}
