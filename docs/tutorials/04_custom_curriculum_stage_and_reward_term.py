@@ -32,7 +32,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecNormalize
 
-import gym_spacearm
+import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
 import sb3_snn  # noqa: F401  (registers "SNNPolicy")
 from gym_spacearm.curriculum import DEFAULT_STAGES, REWARD_TERMS, CurriculumSchedule, Stage
 from gym_spacearm.rewards import RewardConfig
@@ -97,12 +97,8 @@ def main() -> None:
         print(f"| {k} | {stage.name} | {stage.success_key} | {weights} | {CUBE_SPEED_WEIGHTS.get(k, 0.0):g} |")
 
     def make_env() -> gym.Env:
-        # SpaceArmGrasp-v0's registered entry point and time limit, with the custom stages. (Through
-        # gymnasium.make, `stages=` fails for now: make deep-copies its arguments into env.spec and
-        # a Stage's weights, a read-only mapping, cannot be copied.)
-        env = gym_spacearm.make_spacearm_env(obs_mode="multimodal", stages=STAGES, stage=1,
-                                             reward_config=REWARD_CONFIG)
-        env = gym.wrappers.TimeLimit(env, max_episode_steps=args.episode_steps)
+        env = gym.make("SpaceArmGrasp-v0", obs_mode="multimodal", stages=STAGES, stage=1,
+                       reward_config=REWARD_CONFIG, max_episode_steps=args.episode_steps)
         return CubeSpeedPenalty(env, CUBE_SPEED_WEIGHTS)
 
     venv = VecNormalize(make_vec_env(make_env, n_envs=1, seed=args.seed), gamma=0.98)
