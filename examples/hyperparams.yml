@@ -3,7 +3,7 @@
 # policy class. Values are per env step unless said otherwise.
 snn:
   learning_rate: 3.0e-4
-  n_steps: 128           # per env: a rollout of n_steps * n_envs transitions (2,048 with 16 envs)
+  n_steps: 256           # per env: a rollout of n_steps * n_envs transitions (2,048 with 8 envs)
   batch_size: 256
   n_epochs: 5
   gamma: 0.98            # 200-step episodes: a horizon of ~50 steps (1 s)
@@ -17,7 +17,7 @@ snn:
     log_std_init: -0.5
 ann:
   learning_rate: 3.0e-4
-  n_steps: 128
+  n_steps: 256
   batch_size: 256
   n_epochs: 5
   gamma: 0.98

@@ -54,9 +54,9 @@ class TrainArgs:
     policy: str = field(default="snn", metadata={"help": f"network: one of {list(POLICIES)}"})
     obs_mode: str = field(default="multimodal", metadata={"help": "observation: multimodal or unimodal"})
     curriculum: bool = field(default=True, metadata={"help": "three-stage curriculum (else stage 3 only)"})
-    total_timesteps: int = field(default=200_000, metadata={"help": "env steps in all (3,000,000: full budget)"})
-    n_envs: int = field(default=16, metadata={"help": "environments stepped together (the policy runs on "
-                                                      "their batch)"})
+    total_timesteps: int = field(default=1_000_000, metadata={"help": "env steps in all (3,000,000: full budget)"})
+    n_envs: int = field(default=8, metadata={"help": "environments stepped together (the policy runs on "
+                                                     "their batch)"})
     vec_env: str = field(default="batched", metadata={"help": f"how the envs run: one of {list(VEC_ENVS)} "
                                                                "(batched: one batched step for all, fastest; "
                                                                "dummy: a loop over single envs; "

@@ -125,25 +125,25 @@ _DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWA
 
 
 def joint_targets(action: np.ndarray, q: np.ndarray, ctrl: np.ndarray, jacobian: np.ndarray | None,
-                  env: "SpaceArmGraspEnv") -> tuple[np.ndarray, np.ndarray]:
+                  cc: ControlConfig, arm_range: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Position-actuator targets for a normalised action; broadcasts over a leading batch shape ``B``.
 
     :param action: ``(B, n_act)`` clipped action.
     :param q: ``(B, 7)`` measured arm joints (rad); ``ctrl`` ``(B, 7)`` their current targets.
     :param jacobian: ``(B, 6, 7)`` gripper-centre Jacobian (``ee_delta`` mode) or ``None`` (``joint``).
-    :param env: supplies the control mode, :class:`ControlConfig` and joint ranges.
+    :param cc: the scales and gains.
+    :param arm_range: ``(7, 2)`` joint limits (rad).
     :return: arm joint targets ``(B, 7)`` (rad) and the finger target ``(B,)`` (m).
     """
-    cc = env.control_config
     if jacobian is not None:
-        dq = damped_least_squares(jacobian, action[..., :6] * env._twist_scale, cc.ik_damping,
-                                  HOME_ARM_QPOS - q, cc.posture_gain)
+        twist = action[..., :6] * np.repeat([cc.max_translation, cc.max_rotation], 3)
+        dq = damped_least_squares(jacobian, twist, cc.ik_damping, HOME_ARM_QPOS - q, cc.posture_gain)
     else:
         dq = action[..., :N_ARM_JOINTS] * cc.max_joint_step
     # Joint targets integrate the deltas (so the arm moves by the commanded amount despite the
     # position servo's lag), bounded to a lead over the measured joints (no wind-up on contact).
     target = np.clip(ctrl + dq, q - cc.max_target_lead, q + cc.max_target_lead)
-    target = np.clip(target, env._arm_range[:, 0], env._arm_range[:, 1])
+    target = np.clip(target, arm_range[:, 0], arm_range[:, 1])
     return target, (action[..., -1] + 1.0) * 0.5 * cc.finger_opening
 
 
@@ -351,8 +351,6 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         self._pad_force_idx = np.array([self._lf_sensor, self._rf_sensor])[:, None] + np.arange(1, 4)
         self._jacp = np.zeros((3, m.nv))
         self._jacr = np.zeros((3, m.nv))
-        cc = self.control_config
-        self._twist_scale = np.array([cc.max_translation] * 3 + [cc.max_rotation] * 3)
         self._tip_sites = np.array([self._grip_site, self._lf_site, self._rf_site])
         self._qpos_scale = 2.0 / (self._arm_range[:, 1] - self._arm_range[:, 0])
         self.model.dof_damping[self._obj_dadr:self._obj_dadr + 6] = self.reset_config.air_drag
@@ -454,7 +452,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         q, ctrl = np.empty(N_ARM_JOINTS), np.empty(N_ARM_JOINTS)
         jac = np.empty((6, N_ARM_JOINTS)) if self.control_mode == "ee_delta" else None
         self._control_inputs_into(q, ctrl, jac, ())
-        self._write_controls(*joint_targets(action, q, ctrl, jac, self))
+        self._write_controls(*joint_targets(action, q, ctrl, jac, self.control_config, self._arm_range))
 
     def _control_inputs_into(self, q: np.ndarray, ctrl: np.ndarray, jac: np.ndarray | None,
                              i: int | tuple[()]) -> None:

@@ -147,10 +147,11 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         actions = self._check_actions(actions)
         n = self.num_envs
         q, ctrl = np.empty((n, N_ARM_JOINTS)), np.empty((n, N_ARM_JOINTS))
-        jac = np.empty((n, 6, N_ARM_JOINTS)) if self.envs[0].control_mode == "ee_delta" else None
+        base = self.envs[0]
+        jac = np.empty((n, 6, N_ARM_JOINTS)) if base.control_mode == "ee_delta" else None
         for i, env in enumerate(self.envs):
             env._control_inputs_into(q, ctrl, jac, i)
-        arm_target, finger_target = joint_targets(actions, q, ctrl, jac, self.envs[0])
+        arm_target, finger_target = joint_targets(actions, q, ctrl, jac, base.control_config, base._arm_range)
         r, errors = Readings.empty((n,)), {}
         for i, env in enumerate(self.envs):
             env._write_controls(arm_target[i], finger_target[i])
