@@ -122,6 +122,14 @@ MODALITIES: tuple[str, ...] = ("geometry", "tactile", "semantic")
 
 _DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
                         mujoco.mjtWarning.mjWARN_BADQVEL)
+_BADQACC, _BADQPOS, _BADQVEL = (int(w) for w in _DIVERGENCE_WARNINGS)
+
+
+def _index(ids: np.ndarray) -> slice | np.ndarray:
+    """``ids`` as a slice when they are consecutive (a view instead of a copying fancy index)."""
+    if len(ids) and np.array_equal(ids, np.arange(ids[0], ids[0] + len(ids))):
+        return slice(int(ids[0]), int(ids[0]) + len(ids))
+    return ids
 
 
 def joint_targets(action: np.ndarray, q: np.ndarray, ctrl: np.ndarray, jacobian: np.ndarray | None,
@@ -329,10 +337,10 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         """Look up every name once; keep ids, addresses and scratch buffers."""
         m = self.model
         self._arm_joints = [m.joint(f"joint{i}").id for i in range(1, N_ARM_JOINTS + 1)]
-        self._arm_qadr = np.array([m.jnt_qposadr[j] for j in self._arm_joints])
-        self._arm_dadr = np.array([m.jnt_dofadr[j] for j in self._arm_joints])
+        self._arm_qadr = _index(np.array([m.jnt_qposadr[j] for j in self._arm_joints]))
+        self._arm_dadr = _index(np.array([m.jnt_dofadr[j] for j in self._arm_joints]))
         self._arm_range = m.jnt_range[self._arm_joints].copy()
-        self._arm_act = np.array([m.actuator(f"act_joint{i}").id for i in range(1, N_ARM_JOINTS + 1)])
+        self._arm_act = _index(np.array([m.actuator(f"act_joint{i}").id for i in range(1, N_ARM_JOINTS + 1)]))
         self._finger_act = np.array([m.actuator("act_finger_left").id, m.actuator("act_finger_right").id])
         self._finger_qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in ("finger_left", "finger_right")])
         self._adhesion_act = m.actuator("velcro_adhesion").id
@@ -470,18 +478,19 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         self.data.ctrl[self._arm_act] = arm_target
         self.data.ctrl[self._finger_act] = finger_target
 
-    def _physics_error(self) -> str:
+    def _physics_error(self, check_state: bool = True) -> str:
         """A description of a physics divergence in the last step, or ``""``.
 
         MuJoCo detects NaN, inf and huge values in qpos, qvel and qacc itself: it warns and resets
-        the data. Both leave a trace read here: the warning counters and, for safety, the state.
+        the data. Both leave a trace read here: the warning counters and, for safety (unless
+        ``check_state`` is off, for a caller that checks its readings itself), the state.
         """
         d = self.data
         counts = d.warning.number
-        for warning in _DIVERGENCE_WARNINGS:
-            if counts[warning] > 0:
-                return f"MuJoCo warning {warning.name} at t={d.time:.3f}s"
-        if not math.isfinite(d.qvel.sum() + d.qpos.sum()):
+        if counts[_BADQACC] or counts[_BADQPOS] or counts[_BADQVEL]:
+            warning = next(w for w in _DIVERGENCE_WARNINGS if counts[w] > 0)
+            return f"MuJoCo warning {warning.name} at t={d.time:.3f}s"
+        if check_state and not math.isfinite(d.qvel.sum() + d.qpos.sum()):
             return f"non-finite state at t={d.time:.3f}s"
         return ""
 

@@ -156,10 +156,13 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         for i, env in enumerate(self.envs):
             env._write_controls(arm_target[i], finger_target[i])
             mujoco.mj_step(env.model, env.data, nstep=env.frame_skip)
-            error = env._physics_error()
+            error = env._physics_error(check_state=False)  # the readings are checked below, batched
             if error:
                 errors[i] = error
             env._read_into(r, i)
+        for i in np.flatnonzero(~np.isfinite(r.tips.reshape(n, -1).sum(-1) + r.obj_vel.sum(-1)
+                                             + r.arm_qpos.sum(-1))):
+            errors.setdefault(int(i), f"non-finite state at t={self.envs[i].data.time:.3f}s")
         with np.errstate(invalid="ignore", over="ignore"):  # a diverged world may hold NaN: it is masked
             f = measure(r, self._object_start, self._side, self._arm_low, self._arm_scale, self.reward_config)
             flags = np.stack([f[k] for k in SUCCESS_KEYS], axis=-1)           # (N, 3)

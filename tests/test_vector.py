@@ -148,3 +148,19 @@ def test_sb3_adapter_reports_terminal_observation_and_truncation():
         assert info["terminal_observation"].shape == (58,)
         assert set(info) >= {"is_success", "lifted", "reward_geo", "stage"}
     assert venv.reset_infos[0]["object_kind"] in {"sample_vial_case", "tool_box", "battery_pack"}
+
+
+def test_a_diverged_world_is_truncated_alone_and_reset(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)                     # MuJoCo writes MUJOCO_LOG.TXT into the cwd
+    venv = SpaceArmGraspVectorEnv(3)
+    obs, _ = venv.reset(seed=0)
+    world = venv.envs[1]
+    world.data.qvel[world._obj_dadr] = 1e12         # a state MuJoCo flags as unstable
+    new_obs, rewards, terminated, truncated, infos = venv.step(np.zeros((3, 7), np.float32))
+    assert list(truncated) == [False, True, False] and not terminated.any()
+    assert infos["_physics_error"][1] and "BADQVEL" in infos["physics_error"][1]
+    assert rewards[1] == 0.0 and not infos["final_info"]["is_success"][1]
+    np.testing.assert_array_equal(infos["final_obs"][1], obs[1])   # the last good observation
+    assert np.isfinite(new_obs).all() and venv.observation_space.contains(new_obs)
+    _, _, _, truncated, infos = venv.step(np.zeros((3, 7), np.float32))
+    assert not truncated.any() and "physics_error" not in infos
