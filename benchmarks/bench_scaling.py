@@ -9,7 +9,8 @@ From one run on one machine (interleaved repeats, best of each):
    "async")`` with 1 and 2 workers, SB3's ``DummyVecEnv`` of 16 envs and the batched
    :class:`gym_spacearm.vector.SpaceArmGraspVectorEnv` of 16 worlds; the 2-worker / 1-worker ratios.
 2. PPO training throughput of the SNN policy (``examples/hyperparams.yml``'s ``snn`` block, rollout
-   of 2,048 steps) on ``dummy`` x8, ``subproc`` x8 and ``batched`` x16, as ``train.py`` builds them.
+   of 2,048 steps) on ``dummy`` x8, ``subproc`` x8, ``batched`` x8 (``train.py``'s default) and
+   ``batched`` x16, built as ``train.py`` builds them.
 3. Peak resident memory (RSS, summed over the process tree, sampled every 50 ms) of a short
    ``examples/train.py`` run with 8 envs, per ``--vec-env``.
 """
@@ -152,7 +153,7 @@ def main(argv: list[str] | None = None) -> None:
             venv.close()
     best = {name: max(r) for name, r in rates.items()}
 
-    ppo = {(kind, n): [] for kind, n in (("dummy", 8), ("subproc", 8), ("batched", 16))}
+    ppo = {(kind, n): [] for kind, n in (("dummy", 8), ("subproc", 8), ("batched", 8), ("batched", 16))}
     for _ in range(args.repeats):
         for kind, n in ppo:
             ppo[(kind, n)].append(ppo_rate(kind, n, args.ppo_steps))
@@ -170,7 +171,8 @@ def main(argv: list[str] | None = None) -> None:
     print("\n2. PPO (SNNPolicy) training throughput\n\n| --vec-env | envs | env steps/s |\n|---|---|---|")
     for (kind, n), r in ppo.items():
         print(f"| {kind} | {n} | {max(r):,.0f} |")
-    print(f"\nbatched x16 / dummy x8: {max(ppo[('batched', 16)]) / max(ppo[('dummy', 8)]):.2f}x; "
+    print(f"\nbatched x8 / dummy x8: {max(ppo[('batched', 8)]) / max(ppo[('dummy', 8)]):.2f}x; "
+          f"batched x16 / dummy x8: {max(ppo[('batched', 16)]) / max(ppo[('dummy', 8)]):.2f}x; "
           f"subproc x8 / dummy x8: {max(ppo[('subproc', 8)]) / max(ppo[('dummy', 8)]):.2f}x")
     print("\n3. peak RSS of examples/train.py with 8 envs (process tree)\n\n| --vec-env | MiB |\n|---|---|")
     for kind, mib in rss.items():
