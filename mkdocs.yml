@@ -113,6 +113,7 @@ nav:
       - 4. A custom stage and reward term: tutorials/04_custom_curriculum_stage_and_reward_term.md
       - 5. CleanRL-style PPO in plain torch: tutorials/05_cleanrl_style_ppo.md
   - Results: results.md
+  - Performance: performance.md
   - API:
       - gym_spacearm:
           - gym_spacearm: api/gym_spacearm.md

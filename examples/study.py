@@ -13,7 +13,7 @@ For every (policy, obs_mode, seed) it trains with ``train.py`` (the curriculum o
 
 A run whose ``summary.json`` exists is not trained again, so a study can be continued later.
 
-    python examples/study.py --seeds 0 1 2 --total-timesteps 3000000      # the full study
+    python examples/study.py --seeds 0 1                                   # docs/results.md: 8 runs of 1.5M steps
     python examples/study.py --total-timesteps 20000 --trials 2 --n-envs 4 # a quick look
 """
 
@@ -40,7 +40,8 @@ TERMS = ("geo", "sym", "hover", "t_g", "p_l", "success")
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="training seeds (default: 0)")
-    parser.add_argument("--total-timesteps", type=int, default=200_000, help="env steps per run")
+    parser.add_argument("--total-timesteps", type=int, default=1_500_000,
+                        help="env steps per run (default: %(default)s, the budget of docs/results.md)")
     parser.add_argument("--n-envs", type=int, default=train.TrainArgs.n_envs, help="training envs per run "
                         "(default: %(default)s, train.py's)")
     parser.add_argument("--trials", type=int, default=10, help="evaluation trials K")
