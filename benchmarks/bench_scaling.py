@@ -43,22 +43,13 @@ ROOT = Path(__file__).resolve().parents[1]
 ENV_ID = "SpaceArmGrasp-v0"
 
 
-def sb3_env_rate(venv, steps: int, seed: int = 0) -> float:
-    """Env steps/s (summed over envs) of an SB3 ``VecEnv`` under random actions."""
-    venv.seed(seed)
-    venv.reset()
-    rng = np.random.default_rng(seed)
-    batches = max(steps // venv.num_envs, 1)
-    actions = rng.uniform(-1, 1, (batches, venv.num_envs, 7)).astype(np.float32)
-    start = time.perf_counter()
-    for action in actions:
-        venv.step(action)
-    return batches * venv.num_envs / (time.perf_counter() - start)
-
-
-def gym_vector_rate(venv, steps: int, seed: int = 0) -> float:
-    """Env steps/s (summed over envs) of a Gymnasium ``VectorEnv`` under random actions."""
-    venv.reset(seed=seed)
+def env_rate(venv, steps: int, seed: int = 0) -> float:
+    """Env steps/s (summed over envs) under random actions, of an SB3 ``VecEnv`` or a Gymnasium ``VectorEnv``."""
+    if isinstance(venv, gym.vector.VectorEnv):
+        venv.reset(seed=seed)
+    else:
+        venv.seed(seed)
+        venv.reset()
     rng = np.random.default_rng(seed)
     batches = max(steps // venv.num_envs, 1)
     actions = rng.uniform(-1, 1, (batches, venv.num_envs, 7)).astype(np.float32)
@@ -148,8 +139,7 @@ def main(argv: list[str] | None = None) -> None:
     for _ in range(args.repeats):
         for name, make in envs.items():
             venv = make()
-            measure = gym_vector_rate if isinstance(venv, gym.vector.VectorEnv) else sb3_env_rate
-            rates[name].append(measure(venv, args.steps))
+            rates[name].append(env_rate(venv, args.steps))
             venv.close()
     best = {name: max(r) for name, r in rates.items()}
 

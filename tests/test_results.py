@@ -29,7 +29,11 @@ def test_every_study_row_has_its_model_and_evaluation():
 
 @pytest.mark.slow
 def test_evaluate_reproduces_the_first_trial_of_the_snn_multimodal_model(tmp_path):
-    """Deterministic policy, fixed seeds: trial 1 of 10 envs gives the committed row again."""
+    """Deterministic policy, fixed seeds: trial 1 of 10 envs gives the committed row again.
+
+    Marked slow (it takes seconds) because it is exact only on the kind of machine that made the
+    table: a different CPU may round MuJoCo's or torch's sums differently and flip an episode.
+    """
     run = STUDY / "snn_multimodal_seed0"
     result = subprocess.run(
         [sys.executable, str(ROOT / "examples" / "evaluate.py"), str(run / "final_model.zip"), "--trials", "1",
