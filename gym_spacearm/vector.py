@@ -146,8 +146,44 @@ class SpaceArmGraspVectorEnv(VectorEnv):
     def step(self, actions: np.ndarray):
         actions = self._check_actions(actions)
         n = self.num_envs
+        r, errors = self._simulate(actions)
+        diverged = np.zeros(n, dtype=bool)
+        diverged[list(errors)] = True
+        with np.errstate(invalid="ignore", over="ignore"):  # a diverged world may hold NaN: it is masked
+            f = measure(r, self._object_start, self._side, self._arm_low, self._arm_scale, self.reward_config)
+            flags = np.stack([f[k] for k in SUCCESS_KEYS], axis=-1)           # (N, 3)
+            success = flags[np.arange(n), self._success_index[self._stage - 1]]
+            raw = R.raw_reward_terms(f, actions, self._previous_action, success, self.reward_config)
+            raw_terms = np.stack([raw[t] for t in REWARD_TERMS], axis=-1)   # (N, n_terms)
+        weighted = raw_terms * self._weights[self._stage - 1]
+        # A diverged world scores nothing and keeps its last observation, as the single env does.
+        weighted[diverged] = raw_terms[diverged] = 0.0
+        flags[diverged] = success[diverged] = False
+        rewards = weighted.sum(-1)
+        self._success_latched |= success
+        self._previous_action[:] = actions
+        self._elapsed += 1
+        self.last_frame = f
+        terminated = f["out_of_workspace"] & ~diverged
+        truncated = (self._elapsed >= self.max_episode_steps) | diverged
+
+        modality_obs = self._modality_observations(f)
+        for i in errors:
+            for m in modality_obs:
+                modality_obs[m][i] = self._modality_obs[m][i]
+        self._modality_obs = modality_obs
+        infos = self._infos(weighted, raw_terms, flags, f["lift"], diverged, errors)
+        observations = self._join(modality_obs)
+        done = terminated | truncated
+        if done.any():
+            infos = self._autoreset(done, observations, infos)
+            observations = self._join(self._modality_obs)
+        return observations, rewards, terminated, truncated, infos
+
+    def _simulate(self, actions: np.ndarray) -> tuple[Readings, dict[int, str]]:
+        """Apply the actions, step every world's physics; the ``(N, ...)`` readings and the errors by world."""
+        n, base = self.num_envs, self.envs[0]
         q, ctrl = np.empty((n, N_ARM_JOINTS)), np.empty((n, N_ARM_JOINTS))
-        base = self.envs[0]
         jac = np.empty((n, 6, N_ARM_JOINTS)) if base.control_mode == "ee_delta" else None
         for i, env in enumerate(self.envs):
             env._control_inputs_into(q, ctrl, jac, i)
@@ -160,54 +196,28 @@ class SpaceArmGraspVectorEnv(VectorEnv):
             if error:
                 errors[i] = error
             env._read_into(r, i)
-        for i in np.flatnonzero(~np.isfinite(r.tips.reshape(n, -1).sum(-1) + r.obj_vel.sum(-1)
-                                             + r.arm_qpos.sum(-1))):
+        finite = np.isfinite(r.tips.reshape(n, -1).sum(-1) + r.obj_vel.sum(-1) + r.arm_qpos.sum(-1))
+        for i in np.flatnonzero(~finite):
             errors.setdefault(int(i), f"non-finite state at t={self.envs[i].data.time:.3f}s")
-        with np.errstate(invalid="ignore", over="ignore"):  # a diverged world may hold NaN: it is masked
-            f = measure(r, self._object_start, self._side, self._arm_low, self._arm_scale, self.reward_config)
-            flags = np.stack([f[k] for k in SUCCESS_KEYS], axis=-1)           # (N, 3)
-            success = flags[np.arange(n), self._success_index[self._stage - 1]]
-            raw = R.raw_reward_terms(f, actions, self._previous_action, success, self.reward_config)
-            raw_terms = np.stack([raw[t] for t in REWARD_TERMS], axis=-1)   # (N, n_terms)
-        weighted = raw_terms * self._weights[self._stage - 1]
-        rewards = weighted.sum(-1)
-        diverged = np.zeros(n, dtype=bool)
-        if errors:
-            diverged[list(errors)] = True
-            weighted[diverged] = raw_terms[diverged] = rewards[diverged] = 0.0
-            flags[diverged] = success[diverged] = False
-        self._success_latched |= success
-        self._previous_action[:] = actions
-        self._elapsed += 1
-        self.last_frame = f
-        terminated = f["out_of_workspace"] & ~diverged
-        truncated = (self._elapsed >= self.max_episode_steps) | diverged
+        return r, errors
 
-        modality_obs = self._modality_observations(f)
-        for i in errors:  # a diverged world keeps its last observation, as the single env does
-            for m in modality_obs:
-                modality_obs[m][i] = self._modality_obs[m][i]
-        self._modality_obs = modality_obs
+    def _infos(self, weighted: np.ndarray, raw_terms: np.ndarray, flags: np.ndarray, lift: np.ndarray,
+               diverged: np.ndarray, errors: dict[int, str]) -> dict[str, Any]:
+        """The step's info, as the single env's keys, each an ``(N,)`` array with its ``_key`` mask."""
         infos: dict[str, Any] = {}
         for j, term in enumerate(REWARD_TERMS):
             infos[f"reward_{term}"] = weighted[:, j]
             infos[f"raw_{term}"] = raw_terms[:, j]
         for j, key in enumerate(SUCCESS_KEYS):
             infos[key] = flags[:, j]
-        infos.update(is_success=self._success_latched.copy(), stage=self._stage.copy(), lift=f["lift"])
+        infos.update(is_success=self._success_latched & ~diverged, stage=self._stage.copy(), lift=lift)
         for key in list(infos):
             infos["_" + key] = self._all
         if errors:
-            messages = np.full(n, "", dtype=object)
+            messages = np.full(self.num_envs, "", dtype=object)
             messages[diverged] = [errors[i] for i in sorted(errors)]
             infos.update(physics_error=messages, _physics_error=diverged)
-
-        observations = self._join(modality_obs)
-        done = terminated | truncated
-        if done.any():
-            infos = self._autoreset(done, observations, infos)
-            observations = self._join(self._modality_obs)
-        return observations, rewards, terminated, truncated, infos
+        return infos
 
     def _check_actions(self, actions) -> np.ndarray:
         actions = np.asarray(actions, dtype=np.float64)
