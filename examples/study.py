@@ -13,7 +13,7 @@ For every (policy, obs_mode, seed) it trains with ``train.py`` (the curriculum o
 
 A run whose ``summary.json`` exists is not trained again, so a study can be continued later.
 
-    python examples/study.py --seeds 0 1                                   # docs/results.md: 8 runs of 1.5M steps
+    python examples/study.py --seeds 0 1 2                                 # docs/results.md: 12 runs of 1.5M steps
     python examples/study.py --total-timesteps 20000 --trials 2 --n-envs 4 # a quick look
 """
 

@@ -18,7 +18,7 @@ def test_every_study_row_has_its_model_and_evaluation():
     with open(STUDY / "runs.csv") as f:
         rows = list(csv.DictReader(f))
     assert {(r["model"], r["seed"]) for r in rows} == {
-        (m, s) for m in ("snn_multimodal", "ann_multimodal", "snn_unimodal", "ann_unimodal") for s in ("0", "1")}
+        (m, s) for m in ("snn_multimodal", "ann_multimodal", "snn_unimodal", "ann_unimodal") for s in ("0", "1", "2")}
     for row in rows:
         run = ROOT / row["run_dir"]
         assert (run / "final_model.zip").is_file() and (run / "final_vecnormalize.pkl").is_file()
