@@ -37,7 +37,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNorm
 import gym_spacearm  # noqa: F401
 import sb3_snn  # noqa: F401
 from gym_spacearm.vector import SpaceArmGraspVectorEnv
-from sb3_snn.vec_env import VectorEnvAdapter
+from spacearm_examples import train  # examples/, installed by pip
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV_ID = "SpaceArmGrasp-v0"
@@ -63,15 +63,7 @@ def ppo_rate(kind: str, n_envs: int, timesteps: int) -> float:
     """Env steps/s of ``PPO("SNNPolicy").learn(timesteps)`` on ``n_envs`` envs built as ``kind``."""
     config = dict(yaml.safe_load((ROOT / "examples" / "hyperparams.yml").read_text())["snn"])
     config["n_steps"] = 2048 // n_envs
-    if kind == "batched":
-        from stable_baselines3.common.vec_env import VecMonitor
-
-        venv = VecMonitor(VectorEnvAdapter(SpaceArmGraspVectorEnv(n_envs, stage=1)))
-        venv.seed(0)
-    else:
-        cls = SubprocVecEnv if kind == "subproc" else DummyVecEnv
-        venv = make_vec_env(ENV_ID, n_envs=n_envs, seed=0, vec_env_cls=cls, env_kwargs={"stage": 1})
-    venv = VecNormalize(venv)
+    venv = VecNormalize(train.make_venv(train.TrainArgs(n_envs=n_envs, vec_env=kind), stage=1, seed=0))
     model = PPO("SNNPolicy", venv, device="cpu", seed=0, **config)
     start = time.perf_counter()
     model.learn(timesteps)

@@ -122,7 +122,6 @@ MODALITIES: tuple[str, ...] = ("geometry", "tactile", "semantic")
 
 _DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
                         mujoco.mjtWarning.mjWARN_BADQVEL)
-_BADQACC, _BADQPOS, _BADQVEL = (int(w) for w in _DIVERGENCE_WARNINGS)
 
 
 def _index(ids: np.ndarray) -> slice | np.ndarray:
@@ -153,6 +152,19 @@ def joint_targets(action: np.ndarray, q: np.ndarray, ctrl: np.ndarray, jacobian:
     target = np.clip(ctrl + dq, q - cc.max_target_lead, q + cc.max_target_lead)
     target = np.clip(target, arm_range[:, 0], arm_range[:, 1])
     return target, (action[..., -1] + 1.0) * 0.5 * cc.finger_opening
+
+
+def modality_observations(f: dict[str, Any], semantic: np.ndarray) -> dict[str, np.ndarray]:
+    """The three modalities (float32, clipped into their bounds) of frame ``f``; batch shape ``B``.
+
+    :param f: a frame of :func:`gym_spacearm.measure.measure`.
+    :param semantic: ``(B, 6)`` the semantic cues (float32), copied.
+    """
+    return {
+        "geometry": f["geometry"].clip(GEOMETRY_SPACE.low, GEOMETRY_SPACE.high).astype(np.float32),
+        "tactile": f["tactile"].clip(TACTILE_SPACE.low, TACTILE_SPACE.high).astype(np.float32),
+        "semantic": semantic.copy(),
+    }
 
 
 @dataclass
@@ -363,8 +375,6 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         self._qpos_scale = 2.0 / (self._arm_range[:, 1] - self._arm_range[:, 0])
         self.model.dof_damping[self._obj_dadr:self._obj_dadr + 6] = self.reset_config.air_drag
         self.model.actuator_gainprm[self._adhesion_act, 0] = self.reset_config.adhesion
-        self._geo_low, self._geo_high = GEOMETRY_SPACE.low, GEOMETRY_SPACE.high
-        self._tac_low, self._tac_high = TACTILE_SPACE.low, TACTILE_SPACE.high
 
     # ------------------------------------------------------------------ curriculum
     @property
@@ -486,10 +496,10 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         ``check_state`` is off, for a caller that checks its readings itself), the state.
         """
         d = self.data
-        counts = d.warning.number
-        if counts[_BADQACC] or counts[_BADQPOS] or counts[_BADQVEL]:
-            warning = next(w for w in _DIVERGENCE_WARNINGS if counts[w] > 0)
-            return f"MuJoCo warning {warning.name} at t={d.time:.3f}s"
+        counts = d.warning.number  # every counter in one call
+        for warning in _DIVERGENCE_WARNINGS:
+            if counts[warning] > 0:
+                return f"MuJoCo warning {warning.name} at t={d.time:.3f}s"
         if check_state and not math.isfinite(d.qvel.sum() + d.qpos.sum()):
             return f"non-finite state at t={d.time:.3f}s"
         return ""
@@ -531,12 +541,8 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
                        self._qpos_scale, self.reward_config)
 
     def _observation(self, f: dict[str, Any]) -> dict[str, np.ndarray]:
-        """The three modalities (float32, clipped into their bounds) of the measured frame ``f``."""
-        return {
-            "geometry": f["geometry"].clip(self._geo_low, self._geo_high).astype(np.float32),
-            "tactile": f["tactile"].clip(self._tac_low, self._tac_high).astype(np.float32),
-            "semantic": self._semantic.copy(),
-        }
+        """The three modalities of the measured frame ``f``."""
+        return modality_observations(f, self._semantic)
 
     def _semantic_cues(self) -> np.ndarray:
         """Object class one-hot, side (m), mass (kg), attached flag: constant within an episode."""

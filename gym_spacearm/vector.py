@@ -28,7 +28,8 @@ from gymnasium.vector.utils import batch_space
 
 from gym_spacearm import rewards as R
 from gym_spacearm.curriculum import REWARD_TERMS, SUCCESS_KEYS, check_stage
-from gym_spacearm.env import MAX_EPISODE_STEPS, N_ARM_JOINTS, SpaceArmGraspEnv, joint_targets
+from gym_spacearm.env import (MAX_EPISODE_STEPS, N_ARM_JOINTS, SpaceArmGraspEnv, joint_targets,
+                              modality_observations)
 from gym_spacearm.measure import Readings, measure
 from gym_spacearm.objects import OBJECT_KINDS
 from gym_spacearm.wrappers import OBS_MODES, FlattenModalities, check_obs_mode
@@ -167,7 +168,7 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         terminated = f["out_of_workspace"] & ~diverged
         truncated = (self._elapsed >= self.max_episode_steps) | diverged
 
-        modality_obs = self._modality_observations(f)
+        modality_obs = modality_observations(f, self._semantic)
         for i in errors:
             for m in modality_obs:
                 modality_obs[m][i] = self._modality_obs[m][i]
@@ -246,14 +247,6 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         return infos
 
     # ------------------------------------------------------------------ observe
-    def _modality_observations(self, f: dict[str, Any]) -> dict[str, np.ndarray]:
-        base = self.envs[0]
-        return {
-            "geometry": f["geometry"].clip(base._geo_low, base._geo_high).astype(np.float32),
-            "tactile": f["tactile"].clip(base._tac_low, base._tac_high).astype(np.float32),
-            "semantic": self._semantic.copy(),
-        }
-
     def _join(self, modality_obs: dict[str, np.ndarray]) -> Any:
         if self._modalities is None:
             return {m: v.copy() for m, v in modality_obs.items()}
