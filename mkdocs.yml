@@ -120,6 +120,7 @@ nav:
           - env: api/gym_spacearm.env.md
           - vector: api/gym_spacearm.vector.md
           - measure: api/gym_spacearm.measure.md
+          - microgravity: api/gym_spacearm.microgravity.md
           - rewards: api/gym_spacearm.rewards.md
           - curriculum: api/gym_spacearm.curriculum.md
           - tactile: api/gym_spacearm.tactile.md

@@ -31,4 +31,4 @@ ann:
 curriculum:
   success_thresholds: [0.6, 0.6]   # rolling success rate to leave stage 1 (approach), stage 2 (grasp); 0.8 plateaued at 0.69 in stage 1 (docs/results.md)
   window: 100                      # finished episodes in the rolling window
-  min_steps: 50000                 # env steps at least spent in a stage
+  min_steps: 30000                 # env steps at least spent in a stage: a floor; the success rate is what ends a stage

@@ -33,6 +33,7 @@ import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
 import sb3_snn  # noqa: F401  (registers "SNNPolicy" and "ANNPolicy")
 from gym_spacearm.curriculum import CurriculumSchedule
 from gym_spacearm.evaluation import evaluate_success
+from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS
 from gym_spacearm.vector import SpaceArmGraspVectorEnv
 from gym_spacearm.wrappers import OBS_MODES
 from sb3_snn.callbacks import CurriculumCallback, EnergyCallback
@@ -53,6 +54,8 @@ class TrainArgs:
 
     policy: str = field(default="snn", metadata={"help": f"network: one of {list(POLICIES)}"})
     obs_mode: str = field(default="multimodal", metadata={"help": "observation: multimodal or unimodal"})
+    variant: str = field(default=DEFAULT_VARIANT, metadata={"help": f"task variant, one of {list(VARIANTS)}, or "
+                                                                   "several joined by commas (one drawn per reset)"})
     curriculum: bool = field(default=True, metadata={"help": "three-stage curriculum (else stage 3 only)"})
     total_timesteps: int = field(default=1_000_000, metadata={"help": "env steps in all (3,000,000: full budget)"})
     n_envs: int = field(default=8, metadata={"help": "environments stepped together (the policy runs on "
@@ -87,6 +90,8 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
         problems.append(f"--policy must be one of {list(POLICIES)}, got {args.policy!r}")
     if args.obs_mode not in OBS_MODES or args.obs_mode == "dict":
         problems.append(f"--obs-mode must be one of ['multimodal', 'unimodal'], got {args.obs_mode!r}")
+    if not args.variant or any(v not in VARIANTS for v in args.variant.split(",")):
+        problems.append(f"--variant must be one of {list(VARIANTS)} or several joined by commas, got {args.variant!r}")
     if args.vec_env not in VEC_ENVS:
         problems.append(f"--vec-env must be one of {list(VEC_ENVS)}, got {args.vec_env!r}")
     for name in ("total_timesteps", "n_envs", "checkpoint_every", "eval_episodes", "torch_threads"):
@@ -101,7 +106,7 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
 
 def make_venv(args: TrainArgs, stage: int, seed: int) -> VecEnv:
     """``args.n_envs`` environments in ``stage``, seeded ``seed, seed + 1, ...``, with episode statistics."""
-    env_kwargs = {"obs_mode": args.obs_mode, "stage": stage}
+    env_kwargs = {"obs_mode": args.obs_mode, "stage": stage, "variant": tuple(args.variant.split(","))}
     if args.vec_env == "batched":
         venv = VecMonitor(VectorEnvAdapter(SpaceArmGraspVectorEnv(args.n_envs, **env_kwargs)))
         venv.seed(seed)

@@ -25,6 +25,7 @@ REWARD_TERMS: tuple[str, ...] = (
     "success",      # 1 on every step the current stage's success criterion holds
     "action_rate",  # -mean squared change of the action
     "collision",    # -1 on every step an arm link touches the cabin (wall, locker)
+    "contact_force",  # -(F - F_safe) / F_safe, clipped to [-1, 0]: pad forces above safe_pad_force
     "workspace",    # -1 on the step the object leaves the workspace (the episode then ends)
 )
 
@@ -65,7 +66,7 @@ class Stage:
 
 
 # Penalties and the success bonus weigh the same in every stage.
-_COMMON = {"success": 1.0, "action_rate": 0.05, "collision": 0.5, "workspace": 10.0}
+_COMMON = {"success": 1.0, "action_rate": 0.05, "collision": 0.5, "contact_force": 1.0, "workspace": 10.0}
 _EXPLORE = {"geo": 1.0, "sym": 1.0, "hover": 0.25}
 
 #: The paper's three stages. Index ``k - 1`` holds stage ``k``.

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 import mujoco
 import numpy as np
@@ -16,9 +16,12 @@ from gym_spacearm import rewards as R
 from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, REWARD_TERMS, SUCCESS_KEYS, Stage, check_stage
 from gym_spacearm.ik import damped_least_squares
 from gym_spacearm.measure import Readings, measure
-from gym_spacearm.objects import OBJECT_KINDS, object_kind_index
+from gym_spacearm.microgravity import (DEFAULT_VARIANT, VARIANTS, Conditions, MicrogravityConfig,
+                                       check_variants, draw_conditions, initial_velocity,
+                                       velcro_hold_force)
+from gym_spacearm.objects import OBJECT_KINDS, ObjectKind, object_kind_index
 from gym_spacearm.tactile import TACTILE_FEATURE_NAMES
-from gym_spacearm.vecmath import unit
+from gym_spacearm.vecmath import norm
 
 #: The scene, shipped inside the package.
 MODEL_PATH = Path(__file__).parent / "assets" / "spacearm_grasp.xml"
@@ -26,25 +29,44 @@ MODEL_PATH = Path(__file__).parent / "assets" / "spacearm_grasp.xml"
 #: Physics steps of 4 ms (the MJCF's timestep) per control step: 5, so the controller runs at 50 Hz
 #: (``dt = 0.02 s``). 4 ms halves the physics cost of 2 ms and held every scripted grasp.
 FRAME_SKIP = 5
-#: Episode length set at registration: 200 control steps = 4 s of simulated time.
-MAX_EPISODE_STEPS = 200
+#: Episode length set at registration: 400 control steps = 8 s of simulated time. At the cabin-safe
+#: speeds (0.25 m/s, slower near the object) the scripted expert lifts after 3-4.5 s
+#: (examples/microgravity_report.py); 8 s leave a policy room to recover from a slip or a drift.
+MAX_EPISODE_STEPS = 400
 
 CONTROL_MODES: tuple[str, ...] = ("ee_delta", "joint")
-OBJECT_MOUNTS: tuple[str, ...] = ("velcro", "free")
 N_ARM_JOINTS = 7
 
 
 @dataclass(frozen=True)
 class ControlConfig:
-    """Scales and gains of the two control modes."""
+    """Scales and gains of the two control modes, and the cabin-safe speed limit.
 
-    max_translation: float = 0.015  # m per control step for action[0:3] = +-1 (0.75 m/s at 50 Hz)
-    max_rotation: float = 0.075     # rad per control step for action[3:6] = +-1 (3.75 rad/s)
-    max_joint_step: float = 0.05    # rad per control step for action[0:7] = +-1 in "joint" mode
+    The gripper-centre speed is limited to ``max_speed`` = 250 mm/s, the reduced speed of
+    ISO 10218-1:2011 (5.6), the industrial-robot standard for an arm that shares space with people:
+    a crewed cabin is such a space, and a free-floating object struck faster flies off. The limit
+    holds in both control modes: the commanded joint displacement is scaled down until the
+    gripper centre's predicted displacement ``||J_p dq||`` is at most ``max_speed * dt``.
+    """
+
+    max_speed: float = 0.25          # m/s: gripper-centre speed at ||action[0:3]|| >= 1 (and its limit)
+    # Speed and separation monitoring (ISO/TS 15066, applied to the target object, as the range-
+    # rate rule of rendezvous and capture does): near the object the gripper centre's speed
+    # relative to it is at most max(approach_rate * range, min_relative_speed). A touch at that
+    # speed gives a free object a few cm/s, which the arm can follow; moving with the object
+    # (carrying it, or matching its drift) is not slowed.
+    approach_rate: float = 1.5        # 1/s
+    min_relative_speed: float = 0.04  # m/s
+    max_angular_speed: float = 1.5   # rad/s: gripper rotation rate at ||action[3:6]|| >= 1
+    max_joint_step: float = 0.05     # rad per control step for action[0:7] = +-1 in "joint" mode
     ik_damping: float = 0.05        # DLS lambda (m, rad)
     posture_gain: float = 0.05      # null-space pull towards the home posture per step
-    finger_opening: float = 0.045   # m per finger at gripper command +1 (fully open: gap 0.09 m)
+    finger_opening: float = 0.045   # m per finger at gripper command >= 0 (fully open: gap 0.09 m)
     max_target_lead: float = 0.15   # rad: joint targets stay within this of the measured joints
+    # m: and their lead moves the gripper centre at most this far. A position servo (kp 2500,
+    # kv 120) runs at about (kp / kv) * lead, so 0.012 m caps a catch-up after a blocked motion at
+    # about the speed limit instead of the 0.5 m/s a 0.15 rad lead allowed (measured).
+    max_gripper_lead: float = 0.012
 
 
 @dataclass(frozen=True)
@@ -55,9 +77,6 @@ class ResetConfig:
     object_y: tuple[float, float] = (-0.18, 0.18)  # m
     object_yaw: float = 0.3                        # rad, yaw drawn from [-object_yaw, object_yaw]
     joint_noise: float = 0.05                      # rad, uniform noise on the home arm posture
-    free_float_height: tuple[float, float] = (0.01, 0.06)  # m above the locker in "free" mount
-    air_drag: float = 0.005                        # N s/m (and N m s/rad): damping of the object's free joint
-    adhesion: float = 6.0                          # N: pull-off force of the velcro attachment
 
 
 #: Arm posture at reset (rad): the gripper above the locker, pointing at it.
@@ -93,7 +112,7 @@ GEOMETRY_LAYOUT: tuple[tuple[str, int, float, float], ...] = (
     ("obj_x_axis", 3, -_AXIS, _AXIS),     # object frame x axis (cube face normal)
     ("obj_z_axis", 3, -_AXIS, _AXIS),     # object frame z axis (cube face normal)
     ("grip_linvel", 3, -_VEL, _VEL),      # gripper-centre linear velocity
-    ("lift", 1, -_POS, _POS),             # h: object displacement along the lift axis since reset
+    ("carry", 1, -_POS, _POS),            # h: object displacement along the lift axis since both pads closed on it
     ("arm_qpos", 7, -1.0, 1.0),           # arm joint positions, scaled to [-1, 1] over their range
 )
 TACTILE_LAYOUT: tuple[tuple[str, int, float, float], ...] = (
@@ -110,8 +129,8 @@ TACTILE_LAYOUT: tuple[tuple[str, int, float, float], ...] = (
 SEMANTIC_LAYOUT: tuple[tuple[str, int, float, float], ...] = (
     ("kind_onehot", len(OBJECT_KINDS), 0.0, 1.0),  # object class
     ("side", 1, 0.0, 0.1),                         # s_obj (m)
-    ("mass", 1, 0.0, 2.0),                         # kg
-    ("attached", 1, 0.0, 1.0),                     # 1 if the object is mounted on velcro (object_mount)
+    ("mass", 1, 0.0, 10.0),                        # kg (after the reset's mass scale)
+    ("attached", 1, 0.0, 1.0),                     # 1 in the "velcro" variant (the object was mounted)
 )
 GEOMETRY_SPACE, GEOMETRY_NAMES = _box(list(GEOMETRY_LAYOUT))
 TACTILE_SPACE, TACTILE_NAMES = _box(list(TACTILE_LAYOUT))
@@ -131,27 +150,74 @@ def _index(ids: np.ndarray) -> slice | np.ndarray:
     return ids
 
 
-def joint_targets(action: np.ndarray, q: np.ndarray, ctrl: np.ndarray, jacobian: np.ndarray | None,
-                  cc: ControlConfig, arm_range: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _clip_norm(vector: np.ndarray, limit: float) -> np.ndarray:
+    """``vector`` scaled down, where needed, to a norm of at most ``limit``; ``(..., 3)``."""
+    return vector * np.minimum(1.0, limit / np.maximum(norm(vector), 1e-12))[..., None]
+
+
+def separation_speed_limit(velocity: np.ndarray, target_offset: np.ndarray, target_velocity: np.ndarray,
+                           cc: ControlConfig) -> np.ndarray:
+    """The commanded gripper ``velocity`` (m/s, ``(B, 3)``) with its speed relative to the object
+    capped by the separation: ``||v - v_obj|| <= max(approach_rate * r, min_relative_speed)``, with
+    ``r = ||target_offset||`` (``p_obj - p_mid``, m) and ``v_obj = target_velocity``."""
+    relative = velocity - target_velocity
+    allowed = np.maximum(cc.approach_rate * norm(target_offset), cc.min_relative_speed)
+    return target_velocity + _clip_norm(relative, allowed)
+
+
+def joint_targets(action: np.ndarray, q: np.ndarray, ctrl: np.ndarray, jacobian: np.ndarray,
+                  cc: ControlConfig, arm_range: np.ndarray, dt: float,
+                  control_mode: str = "ee_delta", target_offset: np.ndarray | None = None,
+                  target_velocity: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Position-actuator targets for a normalised action; broadcasts over a leading batch shape ``B``.
 
     :param action: ``(B, n_act)`` clipped action.
     :param q: ``(B, 7)`` measured arm joints (rad); ``ctrl`` ``(B, 7)`` their current targets.
-    :param jacobian: ``(B, 6, 7)`` gripper-centre Jacobian (``ee_delta`` mode) or ``None`` (``joint``).
-    :param cc: the scales and gains.
+    :param jacobian: ``(B, 6, 7)`` gripper-centre Jacobian (translation rows first), both modes:
+        it is the IK's in ``ee_delta`` mode and the speed limit's in both.
+    :param cc: the scales, gains and the speed limit.
     :param arm_range: ``(7, 2)`` joint limits (rad).
+    :param dt: s, the control period.
+    :param control_mode: ``"ee_delta"`` (action[0:6] is a gripper twist) or ``"joint"``.
+    :param target_offset: ``(B, 3)`` ``p_obj - p_mid`` (m) and ``target_velocity`` ``(B, 3)`` the
+        object's velocity (m/s): with both, speed and separation monitoring
+        (:func:`separation_speed_limit`) applies (in ``joint`` mode by scaling the whole joint step).
     :return: arm joint targets ``(B, 7)`` (rad) and the finger target ``(B,)`` (m).
     """
-    if jacobian is not None:
-        twist = action[..., :6] * np.repeat([cc.max_translation, cc.max_rotation], 3)
+    step = cc.max_speed * dt
+    monitored = target_offset is not None and target_velocity is not None
+    if control_mode == "ee_delta":
+        velocity = _clip_norm(action[..., :3] * cc.max_speed, cc.max_speed)
+        if monitored:
+            velocity = _clip_norm(separation_speed_limit(velocity, target_offset, target_velocity, cc),
+                                  cc.max_speed)
+        twist = np.concatenate([velocity * dt,
+                                _clip_norm(action[..., 3:6] * (cc.max_angular_speed * dt),
+                                           cc.max_angular_speed * dt)], axis=-1)
         dq = damped_least_squares(jacobian, twist, cc.ik_damping, HOME_ARM_QPOS - q, cc.posture_gain)
     else:
         dq = action[..., :N_ARM_JOINTS] * cc.max_joint_step
+    low, high = arm_range[:, 0], arm_range[:, 1]
+    # The speed limit: scale dq so that the gripper centre moves at most max_speed * dt (a joint at
+    # its limit does not move, so the prediction leaves it out).
+    dq = np.clip(q + dq, low, high) - q
+    displacement = (jacobian[..., :3, :] @ dq[..., None])[..., 0]
+    scale = np.minimum(1.0, step / np.maximum(norm(displacement), 1e-12))
+    if monitored and control_mode != "ee_delta":
+        wanted = displacement * scale[..., None] / dt
+        limited = separation_speed_limit(wanted, target_offset, target_velocity, cc)
+        scale = scale * np.minimum(1.0, norm(limited) / np.maximum(norm(wanted), 1e-12))
+    dq = dq * scale[..., None]
     # Joint targets integrate the deltas (so the arm moves by the commanded amount despite the
     # position servo's lag), bounded to a lead over the measured joints (no wind-up on contact).
-    target = np.clip(ctrl + dq, q - cc.max_target_lead, q + cc.max_target_lead)
-    target = np.clip(target, arm_range[:, 0], arm_range[:, 1])
-    return target, (action[..., -1] + 1.0) * 0.5 * cc.finger_opening
+    lead = np.clip(np.clip(ctrl + dq, low, high) - q, -cc.max_target_lead, cc.max_target_lead)
+    ahead = norm((jacobian[..., :3, :] @ lead[..., None])[..., 0])
+    lead = lead * np.minimum(1.0, cc.max_gripper_lead / np.maximum(ahead, 1e-12))[..., None]
+    target = np.clip(q + lead, low, high)
+    # The gripper is open unless commanded closed: commands in [0, 1] open it fully, [-1, 0) close
+    # it in proportion (-1: closed). A policy that has not learned the gripper yet meets an object
+    # with open fingers, as a binary gripper's "open" default does; a continuous close stays gentle.
+    return target, (1.0 + np.minimum(action[..., -1], 0.0)) * cc.finger_opening
 
 
 def modality_observations(f: dict[str, Any], semantic: np.ndarray) -> dict[str, np.ndarray]:
@@ -169,26 +235,43 @@ def modality_observations(f: dict[str, Any], semantic: np.ndarray) -> dict[str, 
 
 @dataclass
 class EpisodeState:
-    """Per-episode state, kept in one place so it can gain a batch axis."""
+    """Per-episode state, kept in one place so it can gain a batch axis.
+
+    :param conditions: what the reset drew (variant, object kind, scales, drift and tumble).
+    :param hold_origin: the object's lift-axis coordinate (m) when both pads last closed on it, NaN
+        while they do not both touch it (the origin of the carry ``h``).
+    :param peak_gripper_speed: m/s, the largest gripper-centre speed of the episode so far.
+    :param peak_pad_force: N, the largest pad force on the object of the episode so far.
+    """
 
     stage: int = DEFAULT_STAGE
     kind: int = 0
+    conditions: Conditions = field(default_factory=lambda: Conditions(DEFAULT_VARIANT, 0))
     object_start: np.ndarray = field(default_factory=lambda: np.zeros(3))
     previous_action: np.ndarray = field(default_factory=lambda: np.zeros(7))
     success_latched: bool = False
+    hold_origin: np.ndarray = field(default_factory=lambda: np.array(np.nan))
+    peak_gripper_speed: float = 0.0
+    peak_pad_force: float = 0.0
 
 
 class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     r"""
     ## Description
     A 7-DoF arm with Franka-Panda kinematics and joint limits is mounted on a wall panel of a
-    space-station cabin. In microgravity (``gravity = 0``) it must approach a cube that sits on a
-    stowage locker, grasp it between the two fingertip pads of its parallel gripper, and lift it:
-    pull it at least ``lift_height`` (0.10 m) clear of the locker along the lift axis. The cube is
-    held by a weak velcro-like attachment (a MuJoCo ``adhesion`` actuator on the pad, 6 N pull-off
-    force) that a firm pull overcomes; a bump makes it drift and spin, slowed only by cabin air
-    drag (damping on its free joint). This follows the task of "Multimodal Spiking Neural Network
-    for Space Robotic Manipulation" (Zhang et al.).
+    space-station cabin. In microgravity (``gravity = 0``) it must approach a cube at a stowage
+    locker, grasp it between the two fingertip pads of its parallel gripper, and lift it: carry it
+    at least ``lift_height`` (0.10 m) along the lift axis while holding it. This follows the task
+    of "Multimodal Spiking Neural Network for Space Robotic Manipulation" (Zhang et al.), whose
+    problem is "unexpected drift and rotation of target objects during contact in microgravity".
+
+    ``variant`` (:mod:`gym_spacearm.microgravity`) sets the cube's start: ``"drifting"`` (the
+    default) floats free with a random drift of 0.5-2 cm/s and tumble of 0.05-0.3 rad/s;
+    ``"floating"`` floats free at rest; ``"velcro"`` sits on the locker's velcro pad, held by a
+    pull-off force of 15 m/s^2 times its mass. A free cube keeps its momentum: cabin air (MuJoCo's
+    fluid model, 1.2 kg/m^3, 1.8e-5 Pa s) takes minutes to slow it, and a touch sets it moving.
+    The arm moves at cabin-safe speed: the gripper centre at most 0.25 m/s (ISO 10218-1's reduced
+    speed), and pad forces above 25 N are penalised.
 
     Axes: MuJoCo's world z is the normal of the wall panel and of the locker top; it is the paper's
     Y ("up", lift) axis. The paper's X-Z plane is MuJoCo's x-y plane.
@@ -200,16 +283,19 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
 
     | Num | Action                                   | Min | Max | Unit at +-1           |
     |-----|------------------------------------------|-----|-----|-----------------------|
-    | 0   | gripper-centre translation along x       | -1  | 1   | 0.015 m per step      |
-    | 1   | gripper-centre translation along y       | -1  | 1   | 0.015 m per step      |
-    | 2   | gripper-centre translation along z (lift)| -1  | 1   | 0.015 m per step      |
-    | 3   | rotation about world x                   | -1  | 1   | 0.075 rad per step    |
-    | 4   | rotation about world y                   | -1  | 1   | 0.075 rad per step    |
-    | 5   | rotation about world z                   | -1  | 1   | 0.075 rad per step    |
-    | 6   | gripper opening (-1 closed, +1 open)     | -1  | 1   | 0.045 m per finger    |
+    | 0   | gripper-centre velocity along x          | -1  | 1   | 0.25 m/s              |
+    | 1   | gripper-centre velocity along y          | -1  | 1   | 0.25 m/s              |
+    | 2   | gripper-centre velocity along z (lift)   | -1  | 1   | 0.25 m/s              |
+    | 3   | rotation rate about world x              | -1  | 1   | 1.5 rad/s             |
+    | 4   | rotation rate about world y              | -1  | 1   | 1.5 rad/s             |
+    | 5   | rotation rate about world z              | -1  | 1   | 1.5 rad/s             |
+    | 6   | gripper: >= 0 open, -1 closed            | -1  | 1   | 0.045 m per finger    |
 
+    The translation ``action[0:3]`` and rotation ``action[3:6]`` are clipped to a norm of 1, so the
+    commanded speed never exceeds ``ControlConfig.max_speed`` (0.25 m/s) in any direction.
     In ``control_mode="joint"`` the action is ``Box(-1, 1, (8,), float32)``: seven arm joint
-    deltas (0.05 rad per step at +-1) followed by the gripper opening as above.
+    deltas (0.05 rad per step at +-1) followed by the gripper opening as above. In both modes the
+    joint step is scaled down where it would move the gripper centre faster than ``max_speed``.
 
     ## Observation Space
     The base environment returns a ``Dict`` of three modalities; ``obs_mode="multimodal"`` (the
@@ -230,7 +316,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     | 22-24 | object x axis                                            | geometry | unit  |
     | 25-27 | object z axis                                            | geometry | unit  |
     | 28-30 | gripper-centre linear velocity                           | geometry | m/s   |
-    | 31    | lift ``h``: object displacement along the lift axis      | geometry | m     |
+    | 31    | carry ``h``: lift-axis displacement since the pads closed | geometry | m     |
     | 32-38 | arm joint positions scaled to [-1, 1] over their range   | geometry | -     |
     | 39-41 | left pad force on the object ``f_lf``                    | tactile  | N     |
     | 42-44 | right pad force on the object ``f_rf``                   | tactile  | N     |
@@ -243,8 +329,8 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     | 51    | right pad contact flag ``1_rf_t``                        | tactile  | -     |
     | 52-54 | object class one-hot                                     | semantic | -     |
     | 55    | object side ``s_obj``                                    | semantic | m     |
-    | 56    | object mass                                              | semantic | kg    |
-    | 57    | attached (velcro on)                                     | semantic | -     |
+    | 56    | object mass (after the reset's mass scale)               | semantic | kg    |
+    | 57    | attached (the ``"velcro"`` variant)                      | semantic | -     |
 
     ## Rewards
     Per control step, ``reward = sum_term w_stage[term] * raw_term`` with the stage's weights from
@@ -262,29 +348,43 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     | `success`     | 1 while the stage's success criterion holds                               | 1 2 3  |
     | `action_rate` | ``-mean((a_t - a_{t-1})^2)``                                              | 1 2 3  |
     | `collision`   | -1 while an arm link touches the cabin (wall panel, locker)               | 1 2 3  |
+    | `contact_force` | ``-clip((F - F_safe) / F_safe, 0, 1)``, ``F`` the larger pad force, ``F_safe`` 25 N | 1 2 3 |
     | `workspace`   | -1 when the object leaves the workspace (the episode terminates)          | 1 2 3  |
 
     ## Starting State
     The arm starts at its home posture plus uniform joint noise of +-0.05 rad, gripper open. The
     object's kind is drawn uniformly from :data:`gym_spacearm.objects.OBJECT_KINDS` (or fixed by
-    ``object_kind``); its centre uniformly in x in [0.42, 0.62] m, y in [-0.18, 0.18] m on the locker,
-    its yaw in [-0.3, 0.3] rad. With ``object_mount="free"`` it floats 1-6 cm above the locker with
-    a random drift of up to ``initial_drift`` m/s (and up to 10x that in rad/s of spin).
+    ``object_kind``); its centre uniformly in x in [0.42, 0.62] m, y in [-0.18, 0.18] m over the
+    locker, its yaw in [-0.3, 0.3] rad. The variant is drawn from ``variant`` (a name, or a
+    sequence to draw from uniformly per reset). Free variants float 1-6 cm above the locker;
+    ``"drifting"`` adds a drift and tumble in uniformly random directions. Mass and friction are
+    scaled by factors drawn from ``MicrogravityConfig.mass_scale`` and ``friction_scale`` (1 by
+    default). ``reset(options=...)`` fixes any of ``variant``, ``object_kind``, ``mass_scale``,
+    ``friction_scale``, ``float_height``, ``drift_speed``, ``tumble_rate`` for one episode; the
+    reset's ``info`` reports what was drawn.
 
     ## Episode End
     Terminates when the object drifts more than ``workspace_radius`` (0.45 m) from its start.
-    Truncated after 200 steps (4 s) by ``TimeLimit``, and at once on a physics divergence (MuJoCo
-    warning or non-finite state), with ``info["physics_error"]`` saying what happened.
+    Truncated after 400 steps (8 s) by ``TimeLimit``, and at once on a physics divergence (MuJoCo
+    warning or non-finite state), with ``info["physics_error"]`` saying what happened. Every step's
+    ``info`` carries ``peak_gripper_speed`` (m/s) and ``peak_pad_force`` (N), the episode's maxima
+    so far.
 
     ## Arguments
     ``control_mode`` ("ee_delta", "joint"), ``stage`` (1, 2, 3; default 3, the full task),
-    ``object_kind`` (a name from ``OBJECT_KINDS`` or None for random), ``object_mount`` ("velcro",
-    "free"), ``initial_drift`` (m/s, free mount), ``reward_config``, ``stages``, ``control_config``,
-    ``reset_config``, ``render_mode`` ("human", "rgb_array", "depth_array"), ``width``, ``height``,
-    ``camera_name``. ``obs_mode`` ("multimodal", "unimodal", "dict") is applied by ``gymnasium.make``.
+    ``object_kind`` (a name from ``OBJECT_KINDS`` or None for random), ``variant`` ("velcro",
+    "floating", "drifting", or a sequence of them), ``microgravity_config``, ``reward_config``,
+    ``stages``, ``control_config``, ``reset_config``, ``render_mode`` ("human", "rgb_array",
+    "depth_array"), ``width``, ``height``, ``camera_name``. ``obs_mode`` ("multimodal", "unimodal",
+    "dict") is applied by ``gymnasium.make``.
 
     ## Version History
-    * v0: initial release.
+    * v0, package 0.2.0: real microgravity. Task variants (``variant``; the ``object_mount`` and
+      ``initial_drift`` arguments are gone), cabin air from MuJoCo's fluid model instead of joint
+      damping, a velcro hold that scales with mass, the 0.25 m/s speed limit, the
+      ``contact_force`` penalty, 300-step episodes, stricter nested success flags and the carry
+      ``h`` in observation slot 31. Models trained on 0.1.0 do not transfer.
+    * v0, package 0.1.0: initial release.
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 50}
@@ -296,8 +396,8 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         control_mode: str = "ee_delta",
         stage: int = DEFAULT_STAGE,
         object_kind: str | None = None,
-        object_mount: str = "velcro",
-        initial_drift: float = 0.0,
+        variant: str | Sequence[str] = DEFAULT_VARIANT,
+        microgravity_config: MicrogravityConfig | None = None,
         reward_config: R.RewardConfig | None = None,
         stages: tuple[Stage, ...] = DEFAULT_STAGES,
         control_config: ControlConfig | None = None,
@@ -310,22 +410,24 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     ) -> None:
         if control_mode not in CONTROL_MODES:
             raise ValueError(f"control_mode must be one of {list(CONTROL_MODES)}, got {control_mode!r}")
-        if object_mount not in OBJECT_MOUNTS:
-            raise ValueError(f"object_mount must be one of {list(OBJECT_MOUNTS)}, got {object_mount!r}")
+        self.variants = check_variants(variant)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        if not (isinstance(initial_drift, (int, float)) and math.isfinite(initial_drift) and initial_drift >= 0):
-            raise ValueError(f"initial_drift must be a finite number >= 0 (m/s), got {initial_drift!r}")
+        for name, value, cls in (("microgravity_config", microgravity_config, MicrogravityConfig),
+                                 ("reward_config", reward_config, R.RewardConfig),
+                                 ("control_config", control_config, ControlConfig),
+                                 ("reset_config", reset_config, ResetConfig)):
+            if value is not None and not isinstance(value, cls):
+                raise ValueError(f"{name} must be a {cls.__name__} or None, got {value!r}")
         self.stages = tuple(stages)
         stage = check_stage(stage, self.stages)
         self._fixed_kind = None if object_kind is None else object_kind_index(object_kind)
-        utils.EzPickle.__init__(self, control_mode, stage, object_kind, object_mount, initial_drift,
+        utils.EzPickle.__init__(self, control_mode, stage, object_kind, variant, microgravity_config,
                                 reward_config, stages, control_config, reset_config, render_mode,
                                 width, height, camera_name, frame_skip)
         self.control_mode = control_mode
-        self.object_mount = object_mount
-        self.initial_drift = float(initial_drift)
+        self.microgravity_config = microgravity_config or MicrogravityConfig()
         self.reward_config = reward_config or R.RewardConfig()
         self.control_config = control_config or ControlConfig()
         self.reset_config = reset_config or ResetConfig()
@@ -373,8 +475,10 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         self._jacr = np.zeros((3, m.nv))
         self._tip_sites = np.array([self._grip_site, self._lf_site, self._rf_site])
         self._qpos_scale = 2.0 / (self._arm_range[:, 1] - self._arm_range[:, 0])
-        self.model.dof_damping[self._obj_dadr:self._obj_dadr + 6] = self.reset_config.air_drag
-        self.model.actuator_gainprm[self._adhesion_act, 0] = self.reset_config.adhesion
+        self._obj_friction = m.geom_friction[self._obj_geom].copy()
+        m.opt.density = self.microgravity_config.air_density
+        m.opt.viscosity = self.microgravity_config.air_viscosity
+        self.control_dt = m.opt.timestep * self.frame_skip
 
     # ------------------------------------------------------------------ curriculum
     @property
@@ -387,56 +491,82 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         self._pending_stage = check_stage(stage, self.stages)
 
     # ------------------------------------------------------------------ reset
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Start an episode; ``options`` may fix any of :data:`gym_spacearm.microgravity.RESET_OPTIONS`
+        for this episode (``variant``, ``object_kind``, ``mass_scale``, ``friction_scale``,
+        ``float_height``, ``drift_speed``, ``tumble_rate``)."""
+        self._reset_options = options
+        try:
+            return super().reset(seed=seed, options=options)
+        finally:
+            self._reset_options = None
+
     def reset_model(self) -> dict[str, np.ndarray]:
         rng = self.np_random
         cfg = self.reset_config
         state = self._state
+        c = draw_conditions(rng, self.variants, self._fixed_kind, self.microgravity_config,
+                            getattr(self, "_reset_options", None))
         state.stage = self._pending_stage
-        state.kind = int(rng.integers(len(OBJECT_KINDS))) if self._fixed_kind is None else self._fixed_kind
+        state.conditions = c
+        state.kind = c.kind
         state.previous_action[:] = 0.0
         state.success_latched = False
+        state.hold_origin = np.array(np.nan)
+        state.peak_gripper_speed = state.peak_pad_force = 0.0
         kind = OBJECT_KINDS[state.kind]
-        self._apply_object_kind(kind)
+        self._apply_object(kind, c)
 
         qpos = self.init_qpos.copy()
         qvel = np.zeros(self.model.nv)
         qpos[self._arm_qadr] = HOME_ARM_QPOS + rng.uniform(-cfg.joint_noise, cfg.joint_noise, N_ARM_JOINTS)
         qpos[self._finger_qadr] = self.control_config.finger_opening
-        height = kind.side / 2.0
-        if self.object_mount == "free":
-            height += rng.uniform(*cfg.free_float_height)
         yaw = rng.uniform(-cfg.object_yaw, cfg.object_yaw)
         a = self._obj_qadr
-        qpos[a:a + 3] = (rng.uniform(*cfg.object_x), rng.uniform(*cfg.object_y), PAD_TOP + height)
+        qpos[a:a + 3] = (rng.uniform(*cfg.object_x), rng.uniform(*cfg.object_y),
+                         PAD_TOP + kind.side / 2.0 + c.float_height)
         qpos[a + 3:a + 7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
-        if self.object_mount == "free" and self.initial_drift > 0:
-            v = self.initial_drift
-            qvel[self._obj_dadr:self._obj_dadr + 3] = unit(rng.normal(size=3)) * rng.uniform(0, v)
-            qvel[self._obj_dadr + 3:self._obj_dadr + 6] = rng.uniform(-10 * v, 10 * v, 3)
+        qvel[self._obj_dadr:self._obj_dadr + 6] = initial_velocity(rng, c)
         self.set_state(qpos, qvel)
         self.data.ctrl[self._arm_act] = qpos[self._arm_qadr]
         self.data.ctrl[self._finger_act] = self.control_config.finger_opening
-        self.data.ctrl[self._adhesion_act] = 1.0 if self.object_mount == "velcro" else 0.0
+        self.data.ctrl[self._adhesion_act] = 1.0 if c.variant == "velcro" else 0.0
         state.object_start = self.data.xpos[self._obj_body].copy()
         self._semantic = self._semantic_cues()
         self.last_frame = self._measure()
         return self._observation(self.last_frame)
 
-    def _apply_object_kind(self, kind) -> None:
-        """Write the kind's size, mass, inertia and colour into the model."""
+    @property
+    def conditions(self) -> Conditions:
+        """What the current episode's reset drew (variant, object kind, scales, drift, tumble)."""
+        return self._state.conditions
+
+    @property
+    def object_mass(self) -> float:
+        """kg, the current object's mass (its kind's, times the reset's mass scale)."""
+        return float(self.model.body_mass[self._obj_body])
+
+    def _apply_object(self, kind: ObjectKind, c: Conditions) -> None:
+        """Write the kind's size, mass, inertia and colour, the scales and the velcro into the model."""
         m, g, b = self.model, self._obj_geom, self._obj_body
         half = kind.side / 2.0
+        mass = kind.mass * c.mass_scale
         m.geom_size[g] = half
         m.geom_rbound[g] = math.sqrt(3.0) * half
         m.geom_aabb[g, 3:] = half
         m.geom_rgba[g] = kind.rgba
-        m.body_mass[b] = kind.mass
-        m.body_inertia[b] = kind.mass * kind.side ** 2 / 6.0
+        m.geom_friction[g] = self._obj_friction * (c.friction_scale, 1.0, 1.0)
+        m.body_mass[b] = mass
+        m.body_inertia[b] = mass * kind.side ** 2 / 6.0
+        m.actuator_gainprm[self._adhesion_act, 0] = velcro_hold_force(mass, self.microgravity_config)
         # Mass-dependent constants (body_invweight0, ...) that the constraint solver scales by.
         mujoco.mj_setConst(m, self.data)
 
     def _get_reset_info(self) -> dict[str, Any]:
-        return {"stage": self._state.stage, "object_kind": OBJECT_KINDS[self._state.kind].name}
+        c = self._state.conditions
+        return {"stage": self._state.stage, "object_kind": OBJECT_KINDS[self._state.kind].name,
+                "variant": c.variant, "mass_scale": c.mass_scale, "friction_scale": c.friction_scale,
+                "drift_speed": c.drift_speed, "tumble_rate": c.tumble_rate}
 
     # ------------------------------------------------------------------ step
     def step(self, action: np.ndarray):
@@ -448,8 +578,12 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
             return self._diverged(error, action)
         frame = self._measure()
         self.last_frame = frame
+        st = self._state
+        st.hold_origin = frame["hold_origin"]
+        st.peak_gripper_speed = max(st.peak_gripper_speed, float(frame["grip_speed"]))
+        st.peak_pad_force = max(st.peak_pad_force, float(frame["pad_force_max"]))
         reward, info = self._get_rew(frame, action)
-        self._state.previous_action[:] = action
+        st.previous_action[:] = action
         terminated = bool(frame["out_of_workspace"])
         if self.render_mode == "human":
             self.render()
@@ -467,22 +601,23 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
 
     def _apply_action(self, action: np.ndarray) -> None:
         """Turn a normalised action into position-actuator targets."""
-        q, ctrl = np.empty(N_ARM_JOINTS), np.empty(N_ARM_JOINTS)
-        jac = np.empty((6, N_ARM_JOINTS)) if self.control_mode == "ee_delta" else None
+        q, ctrl, jac = np.empty(N_ARM_JOINTS), np.empty(N_ARM_JOINTS), np.empty((6, N_ARM_JOINTS))
         self._control_inputs_into(q, ctrl, jac, ())
-        self._write_controls(*joint_targets(action, q, ctrl, jac, self.control_config, self._arm_range))
+        f = self.last_frame
+        self._write_controls(*joint_targets(action, q, ctrl, jac, self.control_config, self._arm_range,
+                                            self.control_dt, self.control_mode,
+                                            f["p_obj"] - f["p_mid"], f["obj_linvel"]))
 
-    def _control_inputs_into(self, q: np.ndarray, ctrl: np.ndarray, jac: np.ndarray | None,
+    def _control_inputs_into(self, q: np.ndarray, ctrl: np.ndarray, jac: np.ndarray,
                              i: int | tuple[()]) -> None:
         """Write row ``i`` of the control inputs: the arm joints ``q`` (rad), their current targets
-        ``ctrl`` and, in ``ee_delta`` mode, the gripper centre's ``(6, 7)`` Jacobian ``jac``."""
+        ``ctrl`` and the gripper centre's ``(6, 7)`` Jacobian ``jac``."""
         m, d = self.model, self.data
         q[i] = d.qpos[self._arm_qadr]
         ctrl[i] = d.ctrl[self._arm_act]
-        if jac is not None:
-            mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self._grip_site)
-            jac[i][:3] = self._jacp[:, self._arm_dadr]
-            jac[i][3:] = self._jacr[:, self._arm_dadr]
+        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self._grip_site)
+        jac[i][:3] = self._jacp[:, self._arm_dadr]
+        jac[i][3:] = self._jacr[:, self._arm_dadr]
 
     def _write_controls(self, arm_target: np.ndarray, finger_target: np.ndarray) -> None:
         self.data.ctrl[self._arm_act] = arm_target
@@ -509,8 +644,10 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         obs = self._observation(self.last_frame)
         info = {f"reward_{t}": 0.0 for t in REWARD_TERMS}
         info.update({f"raw_{t}": 0.0 for t in REWARD_TERMS})
-        info.update({k: False for k in SUCCESS_KEYS}, is_success=False, stage=self._state.stage,
-                    physics_error=error)
+        st = self._state
+        info.update({k: False for k in SUCCESS_KEYS}, is_success=False, stage=st.stage,
+                    lift=0.0, carry=0.0, peak_gripper_speed=st.peak_gripper_speed,
+                    peak_pad_force=st.peak_pad_force, physics_error=error)
         return obs, 0.0, False, True, info
 
     # ------------------------------------------------------------------ observe
@@ -537,8 +674,8 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     def _measure(self) -> dict[str, Any]:
         """The frame (:func:`gym_spacearm.measure.measure`) of the current state, no batch axis."""
         st = self._state
-        return measure(self._read(), st.object_start, OBJECT_KINDS[st.kind].side, self._arm_range[:, 0],
-                       self._qpos_scale, self.reward_config)
+        return measure(self._read(), st.object_start, st.hold_origin, OBJECT_KINDS[st.kind].side,
+                       self._arm_range[:, 0], self._qpos_scale, self.reward_config)
 
     def _observation(self, f: dict[str, Any]) -> dict[str, np.ndarray]:
         """The three modalities of the measured frame ``f``."""
@@ -549,7 +686,8 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         kind = OBJECT_KINDS[self._state.kind]
         semantic = np.zeros(len(SEMANTIC_NAMES), dtype=np.float32)
         semantic[self._state.kind] = 1.0
-        semantic[len(OBJECT_KINDS):] = (kind.side, kind.mass, float(self.object_mount == "velcro"))
+        semantic[len(OBJECT_KINDS):] = (kind.side, self.object_mass,
+                                        float(self._state.conditions.variant == "velcro"))
         return semantic
 
     # ------------------------------------------------------------------ reward
@@ -575,6 +713,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         st.success_latched = st.success_latched or bool(f[stage.success_key])
         info.update(
             approached=bool(f["approached"]), grasped=bool(f["grasped"]), lifted=bool(f["lifted"]),
-            is_success=st.success_latched, stage=st.stage, lift=float(f["lift"]),
+            is_success=st.success_latched, stage=st.stage, lift=float(f["lift"]), carry=float(f["carry"]),
+            peak_gripper_speed=st.peak_gripper_speed, peak_pad_force=st.peak_pad_force,
         )
         return reward, info

@@ -54,12 +54,14 @@ class Readings:
         return cls(**{name: np.empty(batch + shape) for name, shape in shapes.items()})
 
 
-def measure(r: Readings, object_start: np.ndarray, side: np.ndarray, arm_low: np.ndarray,
-            arm_scale: np.ndarray, cfg: R.RewardConfig) -> dict[str, Any]:
+def measure(r: Readings, object_start: np.ndarray, hold_origin: np.ndarray, side: np.ndarray,
+            arm_low: np.ndarray, arm_scale: np.ndarray, cfg: R.RewardConfig) -> dict[str, Any]:
     """The frame: the geometry modality, tactile features and success flags of readings ``r``.
 
     :param r: the readings, batch shape ``B``.
     :param object_start: ``(B, 3)`` the object's position at reset.
+    :param hold_origin: ``(B,)`` the object's lift-axis coordinate (m) when both pads last closed
+        on it, NaN while they do not both touch it; the frame's ``hold_origin`` is its update.
     :param side: ``(B,)`` the object's side ``s_obj`` (m).
     :param arm_low: ``(7,)`` lower joint limits (rad); with ``arm_scale`` (``2 / range``, 1/rad) the
         joint positions are scaled to [-1, 1] over their range.
@@ -67,14 +69,28 @@ def measure(r: Readings, object_start: np.ndarray, side: np.ndarray, arm_low: np
     :return: a dict of arrays: ``geometry`` ``(B, 39)`` in the order of
         :data:`gym_spacearm.env.GEOMETRY_LAYOUT`, ``tactile`` ``(B, 13)``, the named pieces
         (``p_mid``, ``gap``, ``f_lf``, ...), the flags ``approached``, ``grasped``, ``lifted``,
-        ``collision`` and ``out_of_workspace``.
+        ``collision`` and ``out_of_workspace``; ``lift`` is the displacement along the lift axis since
+        reset, ``carry`` (``h``) the displacement since both pads closed on the object (0 while they
+        do not both touch it), ``grip_speed`` the gripper-centre speed (m/s), ``pad_force_max`` the
+        larger pad force (N).
     """
     tips, p_obj = r.tips, r.obj_pos
     batch = p_obj.shape[:-1]
     p_mid, p_lf, p_rf = tips[..., 0, :], tips[..., 1, :], tips[..., 2, :]
     closing = p_rf - p_lf
     gap = np.sqrt((closing * closing).sum(-1))
-    lift = p_obj[..., R.LIFT_AXIS] - object_start[..., R.LIFT_AXIS]
+    height = p_obj[..., R.LIFT_AXIS]
+    lift = height - object_start[..., R.LIFT_AXIS]
+    # The contact sensors (geom1 = pad, body2 = object, reduce="netforce") report the net
+    # world-frame force that the pad exerts on the object: pushing the object into a pad gives a
+    # force pointing from that pad into the object (checked in tests/test_tactile.py).
+    forces = r.pad_forces
+    tip_to_com = unit(p_obj[..., None, :] - tips[..., 1:, :])  # (B, 2, 3): fingertip -> object centre
+    tactile = pad_features(forces, tip_to_com, cfg.contact_force)
+    n_lf, n_rf = tactile[..., 6], tactile[..., 7]
+    held = (tactile[..., 11] > 0) & (tactile[..., 12] > 0)
+    hold_origin = np.where(held, np.where(np.isnan(hold_origin), height, hold_origin), np.nan)
+    carry = np.where(held, height - np.where(held, hold_origin, 0.0), 0.0)
     geometry = np.concatenate([
         (tips - p_obj[..., None, :]).reshape(batch + (9,)),  # mid, left, right relative to the object
         r.grip_xmat[..., 2::3],                               # approach axis: the site's z column
@@ -83,32 +99,28 @@ def measure(r: Readings, object_start: np.ndarray, side: np.ndarray, arm_low: np
         r.obj_vel[..., 3:], r.obj_vel[..., :3],               # object linear, angular velocity
         r.obj_xmat[..., 0::3], r.obj_xmat[..., 2::3],         # object x and z axes
         r.grip_vel[..., 3:],                                  # gripper-centre linear velocity
-        lift[..., None],
+        carry[..., None],
         (r.arm_qpos - arm_low) * arm_scale - 1.0,
     ], axis=-1)
-    # The contact sensors (geom1 = pad, body2 = object, reduce="netforce") report the net
-    # world-frame force that the pad exerts on the object: pushing the object into a pad gives a
-    # force pointing from that pad into the object (checked in tests/test_tactile.py).
-    forces = r.pad_forces
-    tip_to_com = unit(p_obj[..., None, :] - tips[..., 1:, :])  # (B, 2, 3): fingertip -> object centre
-    tactile = pad_features(forces, tip_to_com, cfg.contact_force)
-    n_lf, n_rf = tactile[..., 6], tactile[..., 7]
-    grasped = R.is_grasped(gap, side, n_lf, n_rf, cfg)
+    approached = R.is_approached(p_mid, p_obj, cfg)
+    grasped = approached & R.is_grasped(p_lf, p_rf, p_obj, gap, side, n_lf, n_rf, cfg)
     drift = p_obj - object_start
+    grip_linvel = geometry[..., 28:31]
     return {
         "geometry": geometry, "tactile": tactile,
         "p_mid": p_mid, "p_lf": p_lf, "p_rf": p_rf, "p_obj": p_obj,
         "approach_axis": geometry[..., 9:12], "closing_axis": geometry[..., 12:15],
         "obj_x_axis": geometry[..., 22:25], "obj_z_axis": geometry[..., 25:28],
-        "gap": gap, "lift": lift, "side": side,
+        "gap": gap, "lift": lift, "carry": carry, "hold_origin": hold_origin, "side": side,
         "obj_linvel": geometry[..., 16:19], "obj_angvel": geometry[..., 19:22],
-        "grip_linvel": geometry[..., 28:31],
+        "grip_linvel": grip_linvel, "grip_speed": np.sqrt((grip_linvel * grip_linvel).sum(-1)),
+        "pad_force_max": np.maximum(n_lf, n_rf),
         "dir_lf": tip_to_com[..., 0, :], "dir_rf": tip_to_com[..., 1, :],
         "f_lf": forces[..., 0, :], "f_rf": forces[..., 1, :], "f_lf_norm": n_lf, "f_rf_norm": n_rf,
         "contact_lf": tactile[..., 11], "contact_rf": tactile[..., 12],
-        "approached": R.is_approached(p_mid, p_obj, cfg),
+        "approached": approached,
         "grasped": grasped,
-        "lifted": R.is_lifted(grasped, lift, cfg),
+        "lifted": R.is_lifted(grasped, carry, cfg),
         "collision": (r.cabin_force > 0).astype(float),
         "out_of_workspace": (drift * drift).sum(-1) > cfg.workspace_radius ** 2,
     }

@@ -22,6 +22,10 @@ from gym_spacearm.vecmath import norm
 LIFT_AXIS = 2
 #: Indices of the paper's X-Z plane in MuJoCo world coordinates (x, y).
 PLANE_AXES = (0, 1)
+#: m: the fingertip sites' distance minus the object's side in a firm grasp. The sites sit on the
+#: pads' contact faces, and the squeeze presses the soft pads (solref 0.01) about 1 mm into the
+#: object: the median over scripted grasps of every kind is -0.9 to -1.0 mm (tests/test_scripted.py).
+GRASP_GAP_OFFSET = -0.001
 
 
 @dataclass(frozen=True)
@@ -61,12 +65,15 @@ class RewardConfig:
     alpha_9: float = 1.0    # weight of the lift-progress term
     gamma_2: float = 2.0    # cap and slope of the lift-progress term (h normalised by lift_height)
     delta_3: float = 0.0    # offset added to the normalised lift h before the cap
-    # --- success criteria (the curriculum's success channel)
+    # --- success criteria (the curriculum's success channel); each flag implies the one before
     approach_distance: float = 0.02  # m: gripper centre within this of the object centre
     contact_force: float = 0.5       # N: a pad counts as in contact at and above this force
     balance_tolerance: float = 0.35  # max s / (||f_lf|| + ||f_rf||) for a balanced grasp
-    lift_height: float = 0.10        # m: h, displacement along the lift axis that counts as lifted
+    grasp_gap_offset: float = GRASP_GAP_OFFSET  # m: fingertip-site gap minus s_obj in a firm grasp
+    grasp_gap_tolerance: float = 0.004  # m: |gap - (s_obj + offset)| allowed in a grasp
+    lift_height: float = 0.10        # m: h, the carry along the lift axis that counts as lifted
     # --- penalties
+    safe_pad_force: float = 25.0     # N: pad forces above this are penalised (the squeeze is <= 20 N)
     workspace_radius: float = 0.45   # m: object farther than this from its start ends the episode
 
 
@@ -132,21 +139,22 @@ def r_tactile_grasp(gap: np.ndarray, side: np.ndarray, f_lf: np.ndarray, f_rf: n
     return gap_term + 0.5 * (balance + push + contact_lf + contact_rf)
 
 
-def r_pose_lift(approach_axis: np.ndarray, lift: np.ndarray, holding: np.ndarray,
+def r_pose_lift(approach_axis: np.ndarray, carry: np.ndarray, holding: np.ndarray,
                 cfg: RewardConfig) -> np.ndarray:
     """Eq. (6), ``r_p-l = alpha_8 y_eef . (-y) + alpha_9 min(gamma_2 (h + delta_3), gamma_2)``.
 
     ``y_eef`` is the gripper's approach axis (palm to fingertips), so the first part is 1 for a
-    top-down grasp. ``h`` is the object's displacement along the lift axis since reset, divided by
-    ``lift_height`` so that the cap is reached at the lift target. The lift part is paid only while
-    ``holding`` (both pads in contact): an object knocked away in microgravity also "rises".
+    top-down grasp. ``h`` is the carry: the object's displacement along the lift axis since both
+    pads closed on it, divided by ``lift_height`` so that the cap is reached at the lift target.
+    The lift part is paid only while ``holding`` (both pads in contact): an object knocked away or
+    drifting in microgravity also "rises".
 
     :param approach_axis: ``(..., 3)`` unit approach axis of the gripper.
-    :param lift: ``(...)`` object displacement along the lift axis (m).
+    :param carry: ``(...)`` the carry ``h`` (m).
     :param holding: ``(...)`` 1 while both pads touch the object.
     """
     pose = -approach_axis[..., LIFT_AXIS]
-    h = lift / cfg.lift_height
+    h = carry / cfg.lift_height
     progress = np.minimum(cfg.gamma_2 * (h + cfg.delta_3), cfg.gamma_2)
     return cfg.alpha_8 * pose + cfg.alpha_9 * progress * holding
 
@@ -163,22 +171,44 @@ def is_approached(p_mid: np.ndarray, p_obj: np.ndarray, cfg: RewardConfig) -> np
     return (rel * rel).sum(-1) <= cfg.approach_distance ** 2
 
 
-def is_grasped(gap: np.ndarray, side: np.ndarray, f_lf_norm: np.ndarray, f_rf_norm: np.ndarray,
-               cfg: RewardConfig) -> np.ndarray:
-    """Stage-2 success, from tactile cues: both pads in contact, forces balanced, gap near ``s_obj``.
+def is_between(p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarray, side: np.ndarray) -> np.ndarray:
+    """The object's centre lies between the fingertips: its projection on the fingertip segment
+    falls in the segment's middle half, and it is within ``s_obj / 2`` of the segment's line (so
+    both pads press on faces, not past an edge)."""
+    seg = p_rf - p_lf
+    rel = p_obj - p_lf
+    length2 = np.maximum((seg * seg).sum(-1), 1e-12)
+    t = (rel * seg).sum(-1) / length2
+    off = rel - t[..., None] * seg
+    return (t >= 0.25) & (t <= 0.75) & ((off * off).sum(-1) <= (side / 2.0) ** 2)
 
-    Both ``||f_i|| >= contact_force``, ``s / (||f_lf|| + ||f_rf||) <= balance_tolerance`` and
-    ``|gap - s_obj| <= epsilon``.
+
+def is_grasped(p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarray, gap: np.ndarray,
+               side: np.ndarray, f_lf_norm: np.ndarray, f_rf_norm: np.ndarray,
+               cfg: RewardConfig) -> np.ndarray:
+    """Stage-2 success, from position and tactile cues (the environment also requires ``approached``).
+
+    The object is between the pads (:func:`is_between`), both ``||f_i|| >= contact_force``, the
+    forces are balanced (``s / (||f_lf|| + ||f_rf||) <= balance_tolerance``) and the gap fits the
+    object: ``|gap - (s_obj + grasp_gap_offset)| <= grasp_gap_tolerance``.
     """
     both = (f_lf_norm >= cfg.contact_force) & (f_rf_norm >= cfg.contact_force)
     total = np.maximum(f_lf_norm + f_rf_norm, 1e-9)
     balanced = np.abs(f_lf_norm - f_rf_norm) / total <= cfg.balance_tolerance
-    return both & balanced & (np.abs(gap - side) <= cfg.epsilon)
+    fits = np.abs(gap - (side + cfg.grasp_gap_offset)) <= cfg.grasp_gap_tolerance
+    return both & balanced & fits & is_between(p_lf, p_rf, p_obj, side)
 
 
-def is_lifted(grasped: np.ndarray, lift: np.ndarray, cfg: RewardConfig) -> np.ndarray:
-    """Stage-3 success: grasped while the object has moved at least ``lift_height`` along the lift axis."""
-    return grasped & (lift >= cfg.lift_height)
+def is_lifted(grasped: np.ndarray, carry: np.ndarray, cfg: RewardConfig) -> np.ndarray:
+    """Stage-3 success: grasped, and carried at least ``lift_height`` along the lift axis since both
+    pads closed on the object (the contact held all the way)."""
+    return grasped & (carry >= cfg.lift_height)
+
+
+def contact_force_penalty(pad_force_max: np.ndarray, cfg: RewardConfig) -> np.ndarray:
+    """``-min(max(0, F - F_safe) / F_safe, 1)`` with ``F`` the larger pad force (N): 0 up to
+    ``safe_pad_force``, -1 at twice it; ``(...) -> (...)``."""
+    return -np.clip((pad_force_max - cfg.safe_pad_force) / cfg.safe_pad_force, 0.0, 1.0)
 
 
 def raw_reward_terms(f: dict[str, np.ndarray], action: np.ndarray, previous_action: np.ndarray,
@@ -197,9 +227,10 @@ def raw_reward_terms(f: dict[str, np.ndarray], action: np.ndarray, previous_acti
         "hover": r_hover(p_mid, p_obj, cfg),
         "t_g": r_tactile_grasp(f["gap"], f["side"], f["f_lf"], f["f_rf"], f["dir_lf"], f["dir_rf"],
                                f["contact_lf"], f["contact_rf"], cfg),
-        "p_l": r_pose_lift(f["approach_axis"], f["lift"], f["contact_lf"] * f["contact_rf"], cfg),
+        "p_l": r_pose_lift(f["approach_axis"], f["carry"], f["contact_lf"] * f["contact_rf"], cfg),
         "success": np.asarray(success, dtype=float),
         "action_rate": action_rate_penalty(action, previous_action),
         "collision": -f["collision"],
+        "contact_force": contact_force_penalty(f["pad_force_max"], cfg),
         "workspace": -np.asarray(f["out_of_workspace"], dtype=float),
     }

@@ -1,21 +1,39 @@
 """A scripted (not learned) approach-grasp-lift controller for ``control_mode="ee_delta"``.
 
-It proves that the task is solvable with the environment's physics and success criteria: it moves
-the gripper above the cube with its closing axis aligned to a pair of cube faces, descends until the
-gripper centre is at the cube's centre, closes, and pulls the cube off the velcro along the lift axis.
-It reads the base environment's measured state (``env.unwrapped.last_frame``), not the observation.
+It proves that every task variant is solvable with the environment's physics, speed limit and
+success criteria. It tracks the object (leading it by its measured velocity, so a drifting object
+is met where it will be), turns the gripper so that its approach and closing axes line up with a
+pair of cube face normals (the nearest ones, so a tumbling cube is met face-on), hovers above it
+along the approach axis, descends until the gripper centre is at the cube's centre, closes, and
+carries the cube ``lift_to`` along the lift axis. It reads the base environment's measured state
+(``env.unwrapped.last_frame``), not the observation.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from gym_spacearm.ik import rotation_error
 from gym_spacearm.rewards import LIFT_AXIS
 
 PHASES: tuple[str, ...] = ("pre_grasp", "descend", "close", "lift", "hold")
+
+
+def nearest_cube_frame(approach: np.ndarray, closing: np.ndarray, obj_x: np.ndarray,
+                       obj_z: np.ndarray) -> np.ndarray:
+    """The gripper frame ``(3, 3)`` (columns: closing, approach x closing, approach) closest to the
+    current one whose approach and closing axes are cube face normals (the cube's +-x, +-y, +-z)."""
+    normals = np.array([obj_x, np.cross(obj_z, obj_x), obj_z])          # (3, 3): rows are cube axes
+    a_dots = normals @ approach
+    k = int(np.argmax(np.abs(a_dots)))
+    target_approach = np.sign(a_dots[k]) * normals[k]
+    rest = [j for j in range(3) if j != k]
+    c_dots = normals[rest] @ closing
+    j = rest[int(np.argmax(np.abs(c_dots)))]
+    target_closing = np.sign(normals[j] @ closing) * normals[j]
+    return np.column_stack([target_closing, np.cross(target_approach, target_closing), target_approach])
 
 
 @dataclass
@@ -23,16 +41,20 @@ class ScriptedGraspPolicy:
     """Proportional end-effector controller with a five-phase state machine.
 
     :param env: the environment (any wrapper of :class:`~gym_spacearm.env.SpaceArmGraspEnv`).
-    :param hover: height (m) above the cube centre of the pre-grasp pose.
+    :param hover: distance (m) from the cube centre, back along the approach axis, of the pre-grasp pose.
     :param gain: fraction of the remaining position error commanded per step.
+    :param rotation_gain: fraction of the remaining rotation error commanded per step.
+    :param lead: s, how far ahead the object's measured velocity is extrapolated.
     :param tolerance: position error (m) that ends the pre-grasp and descend phases.
     :param close_steps: steps of closing before lifting.
-    :param lift_to: lift target (m) above the cube's start along the lift axis.
+    :param lift_to: carry target (m) along the lift axis from where the grasp closed.
     """
 
     env: object
     hover: float = 0.08
     gain: float = 0.35
+    rotation_gain: float = 0.35
+    lead: float = 0.1
     tolerance: float = 0.006
     close_steps: int = 12
     lift_to: float = 0.15
@@ -50,40 +72,32 @@ class ScriptedGraspPolicy:
     def __call__(self, observation=None) -> np.ndarray:
         """The next action, a ``(7,)`` array in [-1, 1]."""
         f = self.base.last_frame
-        cc = self.base.control_config
-        target = f["p_obj"].copy()
+        cc, dt = self.base.control_config, self.base.control_dt
+        approach, closing = f["approach_axis"], f["closing_axis"]
+        current = np.column_stack([closing, np.cross(approach, closing), approach])
+        target_frame = nearest_cube_frame(approach, closing, f["obj_x_axis"], f["obj_z_axis"])
+        target = f["p_obj"] + self.lead * f["obj_linvel"]
         grip = 1.0
         if self.phase == "pre_grasp":
-            target[LIFT_AXIS] += self.hover
+            target = target - self.hover * target_frame[:, 2]
         elif self.phase in ("close", "lift", "hold"):
             grip = -1.0
         if self.phase in ("lift", "hold"):
             if self._lift_target is None:
                 self._lift_target = f["p_mid"].copy()
-                self._lift_target[LIFT_AXIS] = self.base._state.object_start[LIFT_AXIS] + self.lift_to
+                self._lift_target[LIFT_AXIS] += self.lift_to
             target = self._lift_target
         error = target - f["p_mid"]
-        translation = np.clip(self.gain * error / cc.max_translation, -1.0, 1.0)
-        rotation = np.clip(self.gain * self._rotation_error(f) / cc.max_rotation, -1.0, 1.0)
+        translation = self.gain * error / (cc.max_speed * dt)
+        translation /= max(1.0, float(np.linalg.norm(translation)))
+        rotation = self.rotation_gain * rotation_error(current, target_frame) / (cc.max_angular_speed * dt)
+        rotation /= max(1.0, float(np.linalg.norm(rotation)))
         if self.phase in ("close", "lift", "hold"):
             rotation[:] = 0.0
-        self._advance(float(np.linalg.norm(error)), f)
+        self._advance(float(np.linalg.norm(error)))
         return np.concatenate([translation, rotation, [grip]]).astype(np.float32)
 
-    def _rotation_error(self, f) -> np.ndarray:
-        """World-frame rotation vector that points the gripper down and squares it to the cube."""
-        approach, closing = f["approach_axis"], f["closing_axis"]
-        down = np.zeros(3)
-        down[LIFT_AXIS] = -1.0
-        tilt = np.cross(approach, down)
-        # Yaw: align the closing axis with the nearest cube face normal in the plane (90 deg symmetry).
-        obj_yaw = math.atan2(f["obj_x_axis"][1], f["obj_x_axis"][0])
-        grip_yaw = math.atan2(closing[1], closing[0])
-        yaw_error = (obj_yaw - grip_yaw + math.pi / 4) % (math.pi / 2) - math.pi / 4
-        tilt[LIFT_AXIS] += yaw_error
-        return tilt
-
-    def _advance(self, error: float, f) -> None:
+    def _advance(self, error: float) -> None:
         self._steps_in_phase += 1
         nxt = None
         if self.phase == "pre_grasp" and error < self.tolerance:

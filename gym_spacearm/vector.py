@@ -89,6 +89,13 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         self._semantic = np.zeros((n, base._semantic_cues().shape[0]), dtype=np.float32)
         self._previous_action = np.zeros((n, n_act))
         self._success_latched = np.zeros(n, dtype=bool)
+        self._hold_origin = np.full(n, np.nan)
+        #: ``(N, 3)`` the last frame's ``p_obj - p_mid`` (m) and object velocity (m/s): the inputs of
+        #: the next step's speed and separation monitoring.
+        self._target_offset = np.zeros((n, 3))
+        self._target_velocity = np.zeros((n, 3))
+        self._peak_speed = np.zeros(n)
+        self._peak_force = np.zeros(n)
         self._elapsed = np.zeros(n, dtype=int)
         self._all = np.ones(n, dtype=bool)
         self._modality_obs: dict[str, np.ndarray] = {}
@@ -119,18 +126,20 @@ class SpaceArmGraspVectorEnv(VectorEnv):
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed must be an int, None or a list of {self.num_envs} seeds, got {seed!r}")
         kinds = np.empty(self.num_envs, dtype=object)
+        variants = np.empty(self.num_envs, dtype=object)
         obs = {m: np.zeros((self.num_envs,) + s.shape, s.dtype)
                for m, s in self.envs[0].observation_space.spaces.items()}
         for i in range(self.num_envs):
-            world_obs, kinds[i] = self._reset_world(i, seed=seeds[i], options=options)
+            world_obs, kinds[i], variants[i] = self._reset_world(i, seed=seeds[i], options=options)
             for m in obs:
                 obs[m][i] = world_obs[m]
         self._modality_obs = obs
         return self._join(obs), {"stage": self._stage.copy(), "_stage": self._all,
-                                 "object_kind": kinds, "_object_kind": self._all}
+                                 "object_kind": kinds, "_object_kind": self._all,
+                                 "variant": variants, "_variant": self._all}
 
     def _reset_world(self, i: int, seed: int | None = None,
-                     options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], str]:
+                     options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], str, str]:
         env = self.envs[i]
         obs, info = env.reset(seed=seed, options=options)
         state = env._state
@@ -140,8 +149,12 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         self._semantic[i] = env._semantic
         self._previous_action[i] = 0.0
         self._success_latched[i] = False
+        self._hold_origin[i] = np.nan
+        self._target_offset[i] = env.last_frame["p_obj"] - env.last_frame["p_mid"]
+        self._target_velocity[i] = env.last_frame["obj_linvel"]
+        self._peak_speed[i] = self._peak_force[i] = 0.0
         self._elapsed[i] = 0
-        return obs, info["object_kind"]
+        return obs, info["object_kind"], info["variant"]
 
     # ------------------------------------------------------------------ step
     def step(self, actions: np.ndarray):
@@ -151,7 +164,8 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         diverged = np.zeros(n, dtype=bool)
         diverged[list(errors)] = True
         with np.errstate(invalid="ignore", over="ignore"):  # a diverged world may hold NaN: it is masked
-            f = measure(r, self._object_start, self._side, self._arm_low, self._arm_scale, self.reward_config)
+            f = measure(r, self._object_start, self._hold_origin, self._side, self._arm_low, self._arm_scale,
+                        self.reward_config)
             flags = np.stack([f[k] for k in SUCCESS_KEYS], axis=-1)           # (N, 3)
             success = flags[np.arange(n), self._success_index[self._stage - 1]]
             raw = R.raw_reward_terms(f, actions, self._previous_action, success, self.reward_config)
@@ -162,6 +176,12 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         flags[diverged] = success[diverged] = False
         rewards = weighted.sum(-1)
         self._success_latched |= success
+        live = ~diverged
+        self._hold_origin[live] = f["hold_origin"][live]
+        self._target_offset[live] = (f["p_obj"] - f["p_mid"])[live]
+        self._target_velocity[live] = f["obj_linvel"][live]
+        self._peak_speed[live] = np.maximum(self._peak_speed[live], f["grip_speed"][live])
+        self._peak_force[live] = np.maximum(self._peak_force[live], f["pad_force_max"][live])
         self._previous_action[:] = actions
         self._elapsed += 1
         self.last_frame = f
@@ -173,7 +193,7 @@ class SpaceArmGraspVectorEnv(VectorEnv):
             for m in modality_obs:
                 modality_obs[m][i] = self._modality_obs[m][i]
         self._modality_obs = modality_obs
-        infos = self._infos(weighted, raw_terms, flags, f["lift"], diverged, errors)
+        infos = self._infos(weighted, raw_terms, flags, f, diverged, errors)
         observations = self._join(modality_obs)
         done = terminated | truncated
         if done.any():
@@ -185,10 +205,12 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         """Apply the actions, step every world's physics; the ``(N, ...)`` readings and the errors by world."""
         n, base = self.num_envs, self.envs[0]
         q, ctrl = np.empty((n, N_ARM_JOINTS)), np.empty((n, N_ARM_JOINTS))
-        jac = np.empty((n, 6, N_ARM_JOINTS)) if base.control_mode == "ee_delta" else None
+        jac = np.empty((n, 6, N_ARM_JOINTS))
         for i, env in enumerate(self.envs):
             env._control_inputs_into(q, ctrl, jac, i)
-        arm_target, finger_target = joint_targets(actions, q, ctrl, jac, base.control_config, base._arm_range)
+        arm_target, finger_target = joint_targets(actions, q, ctrl, jac, base.control_config, base._arm_range,
+                                                  base.control_dt, base.control_mode,
+                                                  self._target_offset, self._target_velocity)
         r, errors = Readings.empty((n,)), {}
         for i, env in enumerate(self.envs):
             env._write_controls(arm_target[i], finger_target[i])
@@ -202,7 +224,7 @@ class SpaceArmGraspVectorEnv(VectorEnv):
             errors.setdefault(int(i), f"non-finite state at t={self.envs[i].data.time:.3f}s")
         return r, errors
 
-    def _infos(self, weighted: np.ndarray, raw_terms: np.ndarray, flags: np.ndarray, lift: np.ndarray,
+    def _infos(self, weighted: np.ndarray, raw_terms: np.ndarray, flags: np.ndarray, f: dict[str, Any],
                diverged: np.ndarray, errors: dict[int, str]) -> dict[str, Any]:
         """The step's info, as the single env's keys, each an ``(N,)`` array with its ``_key`` mask."""
         infos: dict[str, Any] = {}
@@ -211,7 +233,9 @@ class SpaceArmGraspVectorEnv(VectorEnv):
             infos[f"raw_{term}"] = raw_terms[:, j]
         for j, key in enumerate(SUCCESS_KEYS):
             infos[key] = flags[:, j]
-        infos.update(is_success=self._success_latched & ~diverged, stage=self._stage.copy(), lift=lift)
+        infos.update(is_success=self._success_latched & ~diverged, stage=self._stage.copy(),
+                     lift=np.where(diverged, 0.0, f["lift"]), carry=np.where(diverged, 0.0, f["carry"]),
+                     peak_gripper_speed=self._peak_speed.copy(), peak_pad_force=self._peak_force.copy())
         for key in list(infos):
             infos["_" + key] = self._all
         if errors:
@@ -235,14 +259,16 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         final_info = {key: value for key, value in infos.items() if not key.startswith("_")}
         final_info.update({"_" + key: done for key in list(final_info)})
         kinds = np.full(self.num_envs, None, dtype=object)
+        variants = np.full(self.num_envs, None, dtype=object)
         for i in np.flatnonzero(done):
             final_obs[i] = (observations[i] if self._modalities is not None
                             else {m: v[i] for m, v in observations.items()})
-            world_obs, kinds[i] = self._reset_world(int(i))
+            world_obs, kinds[i], variants[i] = self._reset_world(int(i))
             for m in self._modality_obs:
                 self._modality_obs[m][i] = world_obs[m]
         infos = dict(infos, stage=np.where(done, self._stage, infos["stage"]))
-        infos.update(object_kind=kinds, _object_kind=done, final_obs=final_obs, _final_obs=done,
+        infos.update(object_kind=kinds, _object_kind=done, variant=variants, _variant=done,
+                     final_obs=final_obs, _final_obs=done,
                      final_info=final_info, _final_info=done)
         return infos
 

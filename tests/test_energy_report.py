@@ -12,6 +12,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 import sb3_snn  # noqa: F401
+from gym_spacearm import MAX_EPISODE_STEPS
 from sb3_snn.energy import ann_energy, snn_energy
 from sb3_snn.energy_report import collect_observations, energy_table, flatten_for, main, to_csv, to_markdown
 
@@ -34,12 +35,12 @@ def test_rows_match_the_energy_formulas(raw_observations):
     rows = energy_table({"SNN": snn.policy, "ANN": ann.policy}, obs)
     s, a = rows
     assert (s.kind, a.kind) == ("snn", "ann")
-    assert s.batch == a.batch == len(obs) == 200
+    assert s.batch == a.batch == len(obs) == MAX_EPISODE_STEPS
     assert s.steps == snn.policy.num_steps and a.steps == 1
     assert s.sizes == a.sizes == (58, 32, 7)
     assert 0 < s.rate < 1 and 0 < s.out_rate <= 1
-    assert s.energy_mj == pytest.approx(snn_energy(200, s.steps, 58, 32, 7, s.rate, s.out_rate) * 1e3, rel=1e-6)
-    assert a.energy_mj == pytest.approx(ann_energy(200, 1, 58, 32, 7, a.rate, a.out_rate) * 1e3, rel=1e-6)
+    assert s.energy_mj == pytest.approx(snn_energy(MAX_EPISODE_STEPS, s.steps, 58, 32, 7, s.rate, s.out_rate) * 1e3, rel=1e-6)
+    assert a.energy_mj == pytest.approx(ann_energy(MAX_EPISODE_STEPS, 1, 58, 32, 7, a.rate, a.out_rate) * 1e3, rel=1e-6)
     assert s.saving == pytest.approx(1 - s.energy_mj / a.energy_mj)
     assert a.saving is None
     md = to_markdown(rows)
@@ -51,7 +52,7 @@ def test_rows_match_the_energy_formulas(raw_observations):
 
 
 def test_flatten_for_each_obs_mode(raw_observations):
-    assert flatten_for(raw_observations, 58).shape == (200, 58)
+    assert flatten_for(raw_observations, 58).shape == (MAX_EPISODE_STEPS, 58)
     uni = flatten_for(raw_observations, 39)
     np.testing.assert_array_equal(uni, flatten_for(raw_observations, 58)[:, :39])
     with pytest.raises(ValueError, match="no obs_mode"):

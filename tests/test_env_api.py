@@ -14,6 +14,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from gym_spacearm import REWARD_TERMS, SpaceArmGraspEnv, apply_obs_mode
 from gym_spacearm.env import GEOMETRY_NAMES, MAX_EPISODE_STEPS, SEMANTIC_NAMES, TACTILE_NAMES
+from gym_spacearm.microgravity import VARIANTS, MicrogravityConfig
 from gym_spacearm.objects import OBJECT_KIND_NAMES
 
 OBS_SIZES = {"multimodal": 58, "unimodal": 39}
@@ -161,14 +162,16 @@ def test_reset_randomises_kind_and_position(make_env):
     ({"stage": 4}, "stage"),
     ({"stage": 0}, "stage"),
     ({"object_kind": "wrench"}, "object_kind"),
-    ({"object_mount": "glued"}, "object_mount"),
-    ({"initial_drift": -1.0}, "initial_drift"),
+    ({"variant": "glued"}, "variant"),
+    ({"variant": []}, "variant"),
+    ({"microgravity_config": "cabin"}, "microgravity_config"),
+    ({"reward_config": "x"}, "reward_config"),
     ({"render_mode": "ascii"}, "render_mode"),
 ])
 def test_bad_arguments_name_the_argument_and_allowed_values(kwargs, argument):
     with pytest.raises(ValueError, match=argument) as err:
         gym.make("SpaceArmGrasp-v0", **kwargs)
-    if argument in ("obs_mode", "control_mode", "object_kind", "object_mount", "stage"):
+    if argument in ("obs_mode", "control_mode", "object_kind", "variant", "stage"):
         assert "one of" in str(err.value)
 
 
@@ -236,3 +239,81 @@ def test_docstring_tables_match_the_code():
     assert reward_terms == list(REWARD_TERMS)
     action_rows = _doc_table(doc, "Action Space")
     assert len(action_rows) == 7
+
+
+def test_a_sequence_of_variants_draws_one_per_reset(make_env):
+    env = make_env(variant=("velcro", "floating", "drifting"))
+    drawn = {env.reset(seed=seed)[1]["variant"] for seed in range(30)}
+    assert drawn == set(VARIANTS)
+
+
+def test_drifting_variant_starts_within_its_ranges(make_env):
+    cfg = MicrogravityConfig()
+    env = make_env(obs_mode="dict", variant="drifting")
+    for seed in range(10):
+        obs, info = env.reset(seed=seed)
+        geometry = dict(zip(GEOMETRY_NAMES, obs["geometry"]))
+        speed = np.linalg.norm([geometry[f"obj_linvel_{i}"] for i in range(3)])
+        spin = np.linalg.norm([geometry[f"obj_angvel_{i}"] for i in range(3)])
+        assert cfg.drift_speed[0] <= info["drift_speed"] <= cfg.drift_speed[1]
+        assert cfg.tumble_rate[0] <= info["tumble_rate"] <= cfg.tumble_rate[1]
+        assert speed == pytest.approx(info["drift_speed"], rel=1e-4)
+        assert spin == pytest.approx(info["tumble_rate"], rel=1e-4)
+
+
+def test_reset_options_fix_the_episode_and_leave_the_other_draws_alone(make_env):
+    env = make_env(obs_mode="dict")
+    _, plain = env.reset(seed=5)
+    options = {"variant": "drifting", "object_kind": "tool_box", "drift_speed": 0.03, "tumble_rate": 0.4,
+               "mass_scale": 1.5, "friction_scale": 0.8}
+    obs, info = env.reset(seed=5, options=options)
+    assert (info["variant"], info["object_kind"]) == ("drifting", "tool_box")
+    assert (info["drift_speed"], info["tumble_rate"], info["mass_scale"], info["friction_scale"]) == (0.03, 0.4, 1.5, 0.8)
+    base = env.unwrapped
+    assert base.object_mass == pytest.approx(0.6) and obs["semantic"][SEMANTIC_NAMES.index("mass")] == pytest.approx(0.6)
+    assert base.model.geom_friction[base._obj_geom, 0] == pytest.approx(0.8)
+    # The arm's start does not depend on what the options fixed.
+    _, again = env.reset(seed=5)
+    assert again == plain
+
+
+def test_domain_randomisation_ranges(make_env):
+    cfg = MicrogravityConfig(mass_scale=(0.5, 2.0), friction_scale=(0.5, 1.5))
+    env = make_env(obs_mode="dict", microgravity_config=cfg, object_kind="tool_box")
+    masses = [env.reset(seed=s)[1]["mass_scale"] for s in range(20)]
+    assert 0.5 <= min(masses) < max(masses) <= 2.0
+
+
+@pytest.mark.parametrize("options,argument", [
+    ({"variant": "glued"}, "variant"),
+    ({"drift_speed": -0.1}, "drift_speed"),
+    ({"mass_scale": float("nan")}, "mass_scale"),
+    ({"object_kind": "wrench"}, "object_kind"),
+    ({"gravity": 9.81}, "gravity"),
+])
+def test_bad_reset_options_name_the_option(make_env, options, argument):
+    env = make_env()
+    with pytest.raises(ValueError, match=argument):
+        env.reset(seed=0, options=options)
+
+
+@pytest.mark.parametrize("kwargs,argument", [
+    ({"drift_speed": (0.05, 0.01)}, "drift_speed"),
+    ({"tumble_rate": (0.0, float("inf"))}, "tumble_rate"),
+    ({"air_density": -1.0}, "air_density"),
+    ({"mass_scale": 2.0}, "mass_scale"),
+])
+def test_bad_microgravity_config_names_the_field(kwargs, argument):
+    with pytest.raises(ValueError, match=argument):
+        MicrogravityConfig(**kwargs)
+
+
+def test_info_reports_the_episode_peaks(make_env):
+    env = make_env(variant="velcro")
+    env.reset(seed=0)
+    peaks = []
+    for _ in range(30):
+        *_, info = env.step(np.array([1, 0, 0, 0, 0, 0, 1], dtype=np.float32))
+        peaks.append((info["peak_gripper_speed"], info["peak_pad_force"]))
+        assert info["peak_gripper_speed"] >= np.linalg.norm(env.unwrapped.last_frame["grip_linvel"]) - 1e-12
+    assert peaks == sorted(peaks, key=lambda p: p[0]) and 0.1 < peaks[-1][0] <= 0.25

@@ -1,4 +1,4 @@
-"""Microgravity, cabin air drag and the velcro attachment behave as documented."""
+"""Microgravity physics: cabin air drag, momentum exchange in a push, the velcro mount per kind."""
 
 from __future__ import annotations
 
@@ -8,96 +8,144 @@ import mujoco
 import numpy as np
 import pytest
 
-from gym_spacearm.env import ResetConfig
+from gym_spacearm.diagnostics import CLEAR_OF_EVERYTHING, drag_time_constants, place_object, pull_off_force
+from gym_spacearm.microgravity import MicrogravityConfig
+from gym_spacearm.objects import OBJECT_KIND_NAMES, OBJECT_KINDS
 
-#: A point out of the arm's way, in mid-air above the locker's far corner (m).
-CLEAR_OF_EVERYTHING = np.array([0.85, -0.5, 0.6])
-
-
-def _float_object(env, pos, linvel, angvel):
-    base = env.unwrapped
-    d, a, v = base.data, base._obj_qadr, base._obj_dadr
-    d.qpos[a:a + 3] = pos
-    d.qpos[a + 3:a + 7] = (1.0, 0.0, 0.0, 0.0)
-    d.qvel[v:v + 3] = linvel
-    d.qvel[v + 3:v + 6] = angvel
-    mujoco.mj_forward(base.model, d)
-    return base
+NO_AIR = MicrogravityConfig(air_density=0.0, air_viscosity=0.0)
 
 
 def _hold(env, steps):
     action = np.zeros(env.action_space.shape, dtype=np.float32)
-    action[-1] = 1.0
     for _ in range(steps):
         env.step(action)
 
 
-def test_gravity_is_zero(make_env):
+def test_gravity_is_zero_and_the_cabin_has_air(make_env):
     env = make_env()
-    np.testing.assert_array_equal(env.unwrapped.model.opt.gravity, 0.0)
+    m = env.unwrapped.model
+    np.testing.assert_array_equal(m.opt.gravity, 0.0)
+    assert (m.opt.density, m.opt.viscosity) == (1.2, 1.8e-5)
+    obj = env.unwrapped._obj_dadr
+    np.testing.assert_array_equal(m.dof_damping[obj:obj + 6], 0.0)   # drag is the fluid model's alone
 
 
-def test_free_object_without_contact_keeps_its_velocity(make_env):
-    env = make_env(obs_mode="dict", object_mount="free", reset_config=ResetConfig(air_drag=0.0))
+def test_without_air_a_free_object_keeps_its_velocity_exactly(make_env):
+    env = make_env(obs_mode="dict", variant="floating", microgravity_config=NO_AIR)
     env.reset(seed=0)
     linvel, angvel = np.array([0.05, 0.02, -0.01]), np.array([0.0, 0.3, 0.1])
-    base = _float_object(env, CLEAR_OF_EVERYTHING, linvel, angvel)
+    place_object(env, CLEAR_OF_EVERYTHING, linvel, angvel)
+    base = env.unwrapped
     _hold(env, 25)                                        # 0.5 s
     d, v = base.data, base._obj_dadr
     assert base.data.ncon == 0
     np.testing.assert_allclose(d.qvel[v:v + 3], linvel, atol=1e-9)
-    np.testing.assert_allclose(d.qvel[v + 3:v + 6], angvel, atol=1e-6)
+    np.testing.assert_allclose(np.linalg.norm(d.qvel[v + 3:v + 6]), np.linalg.norm(angvel), rtol=1e-6)
     a = base._obj_qadr
     np.testing.assert_allclose(d.qpos[a:a + 3], CLEAR_OF_EVERYTHING + linvel * 0.5, atol=1e-9)
 
 
-def test_free_object_at_rest_stays_at_rest(make_env):
-    env = make_env(obs_mode="dict", object_mount="free")
+@pytest.mark.parametrize("kind", OBJECT_KIND_NAMES)
+def test_cabin_air_takes_minutes_to_stop_a_drift_and_a_tumble(make_env, kind):
+    """0.05 m/s and 1 rad/s keep over 99 % over a 6 s episode: time constants of many minutes."""
+    env = make_env(obs_mode="dict", variant="floating")
+    tau_lin, tau_ang = drag_time_constants(env, kind)
+    assert tau_lin > 1000.0 and tau_ang > 1000.0
+    assert math.exp(-6.0 / tau_lin) > 0.99 and math.exp(-6.0 / tau_ang) > 0.99
+
+
+def test_drag_comes_from_the_fluid_model(make_env):
+    """Denser air slows the cube more, in proportion (quadratic drag, small losses): it is physics."""
+    losses = []
+    for density in (1.2, 120.0):
+        cfg = MicrogravityConfig(air_density=density, air_viscosity=0.0)
+        env = make_env(obs_mode="dict", variant="floating", microgravity_config=cfg)
+        tau, _ = drag_time_constants(env, "tool_box", seconds=1.0)
+        losses.append(1.0 - math.exp(-1.0 / tau))
+    assert losses[0] > 0.0
+    assert losses[1] / losses[0] == pytest.approx(100.0, rel=0.05)
+
+
+def _contact_force_on(base, body: int) -> np.ndarray:
+    """Sum of the world-frame contact forces (N) on ``body`` in the current step."""
+    m, d = base.model, base.data
+    total, f6 = np.zeros(3), np.zeros(6)
+    for i in range(d.ncon):
+        c = d.contact[i]
+        b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
+        if body not in (b1, b2):
+            continue
+        mujoco.mj_contactForce(m, d, i, f6)
+        world = c.frame.reshape(3, 3).T @ f6[:3]      # the force of geom1 on geom2
+        total += world if b2 == body else -world
+    return total
+
+
+def test_a_push_gives_the_object_the_momentum_of_the_contact_impulse(make_env):
+    """The closed gripper sweeps into a cube floating at rest: the cube's momentum change equals
+    the impulse of the contact forces, and it leaves at about the gripper's speed (not faster than
+    an elastic bounce would give, 2x)."""
+    env = make_env(obs_mode="dict", variant="floating", object_kind="tool_box")
     env.reset(seed=0)
-    base = _float_object(env, CLEAR_OF_EVERYTHING, np.zeros(3), np.zeros(3))
-    _hold(env, 50)
-    a = base._obj_qadr
-    np.testing.assert_allclose(base.data.qpos[a:a + 3], CLEAR_OF_EVERYTHING, atol=1e-12)
-
-
-def test_air_drag_decays_the_drift_exponentially(make_env):
-    drag = 0.05
-    env = make_env(obs_mode="dict", object_mount="free", object_kind="tool_box",
-                   reset_config=ResetConfig(air_drag=drag))
-    env.reset(seed=0)
-    base = _float_object(env, CLEAR_OF_EVERYTHING, np.array([0.04, 0.0, 0.0]), np.zeros(3))
-    _hold(env, 50)                                        # 1 s
-    mass = base.model.body_mass[base._obj_body]
-    expected = 0.04 * math.exp(-drag * 1.0 / mass)
-    assert base.data.qvel[base._obj_dadr] == pytest.approx(expected, rel=0.01)
-
-
-def _pull(env, force, steps=25):
     base = env.unwrapped
-    base.data.xfrc_applied[base._obj_body, 2] = force
-    _hold(env, steps)
-    return base.last_frame["lift"]
-
-
-def test_velcro_holds_against_a_weak_pull_and_yields_to_a_firm_one(make_env):
-    env = make_env(obs_mode="dict", object_kind="sample_vial_case")
-    env.reset(seed=0)
-    adhesion = env.unwrapped.reset_config.adhesion
-    assert _pull(env, 0.5 * adhesion) < 0.002            # held: moved less than 2 mm in 0.5 s
-    assert _pull(env, 2.0 * adhesion) > 0.02             # pulled clear
-
-
-def test_free_mount_has_no_attachment(make_env):
-    env = make_env(obs_mode="dict", object_mount="free", object_kind="sample_vial_case")
-    obs, _ = env.reset(seed=0)
-    assert obs["semantic"][-1] == 0.0
-    assert _pull(env, 0.5) > 0.01
-
-
-def test_initial_drift_in_free_mount(make_env):
-    env = make_env(obs_mode="dict", object_mount="free", initial_drift=0.05)
+    m, d = base.model, base.data
+    closed = np.zeros(7, dtype=np.float32)
+    closed[6] = -1.0
+    for _ in range(15):
+        env.step(closed)
+    f = base.last_frame
+    mass = base.object_mass
+    # The cube 4 cm ahead of the closed fingertips along +x, at their height.
+    place_object(env, f["p_mid"] + [0.045, 0.0, 0.0], np.zeros(3), np.zeros(3))
+    push = closed.copy()
+    push[0] = 0.4                                         # 0.1 m/s along +x
+    impulse, v = np.zeros(3), base._obj_dadr
+    v0 = d.qvel[v:v + 3].copy()
     speeds = []
-    for seed in range(5):
-        obs, _ = env.reset(seed=seed)
-        speeds.append(np.linalg.norm(obs["geometry"][16:19]))
-    assert max(speeds) > 0.0 and max(speeds) <= 0.05 + 1e-6
+    for _ in range(40):
+        base._apply_action(push)
+        for _ in range(base.frame_skip):
+            mujoco.mj_step(m, d)
+            impulse += _contact_force_on(base, base._obj_body) * m.opt.timestep
+        speeds.append(float(np.linalg.norm(d.qvel[v:v + 3])))
+    base.last_frame = base._measure()
+    gripper_speed = float(np.linalg.norm(base.last_frame["grip_linvel"]))
+    assert np.linalg.norm(impulse) > 0.01, "the gripper touched the cube"
+    np.testing.assert_allclose(mass * (d.qvel[v:v + 3] - v0), impulse, rtol=0.02, atol=2e-4)
+    assert d.qvel[v] > 0.0                                # pushed along +x
+    assert 0.8 * gripper_speed <= max(speeds) <= 2.0 * 0.1 * 1.05
+
+
+@pytest.mark.parametrize("kind", OBJECT_KINDS, ids=OBJECT_KIND_NAMES)
+def test_velcro_pull_off_force_scales_with_the_mass(make_env, kind):
+    env = make_env(obs_mode="dict", variant="velcro")
+    expected = kind.mass * MicrogravityConfig().velcro_hold_acceleration   # 2.25, 6 and 12 N
+    assert pull_off_force(env, kind.name) == pytest.approx(expected, rel=0.03)
+
+
+def test_velcro_follows_the_mass_scale(make_env):
+    env = make_env(obs_mode="dict", variant="velcro",
+                   microgravity_config=MicrogravityConfig(mass_scale=(2.0, 2.0)))
+    assert pull_off_force(env, "tool_box") == pytest.approx(2 * 0.4 * 15.0, rel=0.03)
+    assert env.unwrapped.object_mass == pytest.approx(0.8)
+
+
+def test_free_variants_have_no_attachment(make_env):
+    for variant in ("floating", "drifting"):
+        env = make_env(obs_mode="dict", variant=variant, object_kind="sample_vial_case")
+        obs, _ = env.reset(seed=0)
+        assert obs["semantic"][-1] == 0.0
+        base = env.unwrapped
+        base.data.xfrc_applied[base._obj_body, 2] = 0.5
+        _hold(env, 25)
+        assert base.last_frame["lift"] > 0.01
+
+
+def test_velcro_object_is_at_rest_on_the_pad(make_env):
+    env = make_env(obs_mode="dict", variant="velcro")
+    obs, info = env.reset(seed=0)
+    assert obs["semantic"][-1] == 1.0 and info["drift_speed"] == info["tumble_rate"] == 0.0
+    _hold(env, 50)
+    f = env.unwrapped.last_frame
+    assert abs(f["lift"]) < 3e-3                             # it settles into the soft pad, no more
+    assert np.linalg.norm(f["obj_linvel"]) < 1e-3

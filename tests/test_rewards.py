@@ -114,10 +114,26 @@ def test_success_criteria():
     p = np.array([0.5, 0.0, 0.14])
     assert R.is_approached(p + [0.0, 0.0, 0.019], p, CFG)
     assert not R.is_approached(p + [0.0, 0.0, 0.021], p, CFG)
-    assert R.is_grasped(0.05, 0.05, 10.0, 9.0, CFG)
-    assert not R.is_grasped(0.05, 0.05, 10.0, 0.0, CFG)          # one pad only
-    assert not R.is_grasped(0.05, 0.05, 20.0, 5.0, CFG)          # unbalanced (15/25 > 0.35)
-    assert not R.is_grasped(0.075, 0.05, 10.0, 10.0, CFG)        # gap far from s_obj
+    side = 0.05
+    gap = side + CFG.grasp_gap_offset
+    lf, rf = p - [0.0, gap / 2, 0.0], p + [0.0, gap / 2, 0.0]   # the pads on two opposite faces
+
+    def grasped(f_lf=10.0, f_rf=9.0, lf=lf, rf=rf, gap=gap, obj=p):
+        return bool(R.is_grasped(lf, rf, obj, gap, side, f_lf, f_rf, CFG))
+
+    assert grasped()
+    assert not grasped(f_rf=0.0)                                   # one pad only
+    assert not grasped(f_lf=20.0, f_rf=5.0)                        # unbalanced (15/25 > 0.35)
+    assert not grasped(gap=side + CFG.grasp_gap_offset + 0.005)    # gap wider than the object
+    assert not grasped(gap=side - 0.0093)                          # the 40.7 mm "grasp" of a 50 mm cube
+    assert not grasped(obj=p + [0.0, 0.0, 0.03])                   # pads past the cube's edge
+    assert not grasped(obj=p + [0.0, 0.02, 0.0])                   # centre beside one pad, not between
     assert R.is_lifted(True, CFG.lift_height, CFG)
     assert not R.is_lifted(False, 1.0, CFG)
     assert not R.is_lifted(True, CFG.lift_height - 1e-3, CFG)
+
+
+def test_contact_force_penalty():
+    f = CFG.safe_pad_force
+    np.testing.assert_allclose(R.contact_force_penalty(np.array([0.0, f, 1.5 * f, 2 * f, 10 * f]), CFG),
+                               [0.0, 0.0, -0.5, -1.0, -1.0])

@@ -50,7 +50,7 @@ def test_features_broadcast_over_a_batch():
 def test_contact_sensor_gives_the_pad_force_on_the_object(make_env, side):
     """Push a floating cube into one open pad with a known external force: the sensed pad force
     on the object must oppose the push (pointing from the pad into the object) and match it."""
-    env = make_env(obs_mode="dict", object_mount="free", object_kind="tool_box")
+    env = make_env(obs_mode="dict", variant="floating", object_kind="tool_box")
     env.reset(seed=0)
     base = env.unwrapped
     m, d = base.model, base.data

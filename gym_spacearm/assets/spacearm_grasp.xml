@@ -152,9 +152,10 @@
       </body>
     </body>
 
-    <!-- The target: a cube on a free joint; its damping is the cabin air drag. -->
+    <!-- The target: a cube on an undamped free joint. Cabin air drag is MuJoCo's fluid model: the
+         environment writes opt.density and opt.viscosity from its MicrogravityConfig. -->
     <body name="object" pos="0.5 0 0.14">
-      <joint name="object_free" type="free" damping="0.005"/>
+      <joint name="object_free" type="free"/>
       <geom name="object_geom" type="box" size="0.025 0.025 0.025" mass="0.3" contype="8" conaffinity="7"
             material="object" friction="1.0 0.01 0.0001" condim="4"/>
       <site name="object_site" size="0.005" rgba="1 1 0 0.6" group="3"/>

@@ -1,0 +1,90 @@
+"""Measurements of the task's physics and of its solvability, for the tests and the docs' figures.
+
+Each function runs the real environment; ``python examples/microgravity_report.py`` prints them all
+(the figures quoted in docs/environment.md), and ``tests/test_physics.py`` / ``tests/test_scripted.py``
+assert on them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from gym_spacearm.rewards import LIFT_AXIS
+from gym_spacearm.scripted import ScriptedGraspPolicy
+
+#: A point out of the arm's way, in mid-air above the locker's far corner (m).
+CLEAR_OF_EVERYTHING = np.array([0.85, -0.5, 0.6])
+
+
+def place_object(env, pos: np.ndarray, linvel: np.ndarray, angvel: np.ndarray) -> None:
+    """Put the object of ``env`` (any wrapper of the base env) at ``pos`` (m), upright, with the
+    given linear (m/s) and angular (rad/s) velocity, and recompute the derived state."""
+    base = env.unwrapped
+    d, a, v = base.data, base._obj_qadr, base._obj_dadr
+    d.qpos[a:a + 3] = pos
+    d.qpos[a + 3:a + 7] = (1.0, 0.0, 0.0, 0.0)
+    d.qvel[v:v + 3] = linvel
+    d.qvel[v + 3:v + 6] = angvel
+    mujoco.mj_forward(base.model, d)
+
+
+def drag_time_constants(env, kind: str, speed: float = 0.05, spin: float = 1.0,
+                        seconds: float = 6.0) -> tuple[float, float]:
+    """Effective linear and angular time constants (s) of a free cube of ``kind`` in the cabin air
+    of ``env``: the ``tau`` of ``v(T) = v(0) exp(-T / tau)`` over ``seconds``, starting from
+    ``speed`` (m/s) and ``spin`` (rad/s), in mid-air with nothing to touch."""
+    env.reset(seed=0, options={"object_kind": kind, "variant": "floating"})
+    place_object(env, CLEAR_OF_EVERYTHING, np.array([speed, 0.0, 0.0]), np.array([0.0, 0.0, spin]))
+    base = env.unwrapped
+    m, d, v = base.model, base.data, base._obj_dadr
+    mujoco.mj_step(m, d, nstep=round(seconds / m.opt.timestep))
+    if d.ncon:
+        raise RuntimeError("the cube touched something during the drag measurement")
+    return (-seconds / math.log(d.qvel[v] / speed), -seconds / math.log(d.qvel[v + 5] / spin))
+
+
+def pull_off_force(env, kind: str, rate: float = 2.0, release: float = 0.002) -> float:
+    """The force (N) along the lift axis at which a velcro-mounted cube of ``kind`` comes free,
+    pulled with a force ramping at ``rate`` (N/s) until it has moved ``release`` (m)."""
+    env.reset(seed=0, options={"object_kind": kind, "variant": "velcro"})
+    base = env.unwrapped
+    m, d, body = base.model, base.data, base._obj_body
+    start = d.xpos[body, LIFT_AXIS]
+    step = 0
+    while d.xpos[body, LIFT_AXIS] - start < release:
+        step += 1
+        if step > 200_000:
+            raise RuntimeError("the cube did not come free")
+        d.xfrc_applied[body, LIFT_AXIS] = rate * step * m.opt.timestep
+        mujoco.mj_step(m, d)
+    force = float(d.xfrc_applied[body, LIFT_AXIS])
+    d.xfrc_applied[body] = 0.0
+    return force
+
+
+@dataclass
+class ScriptedOutcome:
+    """One scripted episode: the step each flag first fired (absent if never) and the last info."""
+
+    first: dict[str, int] = field(default_factory=dict)
+    info: dict = field(default_factory=dict)
+
+
+def run_scripted(env, seed: int, options: dict | None = None) -> ScriptedOutcome:
+    """Roll :class:`~gym_spacearm.scripted.ScriptedGraspPolicy` out for one episode of ``env``
+    (made with ``gymnasium.make``, so ``env.spec.max_episode_steps`` is set)."""
+    policy = ScriptedGraspPolicy(env)
+    env.reset(seed=seed, options=options)
+    out = ScriptedOutcome()
+    for step in range(env.spec.max_episode_steps):
+        _, _, terminated, truncated, out.info = env.step(policy())
+        for key in ("approached", "grasped", "lifted"):
+            if out.info[key]:
+                out.first.setdefault(key, step)
+        if terminated or truncated:
+            break
+    return out

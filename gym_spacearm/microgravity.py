@@ -1,0 +1,186 @@
+"""The microgravity task variants and their physics: cabin air, the velcro mount, drift and tumble.
+
+Three variants of the target's state at the start of an episode (``variant=`` at ``make``, or a
+sequence of them to draw one per reset, or ``reset(options={"variant": ...})``):
+
+``"velcro"``
+    The object sits on the locker's velcro pad, held by a MuJoCo ``adhesion`` actuator whose
+    pull-off force scales with the object's mass (:attr:`MicrogravityConfig.velcro_hold_acceleration`).
+    This is the project's design, not the paper's: it is how stowed items are kept in place aboard.
+``"floating"``
+    The object floats free, at rest, 1-6 cm above the locker. Nothing holds it: a touch sets it
+    drifting, and the fingers must close on it without pushing it away.
+``"drifting"``
+    As ``"floating"``, but the object starts with a random drift (a uniformly random direction,
+    speed drawn from :attr:`MicrogravityConfig.drift_speed`, m/s) and tumble (a random axis, rate
+    drawn from :attr:`MicrogravityConfig.tumble_rate`, rad/s): the paper's "unexpected drift and
+    rotation of target objects".
+
+Cabin air is MuJoCo's fluid model (``opt.density``, ``opt.viscosity``; the inertia-based model, whose
+equivalent box is the cube itself), so drag comes from physics and takes minutes to stop a drift
+(docs/environment.md states the time constants; ``tests/test_physics.py`` measures them).
+
+Domain randomisation: the object's mass and friction are scaled by factors drawn per reset from
+:attr:`MicrogravityConfig.mass_scale` and :attr:`MicrogravityConfig.friction_scale`. Every drawn
+quantity can be fixed for one episode with ``reset(options=...)``; see :data:`RESET_OPTIONS`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from gym_spacearm.objects import OBJECT_KIND_NAMES, object_kind_index
+
+#: Every task variant, in the order of ``info["variant_index"]``.
+VARIANTS: tuple[str, ...] = ("velcro", "floating", "drifting")
+#: The variant of ``gymnasium.make("SpaceArmGrasp-v0")``: the one that shows microgravity.
+DEFAULT_VARIANT = "drifting"
+
+
+def _check_range(name: str, value: Any, low: float, high: float = math.inf) -> tuple[float, float]:
+    """``value`` as a ``(lo, hi)`` float pair with ``low <= lo <= hi <= high``, else ``ValueError``."""
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a (low, high) pair of numbers, got {value!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and low <= lo <= hi <= high):
+        raise ValueError(f"{name} must satisfy {low} <= low <= high <= {high} (finite), got {value!r}")
+    return lo, hi
+
+
+def _check_positive(name: str, value: Any, allow_zero: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
+            or not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{name} must be a finite number {bound}, got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class MicrogravityConfig:
+    """Cabin air, the velcro mount and the ranges drawn per reset. Validated at construction.
+
+    Cabin air: the ISS keeps 101.3 kPa at 18-27 C, so air of about 1.2 kg/m^3 with a dynamic
+    viscosity of 1.8e-5 Pa s.
+    """
+
+    air_density: float = 1.2        # kg/m^3: cabin air (MuJoCo opt.density)
+    air_viscosity: float = 1.8e-5   # Pa s: cabin air (MuJoCo opt.viscosity)
+    # The velcro patch is sized as stowage restraints are: to hold any item against the same
+    # acceleration. 15 m/s^2 gives 2.25 / 6.0 / 12.0 N for the 0.15 / 0.40 / 0.80 kg kinds; the
+    # heaviest stays well below what the pads can pull (2 pads x 20 N x friction 1.2 = 48 N).
+    velcro_hold_acceleration: float = 15.0        # m/s^2: pull-off force = mass * this
+    float_height: tuple[float, float] = (0.01, 0.06)  # m: gap between a free object and the locker
+    drift_speed: tuple[float, float] = (0.005, 0.02)  # m/s: "drifting" start speed (random direction)
+    tumble_rate: tuple[float, float] = (0.05, 0.3)    # rad/s: "drifting" start spin (random axis)
+    mass_scale: tuple[float, float] = (1.0, 1.0)      # factor on the kind's mass (and inertia)
+    friction_scale: tuple[float, float] = (1.0, 1.0)  # factor on the object's sliding friction
+
+    def __post_init__(self) -> None:
+        _check_positive("air_density", self.air_density, allow_zero=True)
+        _check_positive("air_viscosity", self.air_viscosity, allow_zero=True)
+        _check_positive("velcro_hold_acceleration", self.velcro_hold_acceleration, allow_zero=True)
+        object.__setattr__(self, "float_height", _check_range("float_height", self.float_height, 0.0, 0.3))
+        object.__setattr__(self, "drift_speed", _check_range("drift_speed", self.drift_speed, 0.0, 1.0))
+        object.__setattr__(self, "tumble_rate", _check_range("tumble_rate", self.tumble_rate, 0.0, 10.0))
+        object.__setattr__(self, "mass_scale", _check_range("mass_scale", self.mass_scale, 0.1, 10.0))
+        object.__setattr__(self, "friction_scale",
+                           _check_range("friction_scale", self.friction_scale, 0.1, 10.0))
+
+
+@dataclass(frozen=True)
+class Conditions:
+    """What one episode's reset drew: the variant, the object and its motion.
+
+    :param variant: one of :data:`VARIANTS`.
+    :param kind: index into :data:`gym_spacearm.objects.OBJECT_KINDS`.
+    :param mass_scale: factor on the kind's mass and inertia.
+    :param friction_scale: factor on the object's sliding friction.
+    :param float_height: m, gap between the object and the locker (0 for ``"velcro"``).
+    :param drift_speed: m/s, the object's initial speed.
+    :param tumble_rate: rad/s, the object's initial spin rate.
+    """
+
+    variant: str
+    kind: int
+    mass_scale: float = 1.0
+    friction_scale: float = 1.0
+    float_height: float = 0.0
+    drift_speed: float = 0.0
+    tumble_rate: float = 0.0
+
+
+#: Keys ``reset(options=...)`` accepts, each fixing one drawn quantity for that episode.
+RESET_OPTIONS: tuple[str, ...] = ("variant", "object_kind") + tuple(
+    f.name for f in fields(Conditions) if f.name not in ("variant", "kind"))
+
+
+def check_variants(variant: str | Sequence[str]) -> tuple[str, ...]:
+    """The variants to draw from: ``variant`` as a non-empty tuple of names, else ``ValueError``."""
+    names = (variant,) if isinstance(variant, str) else tuple(variant) if isinstance(variant, (list, tuple)) else None
+    if not names or any(v not in VARIANTS for v in names):
+        raise ValueError(f"variant must be one of {list(VARIANTS)} or a non-empty sequence of them, "
+                         f"got {variant!r}")
+    return names
+
+
+def draw_conditions(rng: np.random.Generator, variants: tuple[str, ...], kind: int | None,
+                    cfg: MicrogravityConfig, options: Mapping[str, Any] | None = None) -> Conditions:
+    """Draw one episode's conditions; ``options`` (see :data:`RESET_OPTIONS`) fix any of them.
+
+    The draws happen in a fixed order whatever the options, so that fixing one quantity does not
+    change the others for a given seed.
+    """
+    options = dict(options or {})
+    unknown = set(options) - set(RESET_OPTIONS)
+    if unknown:
+        raise ValueError(f"unknown reset options {sorted(unknown)}; allowed: {list(RESET_OPTIONS)}")
+    variant = variants[int(rng.integers(len(variants)))]
+    drawn_kind = int(rng.integers(len(OBJECT_KIND_NAMES)))
+    draws = {
+        "mass_scale": rng.uniform(*cfg.mass_scale),
+        "friction_scale": rng.uniform(*cfg.friction_scale),
+        "float_height": rng.uniform(*cfg.float_height),
+        "drift_speed": rng.uniform(*cfg.drift_speed),
+        "tumble_rate": rng.uniform(*cfg.tumble_rate),
+    }
+    if "variant" in options:
+        variant = options["variant"]
+        if variant not in VARIANTS:
+            raise ValueError(f"options['variant'] must be one of {list(VARIANTS)}, got {variant!r}")
+    if "object_kind" in options:
+        kind = object_kind_index(options["object_kind"])
+    limits = {"mass_scale": (0.1, 10.0), "friction_scale": (0.1, 10.0), "float_height": (0.0, 0.3),
+              "drift_speed": (0.0, 1.0), "tumble_rate": (0.0, 10.0)}
+    for name, (lo, hi) in limits.items():
+        if name in options:
+            value = options[name]
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
+                    or not (math.isfinite(value) and lo <= value <= hi):
+                raise ValueError(f"options[{name!r}] must be a number in [{lo}, {hi}], got {value!r}")
+            draws[name] = float(value)
+    if variant != "drifting":
+        draws["drift_speed"] = draws["tumble_rate"] = 0.0
+    if variant == "velcro":
+        draws["float_height"] = 0.0
+    return Conditions(variant=variant, kind=drawn_kind if kind is None else int(kind), **draws)
+
+
+def initial_velocity(rng: np.random.Generator, c: Conditions) -> np.ndarray:
+    """The object's ``(6,)`` initial free-joint velocity ``[linear m/s, angular rad/s]`` (world frame).
+
+    Directions are uniform on the sphere; always drawn (so the stream of draws does not depend on
+    the variant), then scaled by the conditions' speed and rate.
+    """
+    directions = rng.normal(size=(2, 3))
+    directions /= np.maximum(np.linalg.norm(directions, axis=1, keepdims=True), 1e-12)
+    return np.concatenate([directions[0] * c.drift_speed, directions[1] * c.tumble_rate])
+
+
+def velcro_hold_force(mass: float, cfg: MicrogravityConfig) -> float:
+    """Pull-off force (N) of the velcro mount for an object of ``mass`` (kg)."""
+    return mass * cfg.velcro_hold_acceleration

@@ -1,0 +1,64 @@
+"""Cabin-safe motion: the 0.25 m/s speed limit and speed and separation monitoring near the object."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gym_spacearm.diagnostics import place_object
+from gym_spacearm.env import ControlConfig, separation_speed_limit
+
+CC = ControlConfig()
+
+
+def test_separation_limit_caps_the_relative_speed_by_the_range():
+    v_obj = np.array([0.02, 0.0, 0.0])
+    offset = np.array([0.0, 0.10, 0.0])                         # 10 cm away: at most 0.15 m/s relative
+    fast = np.array([0.0, 0.25, 0.0])
+    limited = separation_speed_limit(fast, offset, v_obj, CC)
+    assert np.linalg.norm(limited - v_obj) == pytest.approx(CC.approach_rate * 0.10)
+    # Close in: the floor min_relative_speed.
+    near = separation_speed_limit(fast, np.array([0.0, 0.005, 0.0]), v_obj, CC)
+    assert np.linalg.norm(near - v_obj) == pytest.approx(CC.min_relative_speed)
+    # Moving with the object (carrying it, matching its drift) is not slowed.
+    np.testing.assert_allclose(separation_speed_limit(v_obj, np.zeros(3), v_obj, CC), v_obj)
+    # Far away nothing changes; batches broadcast.
+    batch = separation_speed_limit(np.stack([fast, fast]), np.array([[0, 0.5, 0], [0, 0.1, 0]]),
+                                   np.stack([v_obj, v_obj]), CC)
+    np.testing.assert_allclose(batch[0], fast)
+    np.testing.assert_allclose(batch[1], limited)
+
+
+@pytest.mark.parametrize("control_mode", ["ee_delta", "joint"])
+def test_bang_bang_actions_never_exceed_the_speed_limit(make_env, control_mode):
+    env = make_env(obs_mode="dict", variant="floating", control_mode=control_mode)
+    rng = np.random.default_rng(0)
+    n = env.action_space.shape[0]
+    for seed in range(3):
+        env.reset(seed=seed)
+        action = np.ones(n, dtype=np.float32)
+        for t in range(120):
+            if t % 10 == 0:
+                action = np.sign(rng.normal(size=n)).astype(np.float32)
+            *_, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                break
+        assert 0.05 < info["peak_gripper_speed"] <= CC.max_speed
+
+
+def test_a_lunge_at_a_floating_object_only_nudges_it(make_env):
+    """Full speed at a cube floating at rest, sideways into the fingers: the monitor slows the
+    gripper near it, so the cube leaves at under 0.1 m/s (0.086 measured; unmonitored, with
+    approach_rate=1e6, the same lunge sent it off at 0.29 m/s)."""
+    env = make_env(obs_mode="dict", variant="floating", object_kind="tool_box")
+    env.reset(seed=0)
+    f = env.unwrapped.last_frame
+    place_object(env, f["p_mid"] + [0.15, 0.0, 0.0], np.zeros(3), np.zeros(3))
+    env.unwrapped.last_frame = env.unwrapped._measure()
+    lunge = np.array([1, 0, 0, 0, 0, 0, -1], dtype=np.float32)   # closed gripper, straight at it
+    speeds = []
+    for _ in range(60):
+        env.step(lunge)
+        speeds.append(float(np.linalg.norm(env.unwrapped.last_frame["obj_linvel"])))
+    assert max(speeds) > 0.005, "the gripper reached the cube"
+    assert max(speeds) < 2.0 * 1.1 * max(CC.min_relative_speed, CC.approach_rate * 0.03)
