@@ -128,6 +128,7 @@ nav:
           - objects: api/gym_spacearm.objects.md
           - evaluation: api/gym_spacearm.evaluation.md
           - scripted: api/gym_spacearm.scripted.md
+          - diagnostics: api/gym_spacearm.diagnostics.md
           - ik: api/gym_spacearm.ik.md
           - vecmath: api/gym_spacearm.vecmath.md
       - sb3_snn:

@@ -38,6 +38,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import gym_spacearm  # noqa: E402,F401
 import sb3_snn  # noqa: E402,F401
 from gym_spacearm.evaluation import evaluate_success  # noqa: E402
+from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS  # noqa: E402
 from sb3_snn.energy_report import collect_observations, energy_table, flatten_for, to_csv, to_markdown  # noqa: E402
 
 OBS_MODE_BY_SIZE = {58: "multimodal", 39: "unimodal"}
@@ -53,6 +54,8 @@ class EvalArgs:
     trials: int = field(default=10, metadata={"help": "independent trials K"})
     n_envs: int = field(default=10, metadata={"help": "environments (episodes) per trial N"})
     seed: int = field(default=1_000_000, metadata={"help": "seed of the first env of the first trial"})
+    variant: str = field(default=DEFAULT_VARIANT, metadata={"help": f"task variant, one of {list(VARIANTS)}, or "
+                                                                   "several joined by commas"})
     out: Path = field(default=Path("runs/eval"), metadata={"help": "output directory"})
     figure_episodes: int = field(default=3, metadata={"help": "episodes drawn in trajectory.png"})
     video_episodes: int = field(default=1, metadata={"help": "episodes in episode.gif (0: no video)"})
@@ -64,7 +67,7 @@ def parse_args(argv: list[str] | None = None) -> EvalArgs:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("model", type=Path, help=EvalArgs.__dataclass_fields__["model"].metadata["help"])
     for f in dataclasses.fields(EvalArgs)[1:]:
-        kind = Path if f.name in ("vecnormalize", "out") else int
+        kind = Path if f.name in ("vecnormalize", "out") else str if f.name == "variant" else int
         parser.add_argument("--" + f.name.replace("_", "-"), type=kind, default=f.default,
                             help=f.metadata["help"] + " (default: %(default)s)")
     args = EvalArgs(**vars(parser.parse_args(argv)))
@@ -74,6 +77,8 @@ def parse_args(argv: list[str] | None = None) -> EvalArgs:
         args.vecnormalize = args.model.parent / "final_vecnormalize.pkl"
     if args.vecnormalize is not None and not args.vecnormalize.is_file():
         parser.error(f"--vecnormalize: no such file {args.vecnormalize}")
+    if any(v not in VARIANTS for v in args.variant.split(",")):
+        parser.error(f"--variant must be one of {list(VARIANTS)} or several joined by commas, got {args.variant!r}")
     for name in ("trials", "n_envs"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
@@ -96,7 +101,7 @@ def make_venv(obs_mode: str, n_envs: int, seed: int, stats: Path | None, **env_k
 def record_episodes(model, obs_mode: str, args: EvalArgs, episodes: int, render: bool):
     """Roll ``episodes`` out in one env: per step the gripper-centre and cube positions, the lift, frames."""
     kwargs = {"render_mode": "rgb_array", "width": args.video_size, "height": args.video_size * 3 // 4} if render else {}
-    venv = make_venv(obs_mode, 1, args.seed - 1, args.vecnormalize, **kwargs)
+    venv = make_venv(obs_mode, 1, args.seed - 1, args.vecnormalize, variant=tuple(args.variant.split(",")), **kwargs)
     base = venv.venv.envs[0].unwrapped if isinstance(venv, VecNormalize) else venv.envs[0].unwrapped
     traces, frames = [], []
     obs = venv.reset()
@@ -154,18 +159,22 @@ def main(argv: list[str] | None = None) -> int:
     obs_mode = OBS_MODE_BY_SIZE[n_inputs]
 
     # --- K trials of N envs
-    rows = []
+    rows, peak_forces = [], []
     for k in range(args.trials):
-        venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, args.vecnormalize)
+        venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, args.vecnormalize,
+                         variant=tuple(args.variant.split(",")))
         report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], venv, args.n_envs)
         venv.close()
         rows.append({"trial": k + 1, **report.as_dict()})
+        peak_forces += report.peak_forces
     with open(args.out / "success.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    summary = {"model": str(args.model), "obs_mode": obs_mode, "trials": args.trials, "n_envs": args.n_envs,
-               "episodes": args.trials * args.n_envs}
+    summary = {"model": str(args.model), "obs_mode": obs_mode, "variant": args.variant, "trials": args.trials,
+               "n_envs": args.n_envs, "episodes": args.trials * args.n_envs}
+    summary["max_peak_gripper_speed"] = max(r["max_peak_gripper_speed"] for r in rows)
+    summary["median_peak_pad_force"] = float(np.median(peak_forces))
     for key in ("approached_rate", "grasped_rate", "lifted_rate", "held_at_end_rate", "mean_return"):
         values = [r[key] for r in rows]
         summary[key] = float(np.mean(values))
@@ -199,9 +208,11 @@ def main(argv: list[str] | None = None) -> int:
             imageio.mimsave(args.out / "episode.gif", frames[:steps][::2], duration=2 * dt * 1000, loop=0)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
 
-    print(f"{args.model}: {obs_mode}, {args.trials} trials x {args.n_envs} envs")
+    print(f"{args.model}: {obs_mode}, variant {args.variant}, {args.trials} trials x {args.n_envs} envs")
     for key, name in (("approached_rate", "approach"), ("grasped_rate", "grasp"), ("lifted_rate", "lift")):
         print(f"  {name:8s} success {summary[key]:6.1%} +- {summary[key + '_std']:.1%} (std over trials)")
+    print(f"  peak gripper speed {summary['max_peak_gripper_speed']:.3f} m/s (max over episodes), median peak "
+          f"pad force {summary['median_peak_pad_force']:.1f} N")
     if table:
         print(to_markdown(table), end="")
     print(f"wrote {args.out}")

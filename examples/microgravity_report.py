@@ -19,6 +19,7 @@ import numpy as np
 
 import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
 from gym_spacearm.diagnostics import drag_time_constants, pull_off_force, run_scripted
+from gym_spacearm.env import MAX_EPISODE_STEPS
 from gym_spacearm.microgravity import VARIANTS, MicrogravityConfig
 from gym_spacearm.objects import OBJECT_KINDS
 
@@ -31,14 +32,15 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
     cfg = MicrogravityConfig()
 
-    print("| kind | mass (kg) | drift tau at 0.05 m/s (s) | spin tau at 1 rad/s (s) | kept over 6 s "
-          "| velcro pull-off (N) | mass x 15 m/s^2 (N) |")
-    print("|---|---|---|---|---|---|---|")
     env = gym.make("SpaceArmGrasp-v0", obs_mode="dict")
+    seconds = MAX_EPISODE_STEPS * env.unwrapped.control_dt      # one episode
+    print(f"| kind | mass (kg) | drift tau at 0.05 m/s (s) | spin tau at 1 rad/s (s) | kept over {seconds:g} s "
+          f"| velcro pull-off (N) | mass x {cfg.velcro_hold_acceleration:g} m/s^2 (N) |")
+    print("|---|---|---|---|---|---|---|")
     for kind in OBJECT_KINDS:
-        tau_lin, tau_ang = drag_time_constants(env, kind.name)
+        tau_lin, tau_ang = drag_time_constants(env, kind.name, seconds=seconds)
         pull = pull_off_force(env, kind.name)
-        kept = f"{np.exp(-6 / tau_lin):.2%} / {np.exp(-6 / tau_ang):.2%}"
+        kept = f"{np.exp(-seconds / tau_lin):.2%} / {np.exp(-seconds / tau_ang):.2%}"
         print(f"| {kind.name} | {kind.mass:.2f} | {tau_lin:,.0f} | {tau_ang:,.0f} | {kept} | {pull:.2f} "
               f"| {kind.mass * cfg.velcro_hold_acceleration:.2f} |")
     env.close()

@@ -22,6 +22,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import gymnasium
 import torch as th
 import yaml
 from stable_baselines3 import PPO
@@ -38,6 +39,11 @@ from gym_spacearm.vector import SpaceArmGraspVectorEnv
 from gym_spacearm.wrappers import OBS_MODES
 from sb3_snn.callbacks import CurriculumCallback, EnergyCallback
 from sb3_snn.vec_env import VectorEnvAdapter
+
+try:  # this folder: a sibling module when run as a script, the installed package otherwise
+    import demonstrations
+except ImportError:  # pragma: no cover
+    from spacearm_examples import demonstrations
 
 POLICIES = {"snn": "SNNPolicy", "ann": "ANNPolicy"}
 #: ``--vec-env`` choices: ``batched`` steps the N worlds together (one batched step,
@@ -69,6 +75,9 @@ class TrainArgs:
     checkpoint_every: int = field(default=50_000, metadata={"help": "env steps between checkpoints"})
     resume: bool = field(default=False, metadata={"help": "continue from the latest checkpoint in --out"})
     eval_episodes: int = field(default=50, metadata={"help": "episodes of the final evaluation"})
+    demo_episodes: int = field(default=0, metadata={"help": "scripted-expert episodes to warm-start the policy "
+                                                            "from (behaviour cloning; 0: none)"})
+    demo_epochs: int = field(default=30, metadata={"help": "epochs of the warm start over the demonstrations"})
     hyperparams: Path = field(default=HYPERPARAMS, metadata={"help": "YAML file of PPO hyperparameters"})
     progress: bool = field(default=True, metadata={"help": "show a progress bar"})
     torch_threads: int = field(default=1, metadata={"help": "torch CPU threads (batch-1 inference is "
@@ -94,6 +103,9 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
         problems.append(f"--variant must be one of {list(VARIANTS)} or several joined by commas, got {args.variant!r}")
     if args.vec_env not in VEC_ENVS:
         problems.append(f"--vec-env must be one of {list(VEC_ENVS)}, got {args.vec_env!r}")
+    for name in ("demo_episodes", "demo_epochs"):
+        if getattr(args, name) < 0:
+            problems.append(f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
     for name in ("total_timesteps", "n_envs", "checkpoint_every", "eval_episodes", "torch_threads"):
         if getattr(args, name) < 1:
             problems.append(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
@@ -127,6 +139,21 @@ def latest_checkpoint(folder: Path) -> tuple[Path, Path] | None:
     return max(found)[1:] if found else None
 
 
+def warm_start(model: PPO, venv: VecNormalize, args: TrainArgs, stage: int, gamma: float) -> None:
+    """Behaviour-clone the scripted expert into ``model`` (``examples/demonstrations.py``) and give
+    ``venv`` the normalisation statistics of the expert's observations and returns."""
+    variants = tuple(args.variant.split(","))
+    start = time.perf_counter()
+    demos = demonstrations.collect(
+        lambda: gymnasium.make("SpaceArmGrasp-v0", obs_mode=args.obs_mode, stage=stage, variant=variants),
+        args.n_envs, args.demo_episodes, gamma, seed=args.seed + 20_000)
+    venv.obs_rms, venv.ret_rms = demos.stats.obs_rms.copy(), demos.stats.ret_rms.copy()
+    losses = demonstrations.pretrain(model.policy, demos, args.demo_epochs, seed=args.seed)
+    print(f"warm start: {demos.episodes} expert episodes ({demos.lifted} lifted, {len(demos.obs)} steps), "
+          f"{args.demo_epochs} epochs: actor MSE {losses['actor_mse']:.4f}, critic MSE {losses['critic_mse']:.3f} "
+          f"({time.perf_counter() - start:.0f} s)")
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     th.set_num_threads(args.torch_threads)
@@ -149,9 +176,12 @@ def main(argv: list[str] | None = None) -> int:
         model = PPO.load(model_path, env=venv, device="cpu", tensorboard_log=str(args.out / "tb"))
         print(f"resuming from {model_path.name} at {model.num_timesteps} steps")
     else:
-        venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=ppo_kwargs.get("gamma", 0.99))
+        gamma = ppo_kwargs.get("gamma", 0.99)
+        venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=gamma)
         model = PPO(POLICIES[args.policy], venv, seed=args.seed, device="cpu", verbose=0,
                     tensorboard_log=str(args.out / "tb"), **ppo_kwargs)
+        if args.demo_episodes:
+            warm_start(model, venv, args, stage=1 if args.curriculum else 3, gamma=gamma)
     (args.out / "args.json").write_text(json.dumps(dataclasses.asdict(args), default=str, indent=2))
 
     # --- callbacks: curriculum first (its state is on the model before a checkpoint saves it)

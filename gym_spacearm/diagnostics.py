@@ -33,10 +33,10 @@ def place_object(env, pos: np.ndarray, linvel: np.ndarray, angvel: np.ndarray) -
 
 
 def drag_time_constants(env, kind: str, speed: float = 0.05, spin: float = 1.0,
-                        seconds: float = 6.0) -> tuple[float, float]:
+                        seconds: float = 8.0) -> tuple[float, float]:
     """Effective linear and angular time constants (s) of a free cube of ``kind`` in the cabin air
     of ``env``: the ``tau`` of ``v(T) = v(0) exp(-T / tau)`` over ``seconds``, starting from
-    ``speed`` (m/s) and ``spin`` (rad/s), in mid-air with nothing to touch."""
+    ``speed`` (m/s) and ``spin`` (rad/s), in mid-air with nothing to touch. 8 s: one episode."""
     env.reset(seed=0, options={"object_kind": kind, "variant": "floating"})
     place_object(env, CLEAR_OF_EVERYTHING, np.array([speed, 0.0, 0.0]), np.array([0.0, 0.0, spin]))
     base = env.unwrapped

@@ -50,18 +50,18 @@ class ControlConfig:
     """
 
     max_speed: float = 0.25          # m/s: gripper-centre speed at ||action[0:3]|| >= 1 (and its limit)
+    max_angular_speed: float = 1.5   # rad/s: gripper rotation rate at ||action[3:6]|| >= 1
     # Speed and separation monitoring (ISO/TS 15066, applied to the target object, as the range-
     # rate rule of rendezvous and capture does): near the object the gripper centre's speed
-    # relative to it is at most max(approach_rate * range, min_relative_speed). A touch at that
-    # speed gives a free object a few cm/s, which the arm can follow; moving with the object
-    # (carrying it, or matching its drift) is not slowed.
+    # relative to it is at most max(approach_rate * range, min_relative_speed). A lunge into a
+    # floating object then sends it off at under 0.1 m/s, which the arm can follow; moving with
+    # the object (carrying it, or matching its drift) is not slowed.
     approach_rate: float = 1.5        # 1/s
     min_relative_speed: float = 0.04  # m/s
-    max_angular_speed: float = 1.5   # rad/s: gripper rotation rate at ||action[3:6]|| >= 1
     max_joint_step: float = 0.05     # rad per control step for action[0:7] = +-1 in "joint" mode
     ik_damping: float = 0.05        # DLS lambda (m, rad)
     posture_gain: float = 0.05      # null-space pull towards the home posture per step
-    finger_opening: float = 0.045   # m per finger at gripper command >= 0 (fully open: gap 0.09 m)
+    finger_opening: float = 0.06    # m per finger at gripper command >= 0 (fully open: gap 0.12 m)
     max_target_lead: float = 0.15   # rad: joint targets stay within this of the measured joints
     # m: and their lead moves the gripper centre at most this far. A position servo (kp 2500,
     # kv 120) runs at about (kp / kv) * lead, so 0.012 m caps a catch-up after a blocked motion at
@@ -289,7 +289,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     | 3   | rotation rate about world x              | -1  | 1   | 1.5 rad/s             |
     | 4   | rotation rate about world y              | -1  | 1   | 1.5 rad/s             |
     | 5   | rotation rate about world z              | -1  | 1   | 1.5 rad/s             |
-    | 6   | gripper: >= 0 open, -1 closed            | -1  | 1   | 0.045 m per finger    |
+    | 6   | gripper: >= 0 open, -1 closed            | -1  | 1   | 0.06 m per finger     |
 
     The translation ``action[0:3]`` and rotation ``action[3:6]`` are clipped to a norm of 1, so the
     commanded speed never exceeds ``ControlConfig.max_speed`` (0.25 m/s) in any direction.

@@ -18,12 +18,16 @@ class SuccessReport:
     :param counts: episodes in which each of ``approached``, ``grasped``, ``lifted`` fired.
     :param held_at_end: episodes whose last step was still ``lifted`` (a lift that did not slip).
     :param returns: the episodes' undiscounted returns.
+    :param peak_speeds: each episode's peak gripper-centre speed (m/s, ``info["peak_gripper_speed"]``).
+    :param peak_forces: each episode's peak pad force (N, ``info["peak_pad_force"]``).
     """
 
     episodes: int = 0
     counts: dict[str, int] = field(default_factory=lambda: {k: 0 for k in SUCCESS_FLAGS})
     held_at_end: int = 0
     returns: list[float] = field(default_factory=list)
+    peak_speeds: list[float] = field(default_factory=list)
+    peak_forces: list[float] = field(default_factory=list)
 
     def rate(self, flag: str) -> float:
         """Fraction of episodes in which ``flag`` fired."""
@@ -34,6 +38,8 @@ class SuccessReport:
         out.update({f"{k}_rate": self.rate(k) for k in SUCCESS_FLAGS})
         out["held_at_end_rate"] = self.held_at_end / self.episodes if self.episodes else float("nan")
         out["mean_return"] = float(np.mean(self.returns)) if self.returns else float("nan")
+        out["max_peak_gripper_speed"] = max(self.peak_speeds) if self.peak_speeds else float("nan")
+        out["median_peak_pad_force"] = float(np.median(self.peak_forces)) if self.peak_forces else float("nan")
         return out
 
 
@@ -64,6 +70,9 @@ def evaluate_success(predict: Callable[[np.ndarray], np.ndarray], venv, n_episod
                     report.counts[k] += 1
                 report.held_at_end += bool(info.get("lifted"))
                 report.returns.append(float(returns[i]))
+                if "peak_gripper_speed" in info:
+                    report.peak_speeds.append(float(info["peak_gripper_speed"]))
+                    report.peak_forces.append(float(info["peak_pad_force"]))
             if done:
                 fired[i].clear()
                 returns[i] = 0.0

@@ -40,10 +40,14 @@ class RewardConfig:
     # --- r_geo, eq. (2): proximity of gripper centre and fingertips to the object
     alpha_1: float = 0.4    # weight of the mean gripper/fingertip distance kernel d_1
     alpha_2: float = 0.4    # weight of the gripper-centre distance kernel d_2
-    alpha_3: float = 0.2    # weight of the in-plane (paper X-Z) distance kernel d_3
+    # alpha_3, lambda_3: the in-plane pull. A free object must be met from above (the fingers
+    # straddle it); met at its own height it is knocked away. With 0.2 / 20 (the velcro-era values)
+    # policies settled at the object's height 10 cm beside it (the sym band pays for the height);
+    # 1.0 / 10 makes "above it first" worth more than "level with it" (docs/results.md).
+    alpha_3: float = 1.0    # weight of the in-plane (paper X-Z) distance kernel d_3
     lambda_1: float = 4.0   # 1/m: wide, so the start (0.2-0.4 m away) already has a gradient: 1 - tanh(4 d) is 0.1 at 30 cm, 0.62 at 10 cm
     lambda_2: float = 10.0  # 1/m
-    lambda_3: float = 20.0  # 1/m: sharper, in-plane alignment must be precise before descending
+    lambda_3: float = 10.0  # 1/m: 1 - tanh(10 d_3) is 0.24 at 10 cm, 0.54 at 5 cm, 0.80 at 2 cm
     # --- r_sym, eq. (3): fingertips level, gripper centre at the object's height
     alpha_4: float = 0.5    # weight of the fingertip-level kernel
     lambda_4: float = 20.0  # 1/m on |y_lf - y_rf|

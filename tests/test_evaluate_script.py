@@ -27,15 +27,17 @@ def test_evaluate_writes_every_output(tmp_path):
     result = subprocess.run(
         [sys.executable, str(ROOT / "examples" / "evaluate.py"), str(tmp_path / "final_model.zip"),
          "--trials", "2", "--n-envs", "2", "--out", str(out), "--figure-episodes", "1",
-         "--video-episodes", "1", "--video-size", "64", "--energy-episodes", "1"],
+         "--video-episodes", "1", "--video-size", "64", "--energy-episodes", "1", "--variant", "velcro,floating"],
         capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert result.returncode == 0, result.stderr
-    assert "unimodal, 2 trials x 2 envs" in result.stdout
+    assert "unimodal, variant velcro,floating, 2 trials x 2 envs" in result.stdout
     with open(out / "success.csv") as f:
         rows = list(csv.DictReader(f))
     assert [r["trial"] for r in rows] == ["1", "2"] and all(r["episodes"] == "2" for r in rows)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["episodes"] == 4 and 0.0 <= summary["lifted_rate"] <= 1.0
+    assert summary["variant"] == "velcro,floating"
+    assert 0.0 < summary["max_peak_gripper_speed"] <= 0.25 and summary["median_peak_pad_force"] >= 0.0
     assert summary["energy_mJ_per_inference"] > 0
     assert "| N0 |" in (out / "energy.md").read_text() and "| 39 |" in (out / "energy.md").read_text()
     assert (out / "trajectory.png").stat().st_size > 10_000
@@ -46,3 +48,11 @@ def test_evaluate_rejects_a_missing_model(tmp_path):
     result = subprocess.run([sys.executable, str(ROOT / "examples" / "evaluate.py"), str(tmp_path / "nope.zip")],
                             capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert result.returncode == 2 and "no such file" in result.stderr
+
+
+def test_evaluate_rejects_an_unknown_variant(tmp_path):
+    model = tmp_path / "m.zip"
+    model.write_bytes(b"")
+    result = subprocess.run([sys.executable, str(ROOT / "examples" / "evaluate.py"), str(model), "--variant", "glued"],
+                            capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert result.returncode == 2 and "--variant must be one of ['velcro', 'floating', 'drifting']" in result.stderr

@@ -47,11 +47,11 @@ def test_without_air_a_free_object_keeps_its_velocity_exactly(make_env):
 
 @pytest.mark.parametrize("kind", OBJECT_KIND_NAMES)
 def test_cabin_air_takes_minutes_to_stop_a_drift_and_a_tumble(make_env, kind):
-    """0.05 m/s and 1 rad/s keep over 99 % over a 6 s episode: time constants of many minutes."""
+    """0.05 m/s and 1 rad/s keep over 99 % over an 8 s episode: time constants of many minutes."""
     env = make_env(obs_mode="dict", variant="floating")
     tau_lin, tau_ang = drag_time_constants(env, kind)
     assert tau_lin > 1000.0 and tau_ang > 1000.0
-    assert math.exp(-6.0 / tau_lin) > 0.99 and math.exp(-6.0 / tau_ang) > 0.99
+    assert math.exp(-8.0 / tau_lin) > 0.99 and math.exp(-8.0 / tau_ang) > 0.99
 
 
 def test_drag_comes_from_the_fluid_model(make_env):

@@ -65,6 +65,7 @@ def test_train_then_resume(tmp_path):
     (["--total-timesteps", "0"], "--total-timesteps must be >= 1"),
     (["--n-envs", "two"], "invalid int value"),
     (["--vec-env", "threads"], "--vec-env must be one of ['batched', 'dummy', 'subproc']"),
+    (["--variant", "velcro,glued"], "--variant must be one of ['velcro', 'floating', 'drifting']"),
 ])
 def test_bad_arguments_exit_non_zero_with_a_message(args, message):
     result = _train(*args, timeout=60)

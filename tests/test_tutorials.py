@@ -25,7 +25,7 @@ CASES = {
     "02_unimodal_vs_multimodal.py": (128, ["--eval-episodes", "1"],
                                      [r"\| unimodal \| 39 \|", r"\| multimodal \| 58 \|.*\| \d+\.\d \| \d+\.\d \|"],
                                      ["snn_unimodal.zip", "snn_multimodal.zip"]),
-    "03_spikes_and_energy_in_tensorboard.py": (256, [],
+    "03_spikes_and_energy_in_tensorboard.py": (512, [],  # an episode (400 steps) must end
                                                [r"\d+ scalars in", r"snn/spike_rate\s+\d\.\d+", r"energy/saving",
                                                 r"reward/geo", r"SNN energy per inference: \d+\.\d+ nJ"], []),
     "04_custom_curriculum_stage_and_reward_term.py": (256, ["--fixed-schedule", "--episode-steps", "32"],
