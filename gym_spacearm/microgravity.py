@@ -41,6 +41,14 @@ VARIANTS: tuple[str, ...] = ("velcro", "floating", "drifting")
 DEFAULT_VARIANT = "drifting"
 
 
+#: The physically sensible bounds of every drawn quantity, for the config's ranges and the reset's
+#: options alike: float height (m), drift speed (m/s), tumble rate (rad/s), mass and friction factors.
+BOUNDS: dict[str, tuple[float, float]] = {
+    "float_height": (0.0, 0.3), "drift_speed": (0.0, 1.0), "tumble_rate": (0.0, 10.0),
+    "mass_scale": (0.1, 10.0), "friction_scale": (0.1, 10.0),
+}
+
+
 def _check_range(name: str, value: Any, low: float, high: float = math.inf) -> tuple[float, float]:
     """``value`` as a ``(lo, hi)`` float pair with ``low <= lo <= hi <= high``, else ``ValueError``."""
     try:
@@ -84,12 +92,8 @@ class MicrogravityConfig:
         _check_positive("air_density", self.air_density, allow_zero=True)
         _check_positive("air_viscosity", self.air_viscosity, allow_zero=True)
         _check_positive("velcro_hold_acceleration", self.velcro_hold_acceleration, allow_zero=True)
-        object.__setattr__(self, "float_height", _check_range("float_height", self.float_height, 0.0, 0.3))
-        object.__setattr__(self, "drift_speed", _check_range("drift_speed", self.drift_speed, 0.0, 1.0))
-        object.__setattr__(self, "tumble_rate", _check_range("tumble_rate", self.tumble_rate, 0.0, 10.0))
-        object.__setattr__(self, "mass_scale", _check_range("mass_scale", self.mass_scale, 0.1, 10.0))
-        object.__setattr__(self, "friction_scale",
-                           _check_range("friction_scale", self.friction_scale, 0.1, 10.0))
+        for name, (low, high) in BOUNDS.items():
+            object.__setattr__(self, name, _check_range(name, getattr(self, name), low, high))
 
 
 @dataclass(frozen=True)
@@ -154,9 +158,7 @@ def draw_conditions(rng: np.random.Generator, variants: tuple[str, ...], kind: i
             raise ValueError(f"options['variant'] must be one of {list(VARIANTS)}, got {variant!r}")
     if "object_kind" in options:
         kind = object_kind_index(options["object_kind"])
-    limits = {"mass_scale": (0.1, 10.0), "friction_scale": (0.1, 10.0), "float_height": (0.0, 0.3),
-              "drift_speed": (0.0, 1.0), "tumble_rate": (0.0, 10.0)}
-    for name, (lo, hi) in limits.items():
+    for name, (lo, hi) in BOUNDS.items():
         if name in options:
             value = options[name]
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \

@@ -26,7 +26,7 @@ class ObjectKind:
 
 
 #: Every kind the environment can spawn, in the order of the semantic one-hot.
-#: Sizes fit the gripper's 0.09 m maximum opening with room for a yaw of up to 0.3 rad.
+#: Sizes fit the gripper's 0.12 m maximum opening with room to spare at any yaw (a 6 cm cube's diagonal is 8.5 cm).
 OBJECT_KINDS: tuple[ObjectKind, ...] = (
     ObjectKind("sample_vial_case", side=0.040, mass=0.15, rgba=(0.95, 0.85, 0.15, 1.0)),
     ObjectKind("tool_box", side=0.050, mass=0.40, rgba=(0.10, 0.55, 0.85, 1.0)),

@@ -2,10 +2,10 @@
 
 It proves that every task variant is solvable with the environment's physics, speed limit and
 success criteria. It tracks the object (leading it by its measured velocity, so a drifting object
-is met where it will be), turns the gripper so that its approach and closing axes line up with a
-pair of cube face normals (the nearest ones, so a tumbling cube is met face-on), hovers above it
-along the approach axis, descends until the gripper centre is at the cube's centre, closes, and
-carries the cube ``lift_to`` along the lift axis. It reads the base environment's measured state
+is met where it will be), points the gripper straight down with its closing axis squared to the
+cube's faces as seen from above (a tumbling cube is squared by the squeeze), hovers above it,
+descends until the gripper centre is at the cube's centre, closes, and carries the cube
+``lift_to`` along the lift axis. It reads the base environment's measured state
 (``env.unwrapped.last_frame``), not the observation.
 """
 
@@ -21,19 +21,20 @@ from gym_spacearm.rewards import LIFT_AXIS
 PHASES: tuple[str, ...] = ("pre_grasp", "descend", "close", "lift", "hold")
 
 
-def nearest_cube_frame(approach: np.ndarray, closing: np.ndarray, obj_x: np.ndarray,
-                       obj_z: np.ndarray) -> np.ndarray:
-    """The gripper frame ``(3, 3)`` (columns: closing, approach x closing, approach) closest to the
-    current one whose approach and closing axes are cube face normals (the cube's +-x, +-y, +-z)."""
+def grasp_frame(closing: np.ndarray, obj_x: np.ndarray, obj_z: np.ndarray) -> np.ndarray:
+    """The target gripper frame ``(3, 3)`` (columns: closing, approach x closing, approach): pointing
+    straight down (a top-down grasp keeps the arm clear of its joint limits whatever the tumble),
+    its closing axis along the horizontal part of the cube face normal nearest the current closing
+    axis (a tilted cube is squared by the squeeze itself)."""
+    approach = np.zeros(3)
+    approach[LIFT_AXIS] = -1.0
     normals = np.array([obj_x, np.cross(obj_z, obj_x), obj_z])          # (3, 3): rows are cube axes
-    a_dots = normals @ approach
-    k = int(np.argmax(np.abs(a_dots)))
-    target_approach = np.sign(a_dots[k]) * normals[k]
-    rest = [j for j in range(3) if j != k]
-    c_dots = normals[rest] @ closing
-    j = rest[int(np.argmax(np.abs(c_dots)))]
-    target_closing = np.sign(normals[j] @ closing) * normals[j]
-    return np.column_stack([target_closing, np.cross(target_approach, target_closing), target_approach])
+    flat = normals - np.outer(normals @ approach, approach)               # their horizontal parts
+    length = np.linalg.norm(flat, axis=1)
+    score = np.abs(flat @ closing) / np.maximum(length, 1e-9) * (length > 0.3)
+    j = int(np.argmax(score))
+    target_closing = np.sign(flat[j] @ closing) * flat[j] / max(length[j], 1e-9)
+    return np.column_stack([target_closing, np.cross(approach, target_closing), approach])
 
 
 @dataclass
@@ -75,11 +76,11 @@ class ScriptedGraspPolicy:
         cc, dt = self.base.control_config, self.base.control_dt
         approach, closing = f["approach_axis"], f["closing_axis"]
         current = np.column_stack([closing, np.cross(approach, closing), approach])
-        target_frame = nearest_cube_frame(approach, closing, f["obj_x_axis"], f["obj_z_axis"])
+        target_frame = grasp_frame(closing, f["obj_x_axis"], f["obj_z_axis"])
         target = f["p_obj"] + self.lead * f["obj_linvel"]
         grip = 1.0
         if self.phase == "pre_grasp":
-            target = target - self.hover * target_frame[:, 2]
+            target = target - self.hover * target_frame[:, 2]          # above it along the approach axis
         elif self.phase in ("close", "lift", "hold"):
             grip = -1.0
         if self.phase in ("lift", "hold"):

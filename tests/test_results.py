@@ -1,4 +1,8 @@
-"""The committed study models reproduce their committed evaluation (docs/results.md)."""
+"""The committed results are complete, and the microgravity model reproduces its evaluation (docs/results.md).
+
+The 0.1.0 study (``results/study``) is stale: its models were trained on a task that no longer
+exists, so only its files are checked, not its rows (``results/study/README.md``).
+"""
 
 from __future__ import annotations
 
@@ -27,20 +31,37 @@ def test_every_study_row_has_its_model_and_evaluation():
         assert evaluated["lifted_rate"] == pytest.approx(float(row["lifted_rate"]))
 
 
-@pytest.mark.slow
-def test_evaluate_reproduces_the_first_trial_of_the_snn_multimodal_model(tmp_path):
-    """Deterministic policy, fixed seeds: trial 1 of 10 envs gives the committed row again.
+MICROGRAVITY = ROOT / "results" / "microgravity"
 
-    Marked slow (it takes seconds) because it is exact only on the kind of machine that made the
-    table: a different CPU may round MuJoCo's or torch's sums differently and flip an episode.
+
+def test_the_microgravity_model_is_committed_with_its_evidence():
+    """Model, normalisation statistics, the command that made it and its evaluation on every variant."""
+    assert (MICROGRAVITY / "final_model.zip").is_file() and (MICROGRAVITY / "final_vecnormalize.pkl").is_file()
+    args = json.loads((MICROGRAVITY / "args.json").read_text())
+    assert args["variant"] == "drifting" and args["policy"] == "snn" and args["obs_mode"] == "multimodal"
+    assert "python examples/train.py" in (MICROGRAVITY / "README.md").read_text()
+    for variant in ("drifting", "floating", "velcro"):
+        summary = json.loads((MICROGRAVITY / f"eval_{variant}" / "summary.json").read_text())
+        assert summary["variant"] == variant and summary["episodes"] == 100
+        assert summary["max_peak_gripper_speed"] <= 0.25
+    drifting = json.loads((MICROGRAVITY / "eval_drifting" / "summary.json").read_text())
+    assert drifting["lifted_rate"] >= 0.8 and drifting["grasped_rate"] >= 0.8
+
+
+@pytest.mark.slow
+def test_evaluate_reproduces_the_first_trial_of_the_microgravity_model(tmp_path):
+    """Deterministic policy, fixed seeds: trial 1 of 10 envs on the drifting cube gives the committed row.
+
+    Marked slow because it is exact only on the kind of machine that made the table: a different
+    CPU may round MuJoCo's or torch's sums differently and flip an episode.
     """
-    run = STUDY / "snn_multimodal_seed0"
     result = subprocess.run(
-        [sys.executable, str(ROOT / "examples" / "evaluate.py"), str(run / "final_model.zip"), "--trials", "1",
-         "--n-envs", "10", "--out", str(tmp_path), "--figure-episodes", "0", "--video-episodes", "0",
-         "--energy-episodes", "0"], capture_output=True, text=True, timeout=600, cwd=ROOT)
+        [sys.executable, str(ROOT / "examples" / "evaluate.py"), str(MICROGRAVITY / "final_model.zip"),
+         "--variant", "drifting", "--trials", "1", "--n-envs", "10", "--out", str(tmp_path),
+         "--figure-episodes", "0", "--video-episodes", "0", "--energy-episodes", "0"],
+        capture_output=True, text=True, timeout=900, cwd=ROOT)
     assert result.returncode == 0, result.stderr
-    with open(run / "eval" / "success.csv") as f:
+    with open(MICROGRAVITY / "eval_drifting" / "success.csv") as f:
         committed = next(csv.DictReader(f))
     with open(tmp_path / "success.csv") as f:
         again = next(csv.DictReader(f))

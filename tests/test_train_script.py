@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -93,3 +94,31 @@ def test_console_entry_points(command):
                             text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert result.stdout.startswith("usage: " + command)
+
+
+def test_warm_start_from_the_scripted_expert(tmp_path):
+    out = tmp_path / "warm"
+    result = _train("--total-timesteps", "128", "--n-envs", "2", "--demo-episodes", "2", "--demo-epochs", "2",
+                    "--eval-episodes", "1", "--hyperparams", str(_tiny_hyperparams(tmp_path)), "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    assert "warm start: 2 expert episodes" in result.stdout
+
+
+def test_behaviour_cloning_fits_the_expert():
+    """The warm start's actor moves towards the expert's actions, its critic towards the returns."""
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    import sb3_snn  # noqa: F401
+    from spacearm_examples import demonstrations
+
+    demos = demonstrations.collect(lambda: gym.make("SpaceArmGrasp-v0", variant="velcro"), 2, 2, 0.98, seed=0)
+    assert demos.episodes == 2 and len(demos.obs) == len(demos.actions) == len(demos.returns) == 800
+    assert np.isfinite(demos.obs).all() and np.abs(demos.actions).max() <= 1.0
+    model = PPO("SNNPolicy", DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v0")]), policy_kwargs={"hidden_sizes": [32]},
+                seed=0, device="cpu")
+    before = demonstrations.pretrain(model.policy, demos, epochs=1, lr=0.0)
+    after = demonstrations.pretrain(model.policy, demos, epochs=20)
+    assert after["actor_mse"] < 0.5 * before["actor_mse"]
+    assert after["critic_mse"] < before["critic_mse"]

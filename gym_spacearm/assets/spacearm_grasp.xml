@@ -172,6 +172,8 @@
     <position name="act_joint7" class="wrist" joint="joint7" ctrlrange="-2.8973 2.8973"/>
     <position name="act_finger_left" class="finger" joint="finger_left"/>
     <position name="act_finger_right" class="finger" joint="finger_right"/>
+    <!-- The velcro: its gain (the pull-off force, N) is set per episode to 15 m/s^2 x the object's
+         mass by the environment (MicrogravityConfig.velcro_hold_acceleration); 6 N is the middle kind's. -->
     <adhesion name="velcro_adhesion" body="velcro" ctrlrange="0 1" gain="6"/>
   </actuator>
 
