@@ -62,6 +62,10 @@ class ControlConfig:
     ik_damping: float = 0.05        # DLS lambda (m, rad)
     posture_gain: float = 0.05      # null-space pull towards the home posture per step
     finger_opening: float = 0.06    # m per finger at gripper command >= 0 (fully open: gap 0.12 m)
+    # m/s per finger: the finger servo's target moves at most this fast (industrial parallel
+    # grippers close at 20-150 mm/s). Unlimited, the 20 N servo closed 6 cm in one 20 ms step and
+    # an off-centre pad struck a free cube at over 1 m/s.
+    max_finger_speed: float = 0.1
     max_target_lead: float = 0.15   # rad: joint targets stay within this of the measured joints
     # m: and their lead moves the gripper centre at most this far. A position servo (kp 2500,
     # kv 120) runs at about (kp / kv) * lead, so 0.012 m caps a catch-up after a blocked motion at
@@ -620,8 +624,13 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         jac[i][3:] = self._jacr[:, self._arm_dadr]
 
     def _write_controls(self, arm_target: np.ndarray, finger_target: np.ndarray) -> None:
-        self.data.ctrl[self._arm_act] = arm_target
-        self.data.ctrl[self._finger_act] = finger_target
+        """Write the servo targets; the finger targets move towards ``finger_target`` (m) at most
+        ``max_finger_speed`` per second."""
+        d = self.data
+        d.ctrl[self._arm_act] = arm_target
+        step = self.control_config.max_finger_speed * self.control_dt
+        current = d.ctrl[self._finger_act]
+        d.ctrl[self._finger_act] = current + np.clip(finger_target - current, -step, step)
 
     def _physics_error(self, check_state: bool = True) -> str:
         """A description of a physics divergence in the last step, or ``""``.

@@ -57,7 +57,7 @@ class ScriptedGraspPolicy:
     rotation_gain: float = 0.35
     lead: float = 0.1
     tolerance: float = 0.006
-    close_steps: int = 12
+    close_steps: int = 30
     lift_to: float = 0.15
 
     def __post_init__(self) -> None:
