@@ -78,6 +78,8 @@ class TrainArgs:
     demo_episodes: int = field(default=0, metadata={"help": "scripted-expert episodes to warm-start the policy "
                                                             "from (behaviour cloning; 0: none)"})
     demo_epochs: int = field(default=30, metadata={"help": "epochs of the warm start over the demonstrations"})
+    demo_log_std: float = field(default=-1.6, metadata={"help": "the policy's log-std after a warm start (-1.6: "
+                                                                "std 0.2, exploring near the expert)"})
     hyperparams: Path = field(default=HYPERPARAMS, metadata={"help": "YAML file of PPO hyperparameters"})
     progress: bool = field(default=True, metadata={"help": "show a progress bar"})
     torch_threads: int = field(default=1, metadata={"help": "torch CPU threads (batch-1 inference is "
@@ -91,7 +93,7 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
         if f.type in ("bool", bool):
             parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=f.default, help=f.metadata["help"])
         else:
-            kind = {"int": int, "Path": Path, "str": str}[str(f.type)]
+            kind = {"int": int, "float": float, "Path": Path, "str": str}[str(f.type)]
             parser.add_argument(flag, type=kind, default=f.default, help=f.metadata["help"] + " (default: %(default)s)")
     args = TrainArgs(**vars(parser.parse_args(argv)))
     problems = []
@@ -149,6 +151,8 @@ def warm_start(model: PPO, venv: VecNormalize, args: TrainArgs, stage: int, gamm
         args.n_envs, args.demo_episodes, gamma, seed=args.seed + 20_000)
     venv.obs_rms, venv.ret_rms = demos.stats.obs_rms.copy(), demos.stats.ret_rms.copy()
     losses = demonstrations.pretrain(model.policy, demos, args.demo_epochs, seed=args.seed)
+    with th.no_grad():
+        model.policy.log_std.fill_(args.demo_log_std)
     print(f"warm start: {demos.episodes} expert episodes ({demos.lifted} lifted, {len(demos.obs)} steps), "
           f"{args.demo_epochs} epochs: actor MSE {losses['actor_mse']:.4f}, critic MSE {losses['critic_mse']:.3f} "
           f"({time.perf_counter() - start:.0f} s)")

@@ -30,8 +30,8 @@ MODEL_PATH = Path(__file__).parent / "assets" / "spacearm_grasp.xml"
 #: (``dt = 0.02 s``). 4 ms halves the physics cost of 2 ms and held every scripted grasp.
 FRAME_SKIP = 5
 #: Episode length set at registration: 400 control steps = 8 s of simulated time. At the cabin-safe
-#: speeds (0.25 m/s, slower near the object) the scripted expert lifts after 3-4.5 s
-#: (examples/microgravity_report.py); 8 s leave a policy room to recover from a slip or a drift.
+#: speeds (0.25 m/s, slower near the object) the scripted expert lifts after 3.8-3.9 s (median;
+#: examples/microgravity_report.py); 8 s leave a policy room to recover from a slip or a drift.
 MAX_EPISODE_STEPS = 400
 
 CONTROL_MODES: tuple[str, ...] = ("ee_delta", "joint")
@@ -63,8 +63,8 @@ class ControlConfig:
     posture_gain: float = 0.05      # null-space pull towards the home posture per step
     finger_opening: float = 0.06    # m per finger at gripper command >= 0 (fully open: gap 0.12 m)
     # m/s per finger: the finger servo's target moves at most this fast (industrial parallel
-    # grippers close at 20-150 mm/s). Unlimited, the 20 N servo closed 6 cm in one 20 ms step and
-    # an off-centre pad struck a free cube at over 1 m/s.
+    # grippers close at 20-150 mm/s). Unlimited, the 20 N servos closed the gap by 5.7 cm in one
+    # 20 ms step (about 1.4 m/s per finger).
     max_finger_speed: float = 0.1
     max_target_lead: float = 0.15   # rad: joint targets stay within this of the measured joints
     # m: and their lead moves the gripper centre at most this far. A position servo (kp 2500,

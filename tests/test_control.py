@@ -62,3 +62,18 @@ def test_a_lunge_at_a_floating_object_only_nudges_it(make_env):
         speeds.append(float(np.linalg.norm(env.unwrapped.last_frame["obj_linvel"])))
     assert max(speeds) > 0.005, "the gripper reached the cube"
     assert max(speeds) < 2.0 * 1.1 * max(CC.min_relative_speed, CC.approach_rate * 0.03)
+
+
+def test_fingers_close_at_the_gripper_speed_limit(make_env):
+    """A full close command moves each finger at most max_finger_speed (0.1 m/s): 12 cm to 4 cm
+    takes 0.4 s, not the single 20 ms step an unlimited 20 N servo took."""
+    env = make_env(obs_mode="dict", variant="floating")
+    env.reset(seed=0)
+    gaps = [float(env.unwrapped.last_frame["gap"])]
+    for _ in range(30):
+        env.step(np.array([0, 0, 0, 0, 0, 0, -1], dtype=np.float32))
+        gaps.append(float(env.unwrapped.last_frame["gap"]))
+    per_step = -np.diff(gaps)
+    dt = env.unwrapped.control_dt
+    assert per_step.max() <= 2 * CC.max_finger_speed * dt * 1.05          # two fingers
+    assert gaps[-1] < 0.01                                                  # and it does close
