@@ -63,7 +63,7 @@ class TrainArgs:
     variant: str = field(default=DEFAULT_VARIANT, metadata={"help": f"task variant, one of {list(VARIANTS)}, or "
                                                                    "several joined by commas (one drawn per reset)"})
     curriculum: bool = field(default=True, metadata={"help": "three-stage curriculum (else stage 3 only)"})
-    total_timesteps: int = field(default=1_000_000, metadata={"help": "env steps in all (3,000,000: full budget)"})
+    total_timesteps: int = field(default=3_500_000, metadata={"help": "env steps in all"})
     n_envs: int = field(default=8, metadata={"help": "environments stepped together (the policy runs on "
                                                      "their batch)"})
     vec_env: str = field(default="batched", metadata={"help": f"how the envs run: one of {list(VEC_ENVS)} "
@@ -74,7 +74,7 @@ class TrainArgs:
     out: Path = field(default=Path("runs/snn_multimodal"), metadata={"help": "output directory"})
     checkpoint_every: int = field(default=50_000, metadata={"help": "env steps between checkpoints"})
     resume: bool = field(default=False, metadata={"help": "continue from the latest checkpoint in --out"})
-    eval_episodes: int = field(default=50, metadata={"help": "episodes of the final evaluation"})
+    eval_episodes: int = field(default=100, metadata={"help": "episodes of the final evaluation"})
     demo_episodes: int = field(default=0, metadata={"help": "scripted-expert episodes to warm-start the policy "
                                                             "from (behaviour cloning; 0: none)"})
     demo_epochs: int = field(default=30, metadata={"help": "epochs of the warm start over the demonstrations"})

@@ -102,8 +102,10 @@ def measure(r: Readings, object_start: np.ndarray, hold_origin: np.ndarray, side
         carry[..., None],
         (r.arm_qpos - arm_low) * arm_scale - 1.0,
     ], axis=-1)
-    approached = R.is_approached(p_mid, p_obj, cfg)
-    grasped = approached & R.is_grasped(p_lf, p_rf, p_obj, gap, side, n_lf, n_rf, cfg)
+    # Nested flags: a grasp (the cube between the pads, pressed on two faces) is also an approach,
+    # also when it holds the cube off its centre (a 6 cm cube gripped near one edge).
+    grasped = R.is_grasped(p_lf, p_rf, p_obj, gap, side, n_lf, n_rf, cfg)
+    approached = R.is_approached(p_mid, p_obj, cfg) | grasped
     drift = p_obj - object_start
     grip_linvel = geometry[..., 28:31]
     return {

@@ -190,7 +190,7 @@ def is_between(p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarray, side: np.n
 def is_grasped(p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarray, gap: np.ndarray,
                side: np.ndarray, f_lf_norm: np.ndarray, f_rf_norm: np.ndarray,
                cfg: RewardConfig) -> np.ndarray:
-    """Stage-2 success, from position and tactile cues (the environment also requires ``approached``).
+    """Stage-2 success, from position and tactile cues (a grasp also counts as ``approached``).
 
     The object is between the pads (:func:`is_between`), both ``||f_i|| >= contact_force``, the
     forces are balanced (``s / (||f_lf|| + ||f_rf||) <= balance_tolerance``) and the gap fits the

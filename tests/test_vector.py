@@ -12,6 +12,7 @@ import gym_spacearm  # noqa: F401
 import sb3_snn  # noqa: F401
 from gym_spacearm.curriculum import REWARD_TERMS
 from gym_spacearm.ik import damped_least_squares
+from gym_spacearm.env import MAX_EPISODE_STEPS
 from gym_spacearm.vector import SpaceArmGraspVectorEnv
 from sb3_snn.vec_env import VectorEnvAdapter
 
@@ -68,7 +69,7 @@ def test_scripted_grasp_lifts_in_every_world():
         env.reset(seed=1 + i)
     controllers = [ScriptedGraspPolicy(env) for env in singles]
     lifted = np.zeros(n, dtype=bool)
-    for _ in range(199):
+    for _ in range(MAX_EPISODE_STEPS - 1):
         actions = np.stack([c() for c in controllers])
         _, _, _, truncated, infos = venv.step(actions)
         for env, a in zip(singles, actions):
