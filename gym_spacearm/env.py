@@ -16,7 +16,7 @@ from gym_spacearm import rewards as R
 from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, REWARD_TERMS, SUCCESS_KEYS, Stage, check_stage
 from gym_spacearm.ik import damped_least_squares
 from gym_spacearm.measure import Readings, measure
-from gym_spacearm.microgravity import (DEFAULT_VARIANT, VARIANTS, Conditions, MicrogravityConfig,
+from gym_spacearm.microgravity import (DEFAULT_VARIANT, Conditions, MicrogravityConfig,
                                        check_variants, draw_conditions, initial_velocity,
                                        velcro_hold_force)
 from gym_spacearm.objects import OBJECT_KINDS, ObjectKind, object_kind_index

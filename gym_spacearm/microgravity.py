@@ -166,6 +166,10 @@ def draw_conditions(rng: np.random.Generator, variants: tuple[str, ...], kind: i
                 raise ValueError(f"options[{name!r}] must be a number in [{lo}, {hi}], got {value!r}")
             draws[name] = float(value)
     if variant != "drifting":
+        for name in ("drift_speed", "tumble_rate"):
+            if options.get(name):
+                raise ValueError(f"options[{name!r}] applies to the 'drifting' variant only; this "
+                                 f"episode's variant is {variant!r}")
         draws["drift_speed"] = draws["tumble_rate"] = 0.0
     if variant == "velcro":
         draws["float_height"] = 0.0

@@ -290,6 +290,7 @@ def test_domain_randomisation_ranges(make_env):
     ({"mass_scale": float("nan")}, "mass_scale"),
     ({"object_kind": "wrench"}, "object_kind"),
     ({"gravity": 9.81}, "gravity"),
+    ({"variant": "floating", "drift_speed": 0.02}, "drifting' variant only"),
 ])
 def test_bad_reset_options_name_the_option(make_env, options, argument):
     env = make_env()
