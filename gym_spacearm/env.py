@@ -249,7 +249,6 @@ class EpisodeState:
     """
 
     stage: int = DEFAULT_STAGE
-    kind: int = 0
     conditions: Conditions = field(default_factory=lambda: Conditions(DEFAULT_VARIANT, 0))
     object_start: np.ndarray = field(default_factory=lambda: np.zeros(3))
     previous_action: np.ndarray = field(default_factory=lambda: np.zeros(7))
@@ -257,6 +256,11 @@ class EpisodeState:
     hold_origin: np.ndarray = field(default_factory=lambda: np.array(np.nan))
     peak_gripper_speed: float = 0.0
     peak_pad_force: float = 0.0
+
+    @property
+    def kind(self) -> int:
+        """Index of the episode's object kind in :data:`gym_spacearm.objects.OBJECT_KINDS`."""
+        return self.conditions.kind
 
 
 class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
@@ -385,9 +389,11 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     ## Version History
     * v0, package 0.2.0: real microgravity. Task variants (``variant``; the ``object_mount`` and
       ``initial_drift`` arguments are gone), cabin air from MuJoCo's fluid model instead of joint
-      damping, a velcro hold that scales with mass, the 0.25 m/s speed limit, the
-      ``contact_force`` penalty, 300-step episodes, stricter nested success flags and the carry
-      ``h`` in observation slot 31. Models trained on 0.1.0 do not transfer.
+      damping, a velcro hold that scales with mass, the 0.25 m/s speed limit with speed and
+      separation monitoring, a 12 cm gripper that is open unless commanded closed and closes at
+      most 0.1 m/s per finger, the ``contact_force`` penalty, 400-step episodes, stricter nested
+      success flags and the carry ``h`` in observation slot 31. Models trained on 0.1.0 do not
+      transfer.
     * v0, package 0.1.0: initial release.
     """
 
@@ -432,6 +438,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
                                 width, height, camera_name, frame_skip)
         self.control_mode = control_mode
         self.microgravity_config = microgravity_config or MicrogravityConfig()
+        self._reset_options: dict[str, Any] | None = None   # the options of the reset in progress
         self.reward_config = reward_config or R.RewardConfig()
         self.control_config = control_config or ControlConfig()
         self.reset_config = reset_config or ResetConfig()
@@ -510,10 +517,9 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         cfg = self.reset_config
         state = self._state
         c = draw_conditions(rng, self.variants, self._fixed_kind, self.microgravity_config,
-                            getattr(self, "_reset_options", None))
+                            self._reset_options)
         state.stage = self._pending_stage
         state.conditions = c
-        state.kind = c.kind
         state.previous_action[:] = 0.0
         state.success_latched = False
         state.hold_origin = np.array(np.nan)

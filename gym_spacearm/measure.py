@@ -90,7 +90,7 @@ def measure(r: Readings, object_start: np.ndarray, hold_origin: np.ndarray, side
     n_lf, n_rf = tactile[..., 6], tactile[..., 7]
     held = (tactile[..., 11] > 0) & (tactile[..., 12] > 0)
     hold_origin = np.where(held, np.where(np.isnan(hold_origin), height, hold_origin), np.nan)
-    carry = np.where(held, height - np.where(held, hold_origin, 0.0), 0.0)
+    carry = np.where(held, height - hold_origin, 0.0)
     geometry = np.concatenate([
         (tips - p_obj[..., None, :]).reshape(batch + (9,)),  # mid, left, right relative to the object
         r.grip_xmat[..., 2::3],                               # approach axis: the site's z column
