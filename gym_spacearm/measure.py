@@ -103,7 +103,8 @@ def measure(r: Readings, object_start: np.ndarray, hold_origin: np.ndarray, side
         (r.arm_qpos - arm_low) * arm_scale - 1.0,
     ], axis=-1)
     # Nested flags: a grasp (the cube between the pads, pressed on two faces) is also an approach,
-    # also when it holds the cube off its centre (a 6 cm cube gripped near one edge).
+    # also when it holds the cube off its centre (a 6 cm cube gripped near one edge, as the trained
+    # policy held it, has its centre more than 2 cm from the gripper centre).
     grasped = R.is_grasped(p_lf, p_rf, p_obj, gap, side, n_lf, n_rf, cfg)
     approached = R.is_approached(p_mid, p_obj, cfg) | grasped
     drift = p_obj - object_start

@@ -49,7 +49,7 @@ def test_bang_bang_actions_never_exceed_the_speed_limit(make_env, control_mode):
 def test_a_lunge_at_a_floating_object_only_nudges_it(make_env):
     """Full speed at a cube floating at rest, sideways into the fingers: the monitor slows the
     gripper near it, so the cube leaves at under 0.1 m/s (0.086 measured; unmonitored, with
-    approach_rate=1e6, the same lunge sent it off at 0.29 m/s)."""
+    approach_rate=1e6, the same lunge sent it off at 0.30 m/s)."""
     env = make_env(obs_mode="dict", variant="floating", object_kind="tool_box")
     env.reset(seed=0)
     f = env.unwrapped.last_frame
