@@ -6,8 +6,11 @@ regression of the critic, and the normalisation statistics of the expert's obser
 in training mode, so the observation and return statistics are those of its states and rewards;
 the actor's mean action is then fitted to the expert's actions (mean squared error) and the
 critic to the discounted returns of the normalised rewards. PPO and the curriculum take it from
-there. This is demonstration-initialised RL (as in DAPG, Rajeswaran et al. 2018, or the BC
-warm-start of robot-learning pipelines); the PPO update is unchanged.
+there, and with ``--demo-weight`` :class:`DemonstrationRegularizer` keeps the expert in the loss:
+after every PPO update a few behaviour-cloning steps pull the actor's mean back toward the expert's
+actions, with a weight that halves every ``--demo-half-life`` env steps. This is demonstration-
+augmented policy gradient in the way of DAPG (Rajeswaran et al., RSS 2018), with a behaviour-cloning
+term in place of DAPG's advantage-weighted likelihood; the PPO update itself is unchanged.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from gym_spacearm.scripted import ScriptedGraspPolicy
@@ -23,11 +27,12 @@ from gym_spacearm.scripted import ScriptedGraspPolicy
 
 @dataclass
 class Demonstrations:
-    """Expert transitions: ``obs`` ``(n, obs_dim)`` normalised, ``actions`` ``(n, act_dim)`` in
-    [-1, 1], ``returns`` ``(n,)`` discounted returns of the normalised rewards, and the
-    ``VecNormalize`` whose statistics normalised them."""
+    """Expert transitions: ``obs`` ``(n, obs_dim)`` normalised (``raw_obs`` as observed),
+    ``actions`` ``(n, act_dim)`` in [-1, 1], ``returns`` ``(n,)`` discounted returns of the
+    normalised rewards, and the ``VecNormalize`` whose statistics normalised them."""
 
     obs: np.ndarray
+    raw_obs: np.ndarray
     actions: np.ndarray
     returns: np.ndarray
     stats: VecNormalize
@@ -62,7 +67,8 @@ def collect(make_env, n_envs: int, episodes: int, gamma: float, seed: int) -> De
             lifted += bool(infos[i].get("lifted"))
             experts[i].reset()
             current[i], next_episode = next_episode, next_episode + 1
-    obs_all = venv.normalize_obs(np.concatenate(raw_obs)).astype(np.float32)
+    raw_all = np.concatenate(raw_obs).astype(np.float32)
+    obs_all = venv.normalize_obs(raw_all).astype(np.float32)
     rewards_all = np.concatenate(rewards)
     episodes_all = np.concatenate(episode_of)
     returns = np.zeros_like(rewards_all)
@@ -75,7 +81,7 @@ def collect(make_env, n_envs: int, episodes: int, gamma: float, seed: int) -> De
         for j in idx[::-1]:
             running = rewards_all[j] + gamma * running
             returns[j] = running
-    return Demonstrations(obs_all, np.concatenate(actions).astype(np.float32), returns.astype(np.float32),
+    return Demonstrations(obs_all, raw_all, np.concatenate(actions).astype(np.float32), returns.astype(np.float32),
                           venv, finished, lifted)
 
 
@@ -96,8 +102,7 @@ def pretrain(policy, demos: Demonstrations, epochs: int, batch_size: int = 256, 
         total_actor = total_critic = 0.0
         for start in range(0, len(obs), batch_size):
             idx = order[start:start + batch_size]
-            distribution = policy.get_distribution(obs[idx])
-            actor_loss = ((distribution.distribution.mean - actions[idx]) ** 2).mean()
+            actor_loss = behaviour_cloning_loss(policy, obs[idx], actions[idx])
             critic_loss = ((policy.predict_values(obs[idx]).flatten() - returns[idx]) ** 2).mean()
             loss = actor_loss + 0.5 * critic_loss
             optimizer.zero_grad()
@@ -109,3 +114,70 @@ def pretrain(policy, demos: Demonstrations, epochs: int, batch_size: int = 256, 
         losses = {"actor_mse": total_actor / len(obs), "critic_mse": total_critic / len(obs)}
     policy.set_training_mode(False)
     return losses
+
+
+def behaviour_cloning_loss(policy, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+    """Mean squared error between ``policy``'s mean action on ``obs`` ``(B, obs_dim)`` and the
+    expert's ``actions`` ``(B, act_dim)``."""
+    return ((policy.get_distribution(obs).distribution.mean - actions) ** 2).mean()
+
+
+class DemonstrationRegularizer(BaseCallback):
+    """Behaviour-cloning steps on the expert's transitions after every PPO update.
+
+    Each time a rollout starts (so after each ``train()``, and once before the first), it takes
+    ``batches`` minibatches of ``batch_size`` demonstration transitions, normalises their raw
+    observations with the training ``VecNormalize``'s current statistics, and steps a separate Adam
+    optimizer (learning rate ``lr``) on ``weight * 0.5 ** (num_timesteps / half_life)`` times
+    :func:`behaviour_cloning_loss`. The log-std and the critic are left to PPO. Logs
+    ``demo/weight`` and ``demo/bc_mse`` to TensorBoard.
+
+    :param demos: the expert's transitions (:func:`collect`).
+    :param weight: the loss weight at step 0 (> 0).
+    :param half_life: env steps over which the weight halves (> 0).
+    """
+
+    def __init__(self, demos: Demonstrations, weight: float = 1.0, half_life: float = 1_000_000,
+                 batches: int = 8, batch_size: int = 256, lr: float = 3e-4, seed: int = 0, verbose: int = 0):
+        super().__init__(verbose)
+        problems = [f"{name} must be > 0, got {value!r}" for name, value in
+                    (("weight", weight), ("half_life", half_life), ("batches", batches),
+                     ("batch_size", batch_size), ("lr", lr)) if not (np.isfinite(value) and value > 0)]
+        if problems:
+            raise ValueError("; ".join(problems))
+        self.demos, self.weight, self.half_life = demos, float(weight), float(half_life)
+        self.batches, self.batch_size, self.lr = int(batches), int(batch_size), float(lr)
+        self._rng = np.random.default_rng(seed)
+        self._optimizer = None
+        self._actions = th.as_tensor(demos.actions)
+
+    def current_weight(self) -> float:
+        """The loss weight at the model's current step count."""
+        return self.weight * 0.5 ** (self.num_timesteps / self.half_life)
+
+    def _on_training_start(self) -> None:
+        params = [p for name, p in self.model.policy.named_parameters() if name != "log_std"]
+        self._optimizer = th.optim.Adam(params, lr=self.lr)
+
+    def _on_rollout_start(self) -> None:
+        weight = self.current_weight()
+        normalizer = self.model.get_vec_normalize_env()
+        policy = self.model.policy
+        policy.set_training_mode(True)
+        total = 0.0
+        for _ in range(self.batches):
+            idx = self._rng.integers(len(self.demos.raw_obs), size=self.batch_size)
+            raw = self.demos.raw_obs[idx]
+            obs = normalizer.normalize_obs(raw) if normalizer is not None else raw
+            loss = behaviour_cloning_loss(policy, th.as_tensor(obs, dtype=th.float32), self._actions[idx])
+            self._optimizer.zero_grad()
+            (weight * loss).backward()
+            th.nn.utils.clip_grad_norm_(policy.parameters(), self.model.max_grad_norm)
+            self._optimizer.step()
+            total += loss.item()
+        policy.set_training_mode(False)
+        self.logger.record("demo/weight", weight)
+        self.logger.record("demo/bc_mse", total / self.batches)
+
+    def _on_step(self) -> bool:
+        return True

@@ -46,6 +46,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         "(default: %(default)s, train.py's)")
     parser.add_argument("--trials", type=int, default=10, help="evaluation trials K")
     parser.add_argument("--eval-envs", type=int, default=10, help="evaluation envs per trial N")
+    parser.add_argument("--demo-episodes", type=int, default=train.TrainArgs.demo_episodes,
+                        help="scripted-expert episodes each run starts from (default: %(default)s, train.py's; "
+                             "0: PPO and the curriculum alone)")
     parser.add_argument("--hyperparams", type=Path, default=train.HYPERPARAMS, help="PPO hyperparameters YAML")
     parser.add_argument("--out", type=Path, default=Path("runs/study"), help="output directory")
     parser.add_argument("--models", nargs="+", default=[f"{p}_{o}" for p, o in MODELS],
@@ -82,7 +85,7 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
         code = train.main(["--policy", policy, "--obs-mode", obs_mode, "--seed", str(seed),
                            "--total-timesteps", str(args.total_timesteps), "--n-envs", str(args.n_envs),
                            "--out", str(run_dir), "--hyperparams", str(args.hyperparams),
-                           "--eval-episodes", "1", "--no-progress"])
+                           "--demo-episodes", str(args.demo_episodes), "--eval-episodes", "1", "--no-progress"])
         if code != 0:
             raise SystemExit(code)
         evaluate.main([str(run_dir / "final_model.zip"), "--trials", str(args.trials), "--n-envs",

@@ -1,13 +1,15 @@
 """Train a PPO policy (spiking or its ANN twin) on SpaceArmGrasp-v0, with the paper's curriculum.
 
-The defaults are the README's main job: a multimodal SNN with the three-stage curriculum, about ten
-minutes on two CPU cores, then its grasp and lift success and the SNN-versus-ANN energy estimate.
+The defaults are the README's main job: a multimodal SNN on the drifting, tumbling cube, warm-started
+from 200 episodes of the scripted expert and trained with PPO, the three-stage curriculum and the
+expert's demonstrations kept in the loss (``examples/demonstrations.py``), about 20 minutes on two CPU
+cores; then its grasp and lift success and the SNN-versus-ANN energy estimate.
 Checkpoints (model, VecNormalize statistics, curriculum stage) land in ``<out>/checkpoints`` every
 ``--checkpoint-every`` steps; ``--resume`` continues from the latest one; Ctrl-C saves before it exits.
 
     python examples/train.py                                    # the main job
     python examples/train.py --policy ann --obs-mode unimodal   # another of the four models
-    python examples/train.py --total-timesteps 3000000          # the full budget
+    python examples/train.py --demo-episodes 0                  # PPO and the curriculum alone
     tensorboard --logdir runs                                   # curves
 """
 
@@ -63,7 +65,7 @@ class TrainArgs:
     variant: str = field(default=DEFAULT_VARIANT, metadata={"help": f"task variant, one of {list(VARIANTS)}, or "
                                                                    "several joined by commas (one drawn per reset)"})
     curriculum: bool = field(default=True, metadata={"help": "three-stage curriculum (else stage 3 only)"})
-    total_timesteps: int = field(default=3_500_000, metadata={"help": "env steps in all"})
+    total_timesteps: int = field(default=1_000_000, metadata={"help": "env steps in all"})
     n_envs: int = field(default=8, metadata={"help": "environments stepped together (the policy runs on "
                                                      "their batch)"})
     vec_env: str = field(default="batched", metadata={"help": f"how the envs run: one of {list(VEC_ENVS)} "
@@ -75,11 +77,17 @@ class TrainArgs:
     checkpoint_every: int = field(default=50_000, metadata={"help": "env steps between checkpoints"})
     resume: bool = field(default=False, metadata={"help": "continue from the latest checkpoint in --out"})
     eval_episodes: int = field(default=100, metadata={"help": "episodes of the final evaluation"})
-    demo_episodes: int = field(default=0, metadata={"help": "scripted-expert episodes to warm-start the policy "
+    demo_episodes: int = field(default=200, metadata={"help": "scripted-expert episodes to warm-start the policy "
                                                             "from (behaviour cloning; 0: none)"})
-    demo_epochs: int = field(default=30, metadata={"help": "epochs of the warm start over the demonstrations"})
+    demo_epochs: int = field(default=40, metadata={"help": "epochs of the warm start over the demonstrations"})
     demo_log_std: float = field(default=-1.6, metadata={"help": "the policy's log-std after a warm start (-1.6: "
                                                                 "std 0.2, exploring near the expert)"})
+    demo_weight: float = field(default=1.0, metadata={"help": "keep the demonstrations in the loss: behaviour-"
+                                                              "cloning steps after each PPO update at this "
+                                                              "initial weight (0: warm start only; needs "
+                                                              "--demo-episodes > 0)"})
+    demo_half_life: int = field(default=1_000_000, metadata={"help": "env steps over which the demonstration "
+                                                                     "weight halves"})
     hyperparams: Path = field(default=HYPERPARAMS, metadata={"help": "YAML file of PPO hyperparameters"})
     progress: bool = field(default=True, metadata={"help": "show a progress bar"})
     torch_threads: int = field(default=1, metadata={"help": "torch CPU threads (batch-1 inference is "
@@ -105,10 +113,10 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
         problems.append(f"--variant must be one of {list(VARIANTS)} or several joined by commas, got {args.variant!r}")
     if args.vec_env not in VEC_ENVS:
         problems.append(f"--vec-env must be one of {list(VEC_ENVS)}, got {args.vec_env!r}")
-    for name in ("demo_episodes", "demo_epochs"):
-        if getattr(args, name) < 0:
+    for name in ("demo_episodes", "demo_epochs", "demo_weight"):
+        if not getattr(args, name) >= 0:  # (also refuses nan)
             problems.append(f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
-    for name in ("total_timesteps", "n_envs", "checkpoint_every", "eval_episodes", "torch_threads"):
+    for name in ("total_timesteps", "n_envs", "checkpoint_every", "eval_episodes", "torch_threads", "demo_half_life"):
         if getattr(args, name) < 1:
             problems.append(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
     if not args.hyperparams.is_file():
@@ -141,21 +149,28 @@ def latest_checkpoint(folder: Path) -> tuple[Path, Path] | None:
     return max(found)[1:] if found else None
 
 
-def warm_start(model: PPO, venv: VecNormalize, args: TrainArgs, stage: int, gamma: float) -> None:
-    """Behaviour-clone the scripted expert into ``model`` (``examples/demonstrations.py``) and give
-    ``venv`` the normalisation statistics of the expert's observations and returns."""
+def collect_demonstrations(args: TrainArgs, stage: int, gamma: float) -> demonstrations.Demonstrations:
+    """``args.demo_episodes`` episodes of the scripted expert on the run's variants (seeded from ``args.seed``)."""
     variants = tuple(args.variant.split(","))
     start = time.perf_counter()
     demos = demonstrations.collect(
         lambda: gymnasium.make("SpaceArmGrasp-v0", obs_mode=args.obs_mode, stage=stage, variant=variants),
         args.n_envs, args.demo_episodes, gamma, seed=args.seed + 20_000)
+    print(f"demonstrations: {demos.episodes} expert episodes ({demos.lifted} lifted, {len(demos.obs)} steps, "
+          f"{time.perf_counter() - start:.0f} s)")
+    return demos
+
+
+def warm_start(model: PPO, venv: VecNormalize, demos: demonstrations.Demonstrations, args: TrainArgs) -> None:
+    """Behaviour-clone the scripted expert into ``model`` (``examples/demonstrations.py``) and give
+    ``venv`` the normalisation statistics of the expert's observations and returns."""
+    start = time.perf_counter()
     venv.obs_rms, venv.ret_rms = demos.stats.obs_rms.copy(), demos.stats.ret_rms.copy()
     losses = demonstrations.pretrain(model.policy, demos, args.demo_epochs, seed=args.seed)
     with th.no_grad():
         model.policy.log_std.fill_(args.demo_log_std)
-    print(f"warm start: {demos.episodes} expert episodes ({demos.lifted} lifted, {len(demos.obs)} steps), "
-          f"{args.demo_epochs} epochs: actor MSE {losses['actor_mse']:.4f}, critic MSE {losses['critic_mse']:.3f} "
-          f"({time.perf_counter() - start:.0f} s)")
+    print(f"warm start: {args.demo_epochs} epochs: actor MSE {losses['actor_mse']:.4f}, critic MSE "
+          f"{losses['critic_mse']:.3f} ({time.perf_counter() - start:.0f} s)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -184,8 +199,11 @@ def main(argv: list[str] | None = None) -> int:
         venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=gamma)
         model = PPO(POLICIES[args.policy], venv, seed=args.seed, device="cpu", verbose=0,
                     tensorboard_log=str(args.out / "tb"), **ppo_kwargs)
-        if args.demo_episodes:
-            warm_start(model, venv, args, stage=1 if args.curriculum else 3, gamma=gamma)
+    demos = None
+    if args.demo_episodes and (args.demo_weight or not resumed):
+        demos = collect_demonstrations(args, stage=1 if args.curriculum else 3, gamma=model.gamma)
+        if not resumed:
+            warm_start(model, venv, demos, args)
     (args.out / "args.json").write_text(json.dumps(dataclasses.asdict(args), default=str, indent=2))
 
     # --- callbacks: curriculum first (its state is on the model before a checkpoint saves it)
@@ -193,6 +211,9 @@ def main(argv: list[str] | None = None) -> int:
     curriculum = CurriculumCallback(schedule, verbose=1) if args.curriculum else None
     if curriculum:
         callbacks.append(curriculum)
+    if args.demo_weight and demos is not None:
+        callbacks.append(demonstrations.DemonstrationRegularizer(
+            demos, weight=args.demo_weight, half_life=args.demo_half_life, seed=args.seed))
     energy = EnergyCallback()
     callbacks += [energy, CheckpointCallback(max(args.checkpoint_every // args.n_envs, 1), str(checkpoints),
                                              name_prefix=CHECKPOINT_PREFIX, save_vecnormalize=True)]

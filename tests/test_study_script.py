@@ -16,7 +16,7 @@ def test_study_writes_csv_figures_and_energy_tables(tmp_path):
     out = tmp_path / "study"
     command = [sys.executable, str(ROOT / "examples" / "study.py"), "--models", "snn_multimodal", "ann_multimodal",
                "--total-timesteps", "128", "--n-envs", "1", "--trials", "1", "--eval-envs", "1",
-               "--hyperparams", str(_tiny_hyperparams(tmp_path)), "--out", str(out)]
+               "--demo-episodes", "1", "--hyperparams", str(_tiny_hyperparams(tmp_path)), "--out", str(out)]
     result = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert result.returncode == 0, result.stderr
     with open(out / "runs.csv") as f:

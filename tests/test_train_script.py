@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch as th
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,7 +35,7 @@ def _train(*args: str, timeout: int = 300) -> subprocess.CompletedProcess:
 def test_train_then_resume(tmp_path):
     out, hp = tmp_path / "run", _tiny_hyperparams(tmp_path)
     common = ["--out", str(out), "--hyperparams", str(hp), "--n-envs", "2", "--checkpoint-every", "128",
-              "--eval-episodes", "2"]
+              "--eval-episodes", "2", "--demo-episodes", "0"]
     first = _train("--total-timesteps", "256", *common)
     assert first.returncode == 0, first.stderr
     assert "success over 2 episodes" in first.stdout and "energy per inference: SNN" in first.stdout
@@ -67,6 +68,8 @@ def test_train_then_resume(tmp_path):
     (["--n-envs", "two"], "invalid int value"),
     (["--vec-env", "threads"], "--vec-env must be one of ['batched', 'dummy', 'subproc']"),
     (["--variant", "velcro,glued"], "--variant must be one of ['velcro', 'floating', 'drifting']"),
+    (["--demo-weight", "-1"], "--demo-weight must be >= 0"),
+    (["--demo-half-life", "0"], "--demo-half-life must be >= 1"),
 ])
 def test_bad_arguments_exit_non_zero_with_a_message(args, message):
     result = _train(*args, timeout=60)
@@ -78,7 +81,7 @@ def test_bad_arguments_exit_non_zero_with_a_message(args, message):
 def test_train_with_single_envs_per_process_or_subprocess(tmp_path, vec_env):
     out = tmp_path / vec_env
     result = _train("--vec-env", vec_env, "--n-envs", "2", "--total-timesteps", "128", "--eval-episodes", "1",
-                    "--hyperparams", str(_tiny_hyperparams(tmp_path)), "--out", str(out))
+                    "--demo-episodes", "0", "--hyperparams", str(_tiny_hyperparams(tmp_path)), "--out", str(out))
     assert result.returncode == 0, result.stderr
     assert json.loads((out / "summary.json").read_text())["env_steps"] == 128
 
@@ -101,7 +104,8 @@ def test_warm_start_from_the_scripted_expert(tmp_path):
     result = _train("--total-timesteps", "128", "--n-envs", "2", "--demo-episodes", "2", "--demo-epochs", "2",
                     "--eval-episodes", "1", "--hyperparams", str(_tiny_hyperparams(tmp_path)), "--out", str(out))
     assert result.returncode == 0, result.stderr
-    assert "warm start: 2 expert episodes" in result.stdout
+    assert "demonstrations: 2 expert episodes (2 lifted" in result.stdout
+    assert "warm start: 2 epochs" in result.stdout
 
 
 def test_behaviour_cloning_fits_the_expert():
@@ -122,3 +126,32 @@ def test_behaviour_cloning_fits_the_expert():
     after = demonstrations.pretrain(model.policy, demos, epochs=20)
     assert after["actor_mse"] < 0.5 * before["actor_mse"]
     assert after["critic_mse"] < before["critic_mse"]
+
+
+def test_demonstration_regularizer_pulls_the_actor_to_the_expert_with_a_halving_weight():
+    """After each PPO update the regulariser's behaviour-cloning steps lower the actor's error on the
+    expert's actions; its weight halves every ``half_life`` env steps; bad settings are refused."""
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    import sb3_snn  # noqa: F401
+    from spacearm_examples import demonstrations
+
+    demos = demonstrations.collect(lambda: gym.make("SpaceArmGrasp-v0", variant="drifting"), 2, 2, 0.98, seed=1)
+    assert demos.raw_obs.shape == demos.obs.shape
+    venv = VecNormalize(DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v0")]))
+    venv.obs_rms = demos.stats.obs_rms.copy()
+    model = PPO("SNNPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, learning_rate=0.0,
+                policy_kwargs={"hidden_sizes": [32]}, seed=0, device="cpu")
+    obs, actions = th.as_tensor(demos.obs), th.as_tensor(demos.actions)
+    with th.no_grad():
+        before = demonstrations.behaviour_cloning_loss(model.policy, obs, actions).item()
+    regularizer = demonstrations.DemonstrationRegularizer(demos, weight=1.0, half_life=128, batches=20, lr=1e-3)
+    model.learn(256, callback=regularizer)
+    with th.no_grad():
+        after = demonstrations.behaviour_cloning_loss(model.policy, obs, actions).item()
+    assert after < 0.7 * before
+    assert regularizer.current_weight() == pytest.approx(0.5 ** (model.num_timesteps / 128))
+    with pytest.raises(ValueError, match="half_life must be > 0"):
+        demonstrations.DemonstrationRegularizer(demos, half_life=0)
