@@ -105,6 +105,7 @@ nav:
       - Policy: policy.md
       - Energy model: energy.md
       - Curriculum: curriculum.md
+      - Neuromorphic export: nir.md
   - Tutorials:
       - tutorials/index.md
       - 1. Train your first SNN: tutorials/01_train_first_snn.md
@@ -112,6 +113,7 @@ nav:
       - 3. Spikes and energy in TensorBoard: tutorials/03_spikes_and_energy_in_tensorboard.md
       - 4. A custom stage and reward term: tutorials/04_custom_curriculum_stage_and_reward_term.md
       - 5. CleanRL-style PPO in plain torch: tutorials/05_cleanrl_style_ppo.md
+      - 6. Export to NIR: tutorials/06_export_to_nir.md
   - Results: results.md
   - Performance: performance.md
   - API:
@@ -139,5 +141,6 @@ nav:
           - activity: api/sb3_snn.activity.md
           - energy: api/sb3_snn.energy.md
           - energy_report: api/sb3_snn.energy_report.md
+          - export: api/sb3_snn.export.md
           - callbacks: api/sb3_snn.callbacks.md
           - vec_env: api/sb3_snn.vec_env.md

@@ -40,6 +40,7 @@ from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS
 from gym_spacearm.vector import SpaceArmGraspVectorEnv
 from gym_spacearm.wrappers import OBS_MODES
 from sb3_snn.callbacks import CurriculumCallback, EnergyCallback
+from sb3_snn.neurons import RESET_MECHANISMS
 from sb3_snn.vec_env import VectorEnvAdapter
 
 try:  # this folder: a sibling module when run as a script, the installed package otherwise
@@ -88,6 +89,10 @@ class TrainArgs:
                                                               "--demo-episodes > 0)"})
     demo_half_life: int = field(default=1_000_000, metadata={"help": "env steps over which the demonstration "
                                                                      "weight halves"})
+    reset_mechanism: str = field(default="", metadata={"help": "SNN only: the LIF reset, one of "
+                                                               f"{list(RESET_MECHANISMS)} ('zero' exports to NIR "
+                                                               "exactly; default: the hyperparameters' choice, "
+                                                               "else 'subtract')"})
     hyperparams: Path = field(default=HYPERPARAMS, metadata={"help": "YAML file of PPO hyperparameters"})
     progress: bool = field(default=True, metadata={"help": "show a progress bar"})
     torch_threads: int = field(default=1, metadata={"help": "torch CPU threads (batch-1 inference is "
@@ -111,6 +116,10 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
         problems.append(f"--obs-mode must be one of ['multimodal', 'unimodal'], got {args.obs_mode!r}")
     if not args.variant or any(v not in VARIANTS for v in args.variant.split(",")):
         problems.append(f"--variant must be one of {list(VARIANTS)} or several joined by commas, got {args.variant!r}")
+    if args.reset_mechanism and args.reset_mechanism not in RESET_MECHANISMS:
+        problems.append(f"--reset-mechanism must be one of {list(RESET_MECHANISMS)}, got {args.reset_mechanism!r}")
+    if args.reset_mechanism and args.policy != "snn":
+        problems.append("--reset-mechanism applies to --policy snn only")
     if args.vec_env not in VEC_ENVS:
         problems.append(f"--vec-env must be one of {list(VEC_ENVS)}, got {args.vec_env!r}")
     for name in ("demo_episodes", "demo_epochs", "demo_weight"):
@@ -178,6 +187,10 @@ def main(argv: list[str] | None = None) -> int:
     th.set_num_threads(args.torch_threads)
     config = yaml.safe_load(args.hyperparams.read_text())
     ppo_kwargs = dict(config[args.policy])
+    if args.reset_mechanism:
+        policy_kwargs = dict(ppo_kwargs.get("policy_kwargs", {}))
+        policy_kwargs["neuron_kwargs"] = {**policy_kwargs.get("neuron_kwargs", {}), "reset_mechanism": args.reset_mechanism}
+        ppo_kwargs["policy_kwargs"] = policy_kwargs
     schedule = CurriculumSchedule(**{k: tuple(v) if isinstance(v, list) else v
                                      for k, v in config.get("curriculum", {}).items()})
     checkpoints = args.out / "checkpoints"

@@ -34,6 +34,10 @@ CASES = {
                                                       ["model.zip", "progress.csv"]),
     "05_cleanrl_style_ppo.py": (256, ["--num-steps", "64"],
                                 [r"iter 2/2 step 256 .*spike rate 0\.\d+"], ["agent.pt"]),
+    "06_export_to_nir.py": (256, ["--observations", "200"],
+                            [r"reset 'zero', exact True", r"spikes of the LIF layer that differ: 0 of 256000",
+                             r"policy \(float64\) vs graph: max \|difference\| \d\.\d\de-(1[3-9]|[2-9]\d)"],
+                            ["actor.nir"]),
 }
 
 

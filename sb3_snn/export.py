@@ -1,0 +1,494 @@
+"""Export a trained :class:`~sb3_snn.policy.SNNPolicy` actor to NIR, and run a NIR actor back in torch.
+
+NIR (the Neuromorphic Intermediate Representation, ``pip install nir``; Pedersen et al., Nat.
+Commun. 2024) describes neurons in continuous time; this package's neurons are discrete. The
+export states the discretisation it assumes in the graph's metadata (:data:`CONVENTION`):
+
+.. code-block:: text
+
+    forward Euler with step dt:   v[t] = v[t-1] + dt/tau (v_leak - v[t-1] + r I[t])
+    with v_leak = 0, r = tau/dt:  v[t] = beta v[t-1] + I[t],   beta = 1 - dt/tau,  tau = dt/(1 - beta)
+    LIF:  z[t] = 1 if v[t] > v_threshold;  then v[t] = v_reset (= 0)
+    LI:   the same integrator without spikes; its membrane is the output
+
+The actor's deterministic action path becomes ``Input -> Affine -> LIF [-> Affine -> LIF ...] ->
+Affine -> LI -> Output``. The observation is presented unchanged at each of the ``num_steps``
+time steps, every state starting from zero (one inference per observation, no state across
+observations); the output is the LI membrane reduced over the steps by the policy's readout
+(``"last"``: the last step's membrane). For a Gaussian policy it is the mean action (clip it to
+the action bounds, as SB3's ``predict`` does); for a discrete one, the logits.
+
+Exactness. The policy's LIF with ``reset_mechanism="zero"`` is NIR's LIF with ``v_reset = 0``
+(the delayed reset of snnTorch's convention zeroes the membrane before the next step's
+integration, which is when NIR's reset takes effect). NIR 1.0 has no reset by subtraction, this
+package's default: such a policy is exported only with ``allow_subtract_reset=True``, which warns,
+and :func:`action_error` measures what the approximation costs. ``VecNormalize`` statistics are
+folded into the first affine layer (``W' = W / sigma``, ``b' = b - W mu / sigma``). NIR has no
+clip node for ``VecNormalize``'s ``clip_obs``; clipping the normalised value is clamping the raw
+one to ``mu -/+ clip_obs sigma``, so the graph's metadata states that input domain
+(``input_low``, ``input_high``) and the importer clamps to it: exact for every observation.
+Derived parameters are computed in float64.
+
+    graph = export_actor(model, vec_normalize)        # a PPO/A2C model or its SNNPolicy
+    save_graph("actor.nir", graph)
+    actor = load_actor("actor.nir")                   # an nn.Module: raw observations -> actions
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.distributions import DiagGaussianDistribution
+from stable_baselines3.common.torch_layers import FlattenExtractor
+from torch import nn
+
+from sb3_snn.energy import AC_PJ, MAC_PJ, EnergyEstimate, snn_estimate
+from sb3_snn.neurons import LIF, READOUTS, NonSpikingLIF
+from sb3_snn.policy import SNNPolicy
+
+#: s: the time step the continuous-time NIR parameters are stated for. Any value > 0 gives the same
+#: discrete dynamics (only dt/tau and r = tau/dt enter them); 1e-4 s because snnTorch's importer
+#: (1.0) ignores the metadata and assumes it, so LIF nodes reach snnTorch with the right beta.
+DEFAULT_DT = 1e-4
+#: The discretisation the graph assumes, written into its metadata.
+CONVENTION = (
+    "forward Euler with step dt: v[t] = v[t-1] + dt/tau * (v_leak - v[t-1] + r * I[t]); "
+    "LIF: z[t] = (v[t] > v_threshold), then v[t] = v_reset where z[t]; LI: no spikes; "
+    "all states start at 0 for each observation, which is clamped to [input_low, input_high] "
+    "(where given) and presented unchanged at each of the num_steps steps; the output is the LI "
+    "membrane reduced over the steps by 'readout'"
+)
+#: Node names of the exported chain (``affine_1``, ``lif_1``, ... then these two).
+READOUT_AFFINE, READOUT_LI = "affine_out", "li_out"
+
+
+@dataclass(frozen=True)
+class ObservationNormalization:
+    """``VecNormalize``'s observation transform ``clip((x - mean) / sqrt(var + epsilon), -clip_obs, clip_obs)``.
+
+    :param mean: ``(obs_dim,)`` running mean.
+    :param var: ``(obs_dim,)`` running variance.
+    :param epsilon: added to ``var`` before the square root.
+    :param clip_obs: bound of the normalised observation.
+    """
+
+    mean: np.ndarray
+    var: np.ndarray
+    epsilon: float
+    clip_obs: float
+
+    @classmethod
+    def from_vec_normalize(cls, vec_normalize: Any) -> ObservationNormalization:
+        """The statistics of an SB3 ``VecNormalize`` (with ``norm_obs=True`` and a Box observation)."""
+        if not getattr(vec_normalize, "norm_obs", False):
+            raise ValueError("vec_normalize does not normalise observations (norm_obs=False): pass None instead")
+        rms = vec_normalize.obs_rms
+        if isinstance(rms, dict):
+            raise ValueError("vec_normalize holds Dict-observation statistics; the export supports Box observations")
+        return cls(np.asarray(rms.mean, dtype=np.float64), np.asarray(rms.var, dtype=np.float64),
+                   float(vec_normalize.epsilon), float(vec_normalize.clip_obs))
+
+    @property
+    def scale(self) -> np.ndarray:
+        """``1 / sqrt(var + epsilon)``, float64 ``(obs_dim,)``."""
+        return 1.0 / np.sqrt(self.var + self.epsilon)
+
+    def input_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The raw-observation box ``mean -/+ clip_obs / scale`` whose clamp is the normalised clip, float64."""
+        half = self.clip_obs / self.scale
+        return self.mean - half, self.mean + half
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        """Normalise raw observations ``(..., obs_dim)`` as ``VecNormalize`` does (float64)."""
+        return np.clip((np.asarray(obs, dtype=np.float64) - self.mean) * self.scale, -self.clip_obs, self.clip_obs)
+
+
+def _policy_of(model_or_policy: Any) -> SNNPolicy:
+    policy = getattr(model_or_policy, "policy", model_or_policy)
+    if not isinstance(policy, SNNPolicy):
+        raise ValueError(
+            f"export needs an SNNPolicy (or a PPO/A2C model with one), got {type(policy).__name__}: only a spiking "
+            "actor maps onto NIR's LIF and LI nodes (an ANNPolicy has ReLU layers, which NIR 1.0 has no neuron for)")
+    return policy
+
+
+def check_exportable(policy: SNNPolicy, allow_subtract_reset: bool = False) -> None:
+    """Raise ``ValueError`` naming the first part of ``policy`` the export does not support.
+
+    Supported: flattened Box observations (SB3's ``FlattenExtractor``), :class:`~sb3_snn.neurons.LIF`
+    neurons with ``reset_mechanism="zero"`` (``"subtract"`` only with ``allow_subtract_reset``),
+    any beta / threshold (scalar, per neuron, learned), :class:`~sb3_snn.neurons.NonSpikingLIF`
+    readouts with any of :data:`~sb3_snn.neurons.READOUTS`.
+    """
+    extractor = policy.pi_features_extractor
+    if type(extractor) is not FlattenExtractor:
+        raise ValueError(f"unsupported features extractor {type(extractor).__name__}: the export supports "
+                         "FlattenExtractor (Box observations) only")
+    if len(policy.observation_space.shape) != 1:
+        raise ValueError(f"unsupported observation shape {policy.observation_space.shape}: the export supports "
+                         "1-D Box observations")
+    for i, layer in enumerate(policy.mlp_extractor.actor.layers, start=1):
+        if type(layer.neuron) is not LIF:
+            raise ValueError(f"unsupported neuron class {type(layer.neuron).__name__} in actor layer {i}: the "
+                             "export supports sb3_snn.neurons.LIF")
+        if layer.neuron.reset_mechanism != "zero" and not allow_subtract_reset:
+            raise ValueError(
+                f"actor layer {i} resets by {layer.neuron.reset_mechanism!r}; NIR 1.0's LIF resets to v_reset only. "
+                "Train with neuron_kwargs={'reset_mechanism': 'zero'} for an exact export, or pass "
+                "allow_subtract_reset=True (--allow-subtract-reset) to export an approximation and measure its "
+                "action error")
+    integrator = policy.action_net.integrator
+    if type(integrator) is not NonSpikingLIF:
+        raise ValueError(f"unsupported readout class {type(integrator).__name__}: the export supports "
+                         "sb3_snn.neurons.NonSpikingLIF")
+
+
+def _per_neuron(value: th.Tensor, n: int) -> np.ndarray:
+    array = value.detach().cpu().to(th.float64).numpy()
+    return np.broadcast_to(array, (n,)).copy() if array.size in (1, n) else array.reshape(n)
+
+
+def _time_constants(beta: np.ndarray, dt: float, where: str) -> tuple[np.ndarray, np.ndarray]:
+    """``tau = dt / (1 - beta)`` and ``r = tau / dt``, float64; ``beta`` must lie in [0, 1)."""
+    if not np.all((beta >= 0.0) & (beta < 1.0)):
+        raise ValueError(f"{where}: beta must lie in [0, 1) for a finite NIR time constant tau = dt / (1 - beta), "
+                         f"got values in [{beta.min()}, {beta.max()}] (beta = 1, no leak, is not supported)")
+    tau = dt / (1.0 - beta)
+    return tau, tau / dt
+
+
+def export_actor(model_or_policy: Any, vec_normalize: Any = None, dt: float = DEFAULT_DT,
+                 allow_subtract_reset: bool = False) -> Any:
+    """The actor's deterministic action path as a ``nir.NIRGraph`` (module doc for the convention).
+
+    :param model_or_policy: a PPO/A2C model with an :class:`~sb3_snn.policy.SNNPolicy`, or the policy.
+    :param vec_normalize: the ``VecNormalize`` the policy was trained behind (its observation
+        statistics are folded into the first affine layer), an :class:`ObservationNormalization`,
+        or ``None`` (the graph then takes the observations the policy takes).
+    :param dt: s, the time step the NIR parameters are stated for (> 0).
+    :param allow_subtract_reset: export a reset-by-subtraction policy as NIR's reset to 0 (warns).
+    :raises ValueError: for a policy or option the export does not support (named in the message).
+    """
+    import nir
+
+    policy = _policy_of(model_or_policy)
+    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be a finite number of seconds > 0, got {dt!r}")
+    check_exportable(policy, allow_subtract_reset)
+    norm = vec_normalize
+    if norm is not None and not isinstance(norm, ObservationNormalization):
+        norm = ObservationNormalization.from_vec_normalize(norm)
+    obs_dim = policy.observation_space.shape[0]
+    if norm is not None and norm.mean.shape != (obs_dim,):
+        raise ValueError(f"vec_normalize has statistics of shape {norm.mean.shape}, the policy takes ({obs_dim},)")
+
+    layers = list(policy.mlp_extractor.actor.layers)
+    resets = sorted({layer.neuron.reset_mechanism for layer in layers})
+    if "subtract" in resets:
+        warnings.warn("exporting reset-by-subtraction LIF neurons as NIR's reset to v_reset = 0: the graph "
+                      "approximates the policy; measure the difference with sb3_snn.export.action_error",
+                      UserWarning, stacklevel=2)
+    nodes: dict[str, Any] = {"input": nir.Input(input_type={"input": np.array([obs_dim])})}
+    chain = ["input"]
+    for i, layer in enumerate(layers, start=1):
+        weight = layer.fc.weight.detach().cpu().to(th.float64).numpy()
+        bias = layer.fc.bias.detach().cpu().to(th.float64).numpy()
+        if i == 1 and norm is not None:  # fold the normalisation: W (x - mu) s + b = (W s) x + (b - W s mu)
+            bias = bias - weight @ (norm.mean * norm.scale)
+            weight = weight * norm.scale[None, :]
+        n = weight.shape[0]
+        tau, r = _time_constants(_per_neuron(layer.neuron.effective_beta(), n), dt, f"actor layer {i}")
+        nodes[f"affine_{i}"] = nir.Affine(weight=weight, bias=bias)
+        nodes[f"lif_{i}"] = nir.LIF(tau=tau, r=r, v_leak=np.zeros(n), v_threshold=_per_neuron(layer.neuron.threshold, n),
+                                    v_reset=np.zeros(n))
+        chain += [f"affine_{i}", f"lif_{i}"]
+    readout = policy.action_net
+    n_out = readout.fc.out_features
+    tau, r = _time_constants(_per_neuron(readout.integrator.effective_beta(), n_out), dt, "readout")
+    nodes[READOUT_AFFINE] = nir.Affine(weight=readout.fc.weight.detach().cpu().to(th.float64).numpy(),
+                                       bias=readout.fc.bias.detach().cpu().to(th.float64).numpy())
+    nodes[READOUT_LI] = nir.LI(tau=tau, r=r, v_leak=np.zeros(n_out))
+    nodes["output"] = nir.Output(output_type={"output": np.array([n_out])})
+    chain += [READOUT_AFFINE, READOUT_LI, "output"]
+    metadata = {
+        "producer": "sb3_snn",
+        "dt": float(dt),
+        "num_steps": int(policy.num_steps),
+        "readout": readout.integrator.readout,
+        "reset_mechanism": ",".join(resets),
+        "exact": "subtract" not in resets,
+        "convention": CONVENTION,
+        "output_meaning": ("mean action of the Gaussian policy (clip to the action bounds)"
+                           if isinstance(policy.action_dist, DiagGaussianDistribution) else "action logits"),
+        "normalization_folded": norm is not None,
+    }
+    if norm is not None:
+        metadata["input_low"], metadata["input_high"] = norm.input_bounds()
+    graph = nir.NIRGraph(nodes=nodes, edges=list(zip(chain[:-1], chain[1:])), metadata=metadata)
+    try:
+        graph.check_types()
+    except (ValueError, NotImplementedError) as error:  # pragma: no cover (the chain above is well typed)
+        raise ValueError(f"NIR's type check rejected the exported graph: {error}") from error
+    return graph
+
+
+def save_graph(path: str | os.PathLike, graph: Any) -> Path:
+    """Write ``graph`` with ``nir.write`` after NIR's own type check, atomically (a temporary file
+    beside ``path``, then ``os.replace``): a graph NIR rejects, or a failed write, leaves no file."""
+    import nir
+
+    path = Path(path)
+    if not path.parent.is_dir():
+        raise ValueError(f"path: no such folder {path.parent}")
+    try:
+        graph.check_types()
+    except (ValueError, NotImplementedError) as error:
+        raise ValueError(f"NIR's type check rejects this graph, not written: {error}") from error
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        nir.write(tmp, graph)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+class NIRActor(nn.Module):
+    """Runs an exported actor graph (``Input -> Affine -> LIF ... -> Affine -> LI -> Output``) in torch.
+
+    It implements NIR's node semantics under :data:`CONVENTION` directly (it does not use the
+    training neurons), so it also runs graphs from other tools of that shape.
+
+    :param graph: a ``nir.NIRGraph``.
+    :param dt: s; default: the graph's ``metadata["dt"]``.
+    :param num_steps: time steps per observation; default: ``metadata["num_steps"]``.
+    :param readout: ``"last"``, ``"mean"`` or ``"max"``; default: ``metadata["readout"]``, else ``"last"``.
+    """
+
+    def __init__(self, graph: Any, dt: float | None = None, num_steps: int | None = None,
+                 readout: str | None = None):
+        super().__init__()
+        import nir
+
+        meta = dict(getattr(graph, "metadata", {}) or {})
+        dt = meta.get("dt") if dt is None else dt
+        num_steps = meta.get("num_steps") if num_steps is None else num_steps
+        readout = meta.get("readout", "last") if readout is None else readout
+        if dt is None or num_steps is None:
+            raise ValueError("the graph's metadata has no dt / num_steps: pass dt= and num_steps=")
+        if not float(dt) > 0:
+            raise ValueError(f"dt must be > 0, got {dt!r}")
+        if int(num_steps) < 1:
+            raise ValueError(f"num_steps must be >= 1, got {num_steps!r}")
+        if readout not in READOUTS:
+            raise ValueError(f"readout must be one of {list(READOUTS)}, got {readout!r}")
+        self.dt, self.num_steps, self.readout = float(dt), int(num_steps), str(readout)
+        self.metadata = meta
+        order = _chain(graph)
+        kinds = [type(graph.nodes[name]) for name in order]
+        pattern_ok = (len(kinds) >= 5 and kinds[0] is nir.Input and kinds[-1] is nir.Output and kinds[-2] is nir.LI
+                      and all(k in (nir.Affine, nir.Linear) for k in kinds[1:-1:2])
+                      and all(k is nir.LIF for k in kinds[2:-2:2]))
+        if not pattern_ok:
+            raise ValueError("unsupported graph: NIRActor runs Input -> Affine -> LIF [-> Affine -> LIF ...] -> "
+                             f"Affine -> LI -> Output, got {' -> '.join(k.__name__ for k in kinds)}")
+        self.synapses = nn.ModuleList()
+        for i, name in enumerate(order[1:-1:2]):
+            node = graph.nodes[name]
+            weight = th.as_tensor(np.asarray(node.weight, dtype=np.float64))
+            bias = getattr(node, "bias", None)
+            fc = nn.Linear(weight.shape[1], weight.shape[0], bias=True, dtype=th.float64)
+            with th.no_grad():
+                fc.weight.copy_(weight)
+                fc.bias.copy_(th.zeros(weight.shape[0]) if bias is None else th.as_tensor(np.asarray(bias, np.float64)))
+            fc.requires_grad_(False)
+            self.synapses.append(fc)
+            neuron = graph.nodes[order[2 + 2 * i]]
+            params = {"tau": neuron.tau, "r": neuron.r, "v_leak": neuron.v_leak}
+            if isinstance(neuron, nir.LIF):
+                params.update(v_threshold=neuron.v_threshold, v_reset=neuron.v_reset)
+            for key, value in params.items():
+                buffer = th.as_tensor(np.asarray(value, dtype=np.float64).reshape(-1))
+                self.register_buffer(f"n{i}_{key}", buffer)
+        self.sizes = tuple([self.synapses[0].in_features] + [fc.out_features for fc in self.synapses])
+        bounds = [meta.get(key) for key in ("input_low", "input_high")]
+        self.clamps_input = all(b is not None for b in bounds)
+        if self.clamps_input:
+            self.register_buffer("input_low", th.as_tensor(np.asarray(bounds[0], dtype=np.float64)))
+            self.register_buffer("input_high", th.as_tensor(np.asarray(bounds[1], dtype=np.float64)))
+
+    def _param(self, i: int, key: str) -> th.Tensor:
+        return getattr(self, f"n{i}_{key}")
+
+    def run(self, obs: th.Tensor) -> tuple[th.Tensor, list[th.Tensor], th.Tensor]:
+        """Simulate ``num_steps`` steps from rest for observations ``(B, n_in)``.
+
+        :return: ``(output, spikes, readout_current)``: the reduced LI membrane ``(B, n_out)``,
+            each LIF layer's spikes ``(T, B, N_l)``, and the LI input current ``(T, B, n_out)``.
+        """
+        dtype = self.synapses[0].weight.dtype
+        x = th.as_tensor(obs, dtype=dtype)
+        if self.clamps_input:
+            x = th.minimum(th.maximum(x, self.input_low.to(dtype)), self.input_high.to(dtype))
+        n_layers = len(self.synapses)
+        v = [th.zeros(x.shape[0], fc.out_features, dtype=dtype) for fc in self.synapses]
+        spikes: list[list[th.Tensor]] = [[] for _ in range(n_layers - 1)]
+        membranes, currents = [], []
+        first_current = self.synapses[0](x)
+        for _ in range(self.num_steps):
+            current = first_current
+            for i in range(n_layers):
+                if i > 0:
+                    current = self.synapses[i](spikes[i - 1][-1])
+                tau, r, v_leak = self._param(i, "tau"), self._param(i, "r"), self._param(i, "v_leak")
+                v[i] = v[i] + self.dt / tau * (v_leak - v[i] + r * current)
+                if i < n_layers - 1:
+                    z = (v[i] > self._param(i, "v_threshold")).to(dtype)
+                    v[i] = th.where(z > 0, self._param(i, "v_reset").expand_as(v[i]), v[i])
+                    spikes[i].append(z)
+                else:
+                    membranes.append(v[i])
+                    currents.append(current)
+        mem = th.stack(membranes)
+        out = mem[-1] if self.readout == "last" else mem.mean(0) if self.readout == "mean" else mem.amax(0)
+        return out, [th.stack(s) for s in spikes], th.stack(currents)
+
+    def forward(self, obs: th.Tensor) -> th.Tensor:
+        """Actions (or logits) ``(B, n_out)`` for raw observations ``(B, n_in)``."""
+        with th.no_grad():
+            return self.run(obs)[0]
+
+    def energy(self, obs: th.Tensor, mac_pj: float = MAC_PJ, ac_pj: float = AC_PJ) -> EnergyEstimate:
+        """The analytical energy estimate (:func:`sb3_snn.energy.snn_estimate`) of this graph on
+        ``obs`` ``(B, n_in)``: per inference the LIF layers' spike rates and the readout's
+        fraction of neurons with a nonzero input current at some step (``r_mem``)."""
+        with th.no_grad():
+            _, spikes, current = self.run(obs)
+        rates = [float(s.mean()) for s in spikes]
+        r_mem = float(current.ne(0).any(0).to(th.float64).mean())
+        return snn_estimate(int(current.shape[1]), self.num_steps, self.sizes, rates, r_mem, mac_pj, ac_pj)
+
+
+def _chain(graph: Any) -> list[str]:
+    """The node names of a graph that is a single chain from its input to its output."""
+    successors: dict[str, list[str]] = {}
+    for pre, post in graph.edges:
+        successors.setdefault(pre, []).append(post)
+    starts = [name for name in graph.nodes if name not in {post for _, post in graph.edges}]
+    if len(starts) != 1:
+        raise ValueError(f"unsupported graph: NIRActor needs a single chain, found entry nodes {starts}")
+    order = [starts[0]]
+    while order[-1] in successors:
+        nxt = successors[order[-1]]
+        if len(nxt) != 1 or nxt[0] in order:
+            raise ValueError(f"unsupported graph: node {order[-1]!r} branches or loops ({nxt})")
+        order.append(nxt[0])
+    if len(order) != len(graph.nodes):
+        raise ValueError("unsupported graph: some nodes are not on the input-to-output chain")
+    return order
+
+
+def load_actor(path: str | os.PathLike, **kwargs: Any) -> NIRActor:
+    """Read a ``.nir`` file (``nir.read``) into a :class:`NIRActor` (``kwargs`` go to it)."""
+    import nir
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"path: no such file {path}" + (" (it is a folder)" if path.is_dir() else ""))
+    return NIRActor(nir.read(str(path)), **kwargs)
+
+
+def policy_actions(model_or_policy: Any, obs: np.ndarray, vec_normalize: Any = None,
+                   dtype: th.dtype = th.float64) -> np.ndarray:
+    """The policy's deterministic action-net output (mean action or logits, unclipped) for raw
+    observations ``(B, obs_dim)``, normalised like ``vec_normalize`` does, computed in ``dtype``."""
+    policy = _policy_of(model_or_policy)
+    norm = vec_normalize
+    if norm is not None and not isinstance(norm, ObservationNormalization):
+        norm = ObservationNormalization.from_vec_normalize(norm)
+    x = np.asarray(obs, dtype=np.float64) if norm is None else norm(obs)
+    original = next(policy.parameters()).dtype
+    try:
+        policy.to(dtype)
+        with th.no_grad():
+            latent = policy.mlp_extractor.forward_actor(th.as_tensor(x, dtype=dtype))
+            return policy.action_net(latent).cpu().numpy()
+    finally:
+        policy.to(original)
+
+
+def action_error(model_or_policy: Any, graph_or_actor: Any, obs: np.ndarray, vec_normalize: Any = None) -> float:
+    """Largest absolute difference between the policy's and the graph's outputs on raw ``obs``
+    ``(B, obs_dim)`` (float64 on both sides)."""
+    actor = graph_or_actor if isinstance(graph_or_actor, NIRActor) else NIRActor(graph_or_actor)
+    expected = policy_actions(model_or_policy, obs, vec_normalize)
+    got = actor(th.as_tensor(np.asarray(obs, dtype=np.float64))).numpy()
+    return float(np.abs(expected - got).max())
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``sb3-snn-export MODEL.zip [--vecnormalize STATS.pkl] --out actor.nir``."""
+    parser = argparse.ArgumentParser(prog="sb3-snn-export", description="Export a trained SNNPolicy's actor to NIR.")
+    parser.add_argument("model", type=Path, help="a PPO (or A2C) .zip saved by SB3 with an SNNPolicy")
+    parser.add_argument("--vecnormalize", type=Path, default=None,
+                        help="the VecNormalize statistics (.pkl) the model was trained with (folded into the first layer)")
+    parser.add_argument("--out", type=Path, required=True, help="the .nir file to write")
+    parser.add_argument("--algo", choices=("ppo", "a2c"), default="ppo", help="the algorithm that saved the model")
+    parser.add_argument("--dt", type=float, default=DEFAULT_DT, help="s, the time step of the NIR parameters "
+                                                                      "(default: %(default)s)")
+    parser.add_argument("--allow-subtract-reset", action="store_true",
+                        help="export reset-by-subtraction neurons as NIR's reset to 0 (an approximation; warns)")
+    args = parser.parse_args(argv)
+    from stable_baselines3 import A2C, PPO
+
+    for name, path in (("model", args.model), ("--vecnormalize", args.vecnormalize)):
+        if path is not None and not path.is_file():
+            parser.error(f"{name}: no such file {path}" + (" (it is a folder)" if path.is_dir() else ""))
+    model = (PPO if args.algo == "ppo" else A2C).load(args.model, device="cpu")  # executes code from the file (pickle)
+    vec_normalize = None
+    if args.vecnormalize is not None:
+        vec_normalize = load_vec_normalize(args.vecnormalize, model.observation_space, model.action_space)
+    try:
+        graph = export_actor(model, vec_normalize, dt=args.dt, allow_subtract_reset=args.allow_subtract_reset)
+        save_graph(args.out, graph)
+    except ValueError as error:
+        parser.error(str(error))
+    meta = graph.metadata
+    print(f"wrote {args.out}: {' -> '.join(_chain(graph))}; dt {meta['dt']} s, {meta['num_steps']} steps, "
+          f"readout {meta['readout']!r}, reset {meta['reset_mechanism']!r} ({'exact' if meta['exact'] else 'approximate'})")
+    return 0
+
+
+def load_vec_normalize(path: str | os.PathLike, observation_space: Any, action_space: Any) -> Any:
+    """``VecNormalize.load`` for statistics alone: attached to a placeholder env of the model's spaces
+    (it is never stepped). Like every SB3 ``.pkl``, the file executes code when loaded."""
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    class _Spaces(gym.Env):
+        def __init__(self) -> None:
+            self.observation_space, self.action_space = observation_space, action_space
+
+        def reset(self, *, seed=None, options=None):  # pragma: no cover (never stepped)
+            raise RuntimeError("placeholder env for VecNormalize statistics: not to be stepped")
+
+        def step(self, action):  # pragma: no cover
+            raise RuntimeError("placeholder env for VecNormalize statistics: not to be stepped")
+
+    return VecNormalize.load(str(path), DummyVecEnv([_Spaces]))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
