@@ -82,7 +82,8 @@ def scalars(run_dir: Path, tag: str) -> tuple[np.ndarray, np.ndarray]:
 def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> dict:
     run_dir = args.out / f"{policy}_{obs_mode}_seed{seed}"
     if not (run_dir / "summary.json").is_file():
-        code = train.main(["--policy", policy, "--obs-mode", obs_mode, "--seed", str(seed),
+        resume = ["--resume"] if (run_dir / "run.json").is_file() else []  # a run cut short: continue it
+        code = train.main([*resume, "--policy", policy, "--obs-mode", obs_mode, "--seed", str(seed),
                            "--total-timesteps", str(args.total_timesteps), "--n-envs", str(args.n_envs),
                            "--out", str(run_dir), "--hyperparams", str(args.hyperparams),
                            "--demo-episodes", str(args.demo_episodes), "--eval-episodes", "1", "--no-progress"])

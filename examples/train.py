@@ -18,9 +18,10 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import re
+import shutil
 import sys
 import time
+import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,7 +29,8 @@ import gymnasium
 import torch as th
 import yaml
 from stable_baselines3 import PPO
-from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+from stable_baselines3.common.callbacks import CallbackList
+from stable_baselines3.common.utils import get_latest_run_id
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor, VecNormalize
 
@@ -39,6 +41,7 @@ from gym_spacearm.evaluation import evaluate_success
 from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS
 from gym_spacearm.vector import SpaceArmGraspVectorEnv
 from gym_spacearm.wrappers import OBS_MODES
+from sb3_snn import checkpoints
 from sb3_snn.callbacks import CurriculumCallback, EnergyCallback
 from sb3_snn.neurons import RESET_MECHANISMS
 from sb3_snn.vec_env import VectorEnvAdapter
@@ -54,7 +57,12 @@ POLICIES = {"snn": "SNNPolicy", "ann": "ANNPolicy"}
 #: process, ``subproc`` runs one process per env. Measured figures in docs/performance.md.
 VEC_ENVS = ("batched", "dummy", "subproc")
 HYPERPARAMS = Path(__file__).with_name("hyperparams.yml")
-CHECKPOINT_PREFIX = "model"
+#: What a run folder holds; ``--overwrite`` removes these (and nothing else).
+RUN_FILES = ("run.json", "args.json", "summary.json", "final_model.zip", "final_vecnormalize.pkl",
+             "checkpoints", "tb")
+#: Arguments that do not change what is trained, so a resume may change them.
+NOT_IDENTITY = ("total_timesteps", "out", "checkpoint_every", "resume", "overwrite", "eval_episodes",
+                "hyperparams", "progress", "torch_threads")
 
 
 @dataclass
@@ -76,7 +84,9 @@ class TrainArgs:
     seed: int = field(default=0, metadata={"help": "random seed"})
     out: Path = field(default=Path("runs/snn_multimodal"), metadata={"help": "output directory"})
     checkpoint_every: int = field(default=50_000, metadata={"help": "env steps between checkpoints"})
-    resume: bool = field(default=False, metadata={"help": "continue from the latest checkpoint in --out"})
+    resume: bool = field(default=False, metadata={"help": "continue the run in --out from its newest complete "
+                                                          "checkpoint (the same arguments, except the budget)"})
+    overwrite: bool = field(default=False, metadata={"help": "replace the run already in --out"})
     eval_episodes: int = field(default=100, metadata={"help": "episodes of the final evaluation"})
     demo_episodes: int = field(default=200, metadata={"help": "scripted-expert episodes to warm-start the policy "
                                                             "from (behaviour cloning; 0: none)"})
@@ -116,6 +126,8 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
         problems.append(f"--obs-mode must be one of ['multimodal', 'unimodal'], got {args.obs_mode!r}")
     if not args.variant or any(v not in VARIANTS for v in args.variant.split(",")):
         problems.append(f"--variant must be one of {list(VARIANTS)} or several joined by commas, got {args.variant!r}")
+    if args.resume and args.overwrite:
+        problems.append("--resume and --overwrite exclude each other")
     if args.reset_mechanism and args.reset_mechanism not in RESET_MECHANISMS:
         problems.append(f"--reset-mechanism must be one of {list(RESET_MECHANISMS)}, got {args.reset_mechanism!r}")
     if args.reset_mechanism and args.policy != "snn":
@@ -147,15 +159,65 @@ def make_venv(args: TrainArgs, stage: int, seed: int) -> VecEnv:
                         env_kwargs=env_kwargs)
 
 
-def latest_checkpoint(folder: Path) -> tuple[Path, Path] | None:
-    """The newest ``(model.zip, vecnormalize.pkl)`` pair written by ``CheckpointCallback``."""
-    found = []
-    for path in folder.glob(f"{CHECKPOINT_PREFIX}_*_steps.zip"):
-        steps = int(re.search(r"_(\d+)_steps\.zip$", path.name).group(1))
-        stats = folder / f"{CHECKPOINT_PREFIX}_vecnormalize_{steps}_steps.pkl"
-        if stats.is_file():
-            found.append((steps, path, stats))
-    return max(found)[1:] if found else None
+def run_identity(args: TrainArgs, config: dict) -> dict:
+    """What a checkpoint must have been trained with to be resumed: every argument that changes
+    what is trained (not the budget, the output folder or the logging), and the hyperparameters'
+    content (not the file's path)."""
+    identity = {k: v for k, v in dataclasses.asdict(args).items() if k not in NOT_IDENTITY}
+    return json.loads(json.dumps({**identity, "hyperparams": config}, default=str))
+
+
+def resume_command(args: TrainArgs, argv: list[str] | None) -> str:
+    """The command line that continues this run."""
+    given = list(sys.argv[1:] if argv is None else argv)
+    given = [a for a in given if a not in ("--resume", "--overwrite")]
+    return " ".join(["python examples/train.py", *given, "--resume"])
+
+
+def prepare_out(args: TrainArgs, identity: dict) -> tuple[str, checkpoints.Checkpoint | None]:
+    """The run id and the checkpoint to resume from (``None``: a fresh run), after the checks.
+
+    :raises SystemExit: with a message, for a folder that holds another run without ``--overwrite``,
+        a ``--resume`` without a checkpoint, or a checkpoint of another run or other arguments.
+    """
+    run_file = args.out / "run.json"
+    if args.resume:
+        found = None
+        if run_file.is_file():
+            run = json.loads(run_file.read_text())
+            differ = checkpoints.identity_differences(run["identity"], identity)
+            if differ:
+                raise SystemExit(f"--resume: {args.out} holds a run with other arguments ({differ}); "
+                                 "resume it with its own arguments, or start a new run in another --out")
+            try:
+                found = checkpoints.latest(args.out / "checkpoints", run["run_id"], identity)
+            except checkpoints.CheckpointMismatch as error:
+                raise SystemExit(f"--resume: {error}") from None
+        if found is None:
+            raise SystemExit(f"--resume: no checkpoint of a run in {args.out / 'checkpoints'}")
+        return run["run_id"], found
+    present = [name for name in RUN_FILES if (args.out / name).exists()]
+    if present and not args.overwrite:
+        raise SystemExit(f"--out {args.out} already holds a run ({', '.join(present)}): pass --resume to continue "
+                         "it or --overwrite to replace it, or choose another --out")
+    for name in present:
+        path = args.out / name
+        shutil.rmtree(path) if path.is_dir() else path.unlink()
+    args.out.mkdir(parents=True, exist_ok=True)
+    run_id = uuid.uuid4().hex
+    checkpoints.save_json({"run_id": run_id, "identity": identity}, run_file)
+    return run_id, None
+
+
+def purge_tensorboard_after(tb_folder: Path, tb_log_name: str, step: int) -> None:
+    """Mark the TensorBoard run that a resume continues so that TensorBoard drops what the lost
+    part of the run logged at ``step`` and after (a ``purge_step`` session event, as PyTorch's
+    ``SummaryWriter`` writes it); the continued run then logs each step once."""
+    from torch.utils.tensorboard import SummaryWriter
+
+    run_id = get_latest_run_id(str(tb_folder), tb_log_name)
+    if run_id > 0:
+        SummaryWriter(log_dir=str(tb_folder / f"{tb_log_name}_{run_id}"), purge_step=step).close()
 
 
 def collect_demonstrations(args: TrainArgs, stage: int, gamma: float) -> demonstrations.Demonstrations:
@@ -193,20 +255,22 @@ def main(argv: list[str] | None = None) -> int:
         ppo_kwargs["policy_kwargs"] = policy_kwargs
     schedule = CurriculumSchedule(**{k: tuple(v) if isinstance(v, list) else v
                                      for k, v in config.get("curriculum", {}).items()})
-    checkpoints = args.out / "checkpoints"
-    args.out.mkdir(parents=True, exist_ok=True)
-
-    # --- environments and model (fresh, or resumed from the latest checkpoint)
-    venv = make_venv(args, stage=1 if args.curriculum else 3, seed=args.seed)
-    resumed = latest_checkpoint(checkpoints) if args.resume else None
-    if args.resume and resumed is None:
-        print(f"--resume: no checkpoint in {checkpoints}", file=sys.stderr)
+    identity = run_identity(args, config)
+    try:
+        run_id, resumed = prepare_out(args, identity)
+    except SystemExit as error:
+        print(error, file=sys.stderr)
         return 2
+    checkpoint_dir = args.out / "checkpoints"
+    tb_log_name = f"{args.policy}_{args.obs_mode}"
+
+    # --- environments and model (fresh, or resumed from the newest complete checkpoint)
+    venv = make_venv(args, stage=1 if args.curriculum else 3, seed=args.seed)
     if resumed:
-        model_path, stats_path = resumed
-        venv = VecNormalize.load(str(stats_path), venv)
-        model = PPO.load(model_path, env=venv, device="cpu", tensorboard_log=str(args.out / "tb"))
-        print(f"resuming from {model_path.name} at {model.num_timesteps} steps")
+        venv = VecNormalize.load(str(resumed.vecnormalize), venv)
+        model = PPO.load(resumed.model, env=venv, device="cpu", tensorboard_log=str(args.out / "tb"))
+        purge_tensorboard_after(args.out / "tb", tb_log_name, model.num_timesteps)
+        print(f"resuming from {resumed.model.name} at {model.num_timesteps} steps")
     else:
         gamma = ppo_kwargs.get("gamma", 0.99)
         venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=gamma)
@@ -228,8 +292,9 @@ def main(argv: list[str] | None = None) -> int:
         callbacks.append(demonstrations.DemonstrationRegularizer(
             demos, weight=args.demo_weight, half_life=args.demo_half_life, seed=args.seed))
     energy = EnergyCallback()
-    callbacks += [energy, CheckpointCallback(max(args.checkpoint_every // args.n_envs, 1), str(checkpoints),
-                                             name_prefix=CHECKPOINT_PREFIX, save_vecnormalize=True)]
+    manifest_extra = lambda: {"curriculum": getattr(model, "curriculum_state", None)}  # noqa: E731
+    callbacks += [energy, checkpoints.AtomicCheckpointCallback(args.checkpoint_every, checkpoint_dir, run_id,
+                                                               identity, extra=manifest_extra)]
 
     # --- train; Ctrl-C saves what was learned
     remaining = args.total_timesteps - model.num_timesteps
@@ -238,16 +303,19 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if remaining > 0:
             model.learn(remaining, callback=CallbackList(callbacks), progress_bar=args.progress,
-                        reset_num_timesteps=not resumed, tb_log_name=f"{args.policy}_{args.obs_mode}")
+                        reset_num_timesteps=not resumed, tb_log_name=tb_log_name)
     except KeyboardInterrupt:
         interrupted = True
         print("interrupted: saving", file=sys.stderr)
     wall = time.perf_counter() - start
-    model.save(args.out / "final_model")
-    venv.save(str(args.out / "final_vecnormalize.pkl"))
+    if interrupted:  # a checkpoint at this very step: --resume continues from here
+        checkpoints.save(model, checkpoint_dir, run_id, identity, manifest_extra())
+    checkpoints.save_model(model, args.out / "final_model.zip")
+    checkpoints.atomic_write(args.out / "final_vecnormalize.pkl", venv.save)
     venv.close()
     if interrupted:
-        print(f"saved {args.out / 'final_model.zip'} at {model.num_timesteps} steps")
+        print(f"saved {args.out / 'final_model.zip'} and a checkpoint at {model.num_timesteps} steps; "
+              f"continue with:\n  {resume_command(args, argv)}")
         return 130
 
     # --- evaluate the full task (stage 3) with frozen normalisation statistics

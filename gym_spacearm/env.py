@@ -14,6 +14,7 @@ from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from gym_spacearm import rewards as R
 from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, REWARD_TERMS, SUCCESS_KEYS, Stage, check_stage
+from gym_spacearm.checks import check_fields
 from gym_spacearm.ik import damped_least_squares
 from gym_spacearm.measure import Readings, measure
 from gym_spacearm.microgravity import (DEFAULT_VARIANT, Conditions, MicrogravityConfig,
@@ -36,6 +37,10 @@ MAX_EPISODE_STEPS = 400
 
 CONTROL_MODES: tuple[str, ...] = ("ee_delta", "joint")
 N_ARM_JOINTS = 7
+
+
+#: m: the finger joints' travel in the MJCF (``range="0 0.06"``): the most ``finger_opening`` can be.
+FINGER_RANGE = 0.06
 
 
 @dataclass(frozen=True)
@@ -72,6 +77,15 @@ class ControlConfig:
     # about the speed limit instead of the 0.5 m/s a 0.15 rad lead allowed (measured).
     max_gripper_lead: float = 0.012
 
+    def __post_init__(self) -> None:
+        check_fields(self, positive=("max_speed", "max_angular_speed", "approach_rate", "min_relative_speed",
+                                     "max_joint_step", "ik_damping", "max_finger_speed", "max_target_lead",
+                                     "max_gripper_lead", "finger_opening"),
+                     nonnegative=("posture_gain",))
+        if self.finger_opening > FINGER_RANGE:
+            raise ValueError(f"ControlConfig.finger_opening must be a number in (0, {FINGER_RANGE}] m (the "
+                             f"fingers' joint range), got {self.finger_opening!r}")
+
 
 @dataclass(frozen=True)
 class ResetConfig:
@@ -81,6 +95,9 @@ class ResetConfig:
     object_y: tuple[float, float] = (-0.18, 0.18)  # m
     object_yaw: float = 0.3                        # rad, yaw drawn from [-object_yaw, object_yaw]
     joint_noise: float = 0.05                      # rad, uniform noise on the home arm posture
+
+    def __post_init__(self) -> None:
+        check_fields(self, finite_range=("object_x", "object_y"), nonnegative=("object_yaw", "joint_noise"))
 
 
 #: Arm posture at reset (rad): the gripper above the locker, pointing at it.
@@ -143,8 +160,12 @@ assert len(TACTILE_NAMES) == len(TACTILE_FEATURE_NAMES)
 
 MODALITIES: tuple[str, ...] = ("geometry", "tactile", "semantic")
 
+#: MuJoCo warnings that mean this step's state or control is not to be trusted: NaN / inf / huge
+#: accelerations, positions, velocities (MuJoCo resets the data), controls (it zeroes them), and
+#: a full contact or constraint buffer (contacts were dropped). ``mjWARN_INERTIA`` is a model check.
 _DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-                        mujoco.mjtWarning.mjWARN_BADQVEL)
+                        mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL,
+                        mujoco.mjtWarning.mjWARN_CONTACTFULL, mujoco.mjtWarning.mjWARN_CNSTRFULL)
 
 
 def _index(ids: np.ndarray) -> slice | np.ndarray:
@@ -430,6 +451,9 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
                                  ("reset_config", reset_config, ResetConfig)):
             if value is not None and not isinstance(value, cls):
                 raise ValueError(f"{name} must be a {cls.__name__} or None, got {value!r}")
+        for name, value in (("frame_skip", frame_skip), ("width", width), ("height", height)):
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise ValueError(f"{name} must be an int >= 1, got {value!r}")
         self.stages = tuple(stages)
         stage = check_stage(stage, self.stages)
         self._fixed_kind = None if object_kind is None else object_kind_index(object_kind)
@@ -451,11 +475,15 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
             default_camera_config={"distance": 1.9, "azimuth": 145.0, "elevation": -28.0,
                                    "lookat": np.array([0.35, 0.0, 0.25])},
         )
+        cameras = [self.model.camera(i).name for i in range(self.model.ncam)]
+        if camera_name is not None and camera_name not in cameras:
+            raise ValueError(f"camera_name must be one of {cameras} or None, got {camera_name!r}")
         n_act = 7 if control_mode == "ee_delta" else N_ARM_JOINTS + 1
         self.action_space = spaces.Box(-1.0, 1.0, (n_act,), dtype=np.float32)
         self._resolve_ids()
         self._state = EpisodeState(stage=stage, previous_action=np.zeros(n_act))
         self._pending_stage = stage
+        self._has_reset = False
 
     # ------------------------------------------------------------------ set-up
     def _resolve_ids(self) -> None:
@@ -543,6 +571,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         self.data.ctrl[self._adhesion_act] = 1.0 if c.variant == "velcro" else 0.0
         state.object_start = self.data.xpos[self._obj_body].copy()
         self._semantic = self._semantic_cues()
+        self._has_reset = True
         self.last_frame = self._measure()
         return self._observation(self.last_frame)
 
@@ -580,6 +609,8 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
 
     # ------------------------------------------------------------------ step
     def step(self, action: np.ndarray):
+        if not self._has_reset:
+            raise RuntimeError("step() before reset(): call reset() first")
         action = self._check_action(action)
         self._apply_action(action)
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)

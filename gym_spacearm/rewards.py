@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gym_spacearm.checks import check_fields
 from gym_spacearm.vecmath import norm
 
 #: Index of the paper's Y (lift) axis in MuJoCo world coordinates (z).
@@ -35,6 +36,7 @@ class RewardConfig:
     The paper leaves these values unset; the defaults below were chosen for this MuJoCo scene so
     that each term lies in roughly [-1, 2] per step and the kernels are informative over the
     distances that occur (0.4 m at the start of an episode down to millimetres in a grasp).
+    Every field is validated at construction (weights finite, widths and thresholds > 0).
     """
 
     # --- r_geo, eq. (2): proximity of gripper centre and fingertips to the object
@@ -79,6 +81,19 @@ class RewardConfig:
     # --- penalties
     safe_pad_force: float = 25.0     # N: pad forces above this are penalised (the squeeze is <= 20 N)
     workspace_radius: float = 0.45   # m: object farther than this from its start ends the episode
+
+    def __post_init__(self) -> None:
+        check_fields(
+            self,
+            finite=("alpha_1", "alpha_2", "alpha_3", "alpha_4", "gamma_1", "alpha_5", "alpha_8", "alpha_9",
+                    "gamma_2", "delta_3", "grasp_gap_offset", "hover_max_exponent"),
+            positive=("lambda_1", "lambda_2", "lambda_3", "lambda_4", "lambda_5", "lambda_6", "lambda_7",
+                      "force_scale", "approach_distance", "contact_force", "grasp_gap_tolerance", "lift_height",
+                      "safe_pad_force", "workspace_radius"),
+            nonnegative=("delta_1", "delta_2", "epsilon"),
+            fraction=("balance_tolerance",),
+            flag=("gate_symmetry_on_contact",),
+        )
 
 
 def tanh_kernel(distance: np.ndarray, width: float) -> np.ndarray:

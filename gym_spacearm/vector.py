@@ -98,6 +98,7 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         self._peak_force = np.zeros(n)
         self._elapsed = np.zeros(n, dtype=int)
         self._all = np.ones(n, dtype=bool)
+        self._needs_reset = True
         self._modality_obs: dict[str, np.ndarray] = {}
         #: The last step's frame (:func:`gym_spacearm.measure.measure`), ``(N, ...)`` arrays.
         self.last_frame: dict[str, Any] = {}
@@ -106,7 +107,12 @@ class SpaceArmGraspVectorEnv(VectorEnv):
     def set_stage(self, stage: int, indices: Sequence[int] | None = None) -> None:
         """Select the curriculum stage of the worlds ``indices`` (all by default), from their next reset."""
         stage = check_stage(stage, self.stages)
-        for i in range(self.num_envs) if indices is None else indices:
+        chosen = range(self.num_envs) if indices is None else list(indices)
+        bad = [i for i in chosen if isinstance(i, bool) or not isinstance(i, (int, np.integer))
+               or not 0 <= i < self.num_envs]
+        if bad:
+            raise ValueError(f"indices must be world numbers in [0, {self.num_envs - 1}], got {bad}")
+        for i in chosen:
             self.envs[i].set_stage(stage)
 
     @property
@@ -134,6 +140,7 @@ class SpaceArmGraspVectorEnv(VectorEnv):
             for m in obs:
                 obs[m][i] = world_obs[m]
         self._modality_obs = obs
+        self._needs_reset = False
         return self._join(obs), {"stage": self._stage.copy(), "_stage": self._all,
                                  "object_kind": kinds, "_object_kind": self._all,
                                  "variant": variants, "_variant": self._all}
@@ -158,6 +165,8 @@ class SpaceArmGraspVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ step
     def step(self, actions: np.ndarray):
+        if self._needs_reset:
+            raise RuntimeError("step() before reset(): call reset() first (as gymnasium.vector envs require)")
         actions = self._check_actions(actions)
         n = self.num_envs
         r, errors = self._simulate(actions)

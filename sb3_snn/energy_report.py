@@ -177,10 +177,9 @@ def _load(spec: str) -> tuple[str, SNNPolicy | ANNPolicy, Callable[[np.ndarray],
     model = PPO.load(model_path, device="cpu")
     normalize = lambda x: x  # noqa: E731
     if stats_path:
-        import pickle
+        from sb3_snn.checkpoints import load_vec_normalize
 
-        with open(stats_path, "rb") as f:
-            stats = pickle.load(f)
+        stats = load_vec_normalize(stats_path, model.observation_space, model.action_space)  # (a pickle)
         normalize = lambda x: stats.normalize_obs(x)  # noqa: E731
     return name, model.policy, normalize
 

@@ -39,7 +39,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tempfile
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -52,6 +51,7 @@ from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from torch import nn
 
+from sb3_snn.checkpoints import atomic_write, load_vec_normalize
 from sb3_snn.energy import AC_PJ, MAC_PJ, EnergyEstimate, snn_estimate
 from sb3_snn.neurons import LIF, READOUTS, NonSpikingLIF
 from sb3_snn.policy import SNNPolicy
@@ -254,15 +254,7 @@ def save_graph(path: str | os.PathLike, graph: Any) -> Path:
         graph.check_types()
     except (ValueError, NotImplementedError) as error:
         raise ValueError(f"NIR's type check rejects this graph, not written: {error}") from error
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        nir.write(tmp, graph)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    return atomic_write(path, lambda tmp: nir.write(tmp, graph))
 
 
 class NIRActor(nn.Module):
@@ -469,25 +461,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"wrote {args.out}: {' -> '.join(_chain(graph))}; dt {meta['dt']} s, {meta['num_steps']} steps, "
           f"readout {meta['readout']!r}, reset {meta['reset_mechanism']!r} ({'exact' if meta['exact'] else 'approximate'})")
     return 0
-
-
-def load_vec_normalize(path: str | os.PathLike, observation_space: Any, action_space: Any) -> Any:
-    """``VecNormalize.load`` for statistics alone: attached to a placeholder env of the model's spaces
-    (it is never stepped). Like every SB3 ``.pkl``, the file executes code when loaded."""
-    import gymnasium as gym
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
-
-    class _Spaces(gym.Env):
-        def __init__(self) -> None:
-            self.observation_space, self.action_space = observation_space, action_space
-
-        def reset(self, *, seed=None, options=None):  # pragma: no cover (never stepped)
-            raise RuntimeError("placeholder env for VecNormalize statistics: not to be stepped")
-
-        def step(self, action):  # pragma: no cover
-            raise RuntimeError("placeholder env for VecNormalize statistics: not to be stepped")
-
-    return VecNormalize.load(str(path), DummyVecEnv([_Spaces]))
 
 
 if __name__ == "__main__":  # pragma: no cover

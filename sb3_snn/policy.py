@@ -27,6 +27,7 @@ from stable_baselines3.common.distributions import (
     MultiCategoricalDistribution,
 )
 from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.torch_layers import CombinedExtractor
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
@@ -389,10 +390,18 @@ def _check_hidden_sizes(hidden_sizes: object) -> tuple[int, ...]:
     return tuple(int(n) for n in sizes)
 
 
-def _reject_mlp_kwargs(kwargs: dict[str, Any], policy_name: str) -> None:
+def _check_policy_kwargs(observation_space: spaces.Space, kwargs: dict[str, Any], policy_name: str,
+                         log_std_init: Any = 0.0) -> None:
+    """Refuse ``MlpPolicy``'s layer arguments and a non-finite ``log_std_init``; give a ``Dict``
+    observation space SB3's ``CombinedExtractor`` unless another features extractor is named (the
+    ``MultiInputPolicy`` way: each key flattened, then concatenated)."""
     for name in _UNSUPPORTED_MLP_KWARGS:
         if name in kwargs:
             raise ValueError(f"{policy_name} does not take {name}; use hidden_sizes (and share_encoder) instead")
+    if isinstance(log_std_init, bool) or not isinstance(log_std_init, (int, float)) or not math.isfinite(log_std_init):
+        raise ValueError(f"log_std_init must be a finite number, got {log_std_init!r}")
+    if isinstance(observation_space, spaces.Dict) and "features_extractor_class" not in kwargs:
+        kwargs["features_extractor_class"] = CombinedExtractor
 
 
 def action_output_dim(action_space: spaces.Space) -> int:
@@ -454,7 +463,7 @@ class SNNPolicy(ActorCriticPolicy):
         use_sde: bool = False,
         **kwargs: Any,
     ):
-        _reject_mlp_kwargs(kwargs, "SNNPolicy")
+        _check_policy_kwargs(observation_space, kwargs, "SNNPolicy", log_std_init)
         if kwargs.pop("ortho_init", False):
             raise ValueError("SNNPolicy does not take ortho_init=True; its init is set by init_firing_rate")
         if use_sde:
@@ -627,7 +636,7 @@ class ANNPolicy(ActorCriticPolicy):
         share_encoder: bool = True,
         **kwargs: Any,
     ):
-        _reject_mlp_kwargs(kwargs, "ANNPolicy")
+        _check_policy_kwargs(observation_space, kwargs, "ANNPolicy", kwargs.get("log_std_init", 0.0))
         self.hidden_sizes = _check_hidden_sizes(hidden_sizes)
         self.share_encoder = bool(share_encoder)
         super().__init__(

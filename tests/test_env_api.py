@@ -13,7 +13,8 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from gym_spacearm import REWARD_TERMS, SpaceArmGraspEnv, apply_obs_mode
-from gym_spacearm.env import GEOMETRY_NAMES, MAX_EPISODE_STEPS, SEMANTIC_NAMES, TACTILE_NAMES
+from gym_spacearm import rewards as R
+from gym_spacearm.env import ControlConfig, ResetConfig, GEOMETRY_NAMES, MAX_EPISODE_STEPS, SEMANTIC_NAMES, TACTILE_NAMES
 from gym_spacearm.microgravity import VARIANTS, MicrogravityConfig
 from gym_spacearm.objects import OBJECT_KIND_NAMES
 
@@ -167,6 +168,10 @@ def test_reset_randomises_kind_and_position(make_env):
     ({"microgravity_config": "cabin"}, "microgravity_config"),
     ({"reward_config": "x"}, "reward_config"),
     ({"render_mode": "ascii"}, "render_mode"),
+    ({"frame_skip": 0}, "frame_skip must be an int >= 1"),
+    ({"width": 0}, "width must be an int >= 1"),
+    ({"height": 2.5}, "height must be an int >= 1"),
+    ({"camera_name": "top"}, r"camera_name must be one of \['overview', 'side'\] or None"),
 ])
 def test_bad_arguments_name_the_argument_and_allowed_values(kwargs, argument):
     with pytest.raises(ValueError, match=argument) as err:
@@ -215,6 +220,17 @@ def test_physics_divergence_truncates_and_reset_recovers(make_env, tmp_path, mon
     obs, info = env.reset(seed=1)
     obs, reward, terminated, truncated, info = env.step(np.zeros(7, dtype=np.float32))
     assert "physics_error" not in info and not truncated and np.isfinite(obs).all()
+
+
+def test_a_non_finite_control_is_reported_as_a_physics_error(make_env, tmp_path, monkeypatch):
+    """MuJoCo zeroes a NaN control and warns (BADCTRL); the env reports it and truncates."""
+    monkeypatch.chdir(tmp_path)
+    env = make_env()
+    env.reset(seed=0)
+    base = env.unwrapped
+    monkeypatch.setattr(base, "_apply_action", lambda action: base.data.ctrl.__setitem__(slice(None), np.nan))
+    obs, reward, terminated, truncated, info = env.step(np.zeros(7, dtype=np.float32))
+    assert truncated and "BADCTRL" in info["physics_error"]
 
 
 def _doc_table(doc: str, header: str) -> list[list[str]]:
@@ -309,6 +325,41 @@ def test_bad_microgravity_config_names_the_field(kwargs, argument):
         MicrogravityConfig(**kwargs)
 
 
+@pytest.mark.parametrize("make,message", [
+    (lambda: R.RewardConfig(lift_height=float("nan")), "RewardConfig.lift_height must be a finite number > 0"),
+    (lambda: R.RewardConfig(alpha_1=float("nan")), "RewardConfig.alpha_1 must be a finite number"),
+    (lambda: R.RewardConfig(workspace_radius=-1), "RewardConfig.workspace_radius must be a finite number > 0"),
+    (lambda: R.RewardConfig(balance_tolerance=1.5), r"RewardConfig.balance_tolerance must be a number in \(0, 1\]"),
+    (lambda: R.RewardConfig(gate_symmetry_on_contact="yes"), "gate_symmetry_on_contact must be True or False"),
+    (lambda: ControlConfig(max_speed=float("nan")), "ControlConfig.max_speed must be a finite number > 0"),
+    (lambda: ControlConfig(posture_gain=-0.1), "ControlConfig.posture_gain must be a finite number >= 0"),
+    (lambda: ControlConfig(finger_opening=0.1), r"finger_opening must be a number in \(0, 0.06\]"),
+    (lambda: ResetConfig(object_x=(0.6, 0.4)), "ResetConfig.object_x must be a .* with low <= high"),
+    (lambda: ResetConfig(object_yaw=float("inf")), "ResetConfig.object_yaw must be a finite number >= 0"),
+])
+def test_bad_config_fields_are_refused_at_construction_naming_the_field(make, message):
+    with pytest.raises(ValueError, match=message):
+        make()
+
+
+def test_a_config_field_without_a_validation_rule_is_a_programming_error():
+    """check_fields insists on a rule for every field, so a field added later cannot go unchecked."""
+    from dataclasses import dataclass
+
+    from gym_spacearm.checks import check_fields
+
+    @dataclass(frozen=True)
+    class Partial:
+        gain: float = 1.0
+        added_later: float = 2.0
+
+        def __post_init__(self):
+            check_fields(self, positive=("gain",))
+
+    with pytest.raises(TypeError, match=r"Partial: fields \['added_later'\] have no validation rule"):
+        Partial()
+
+
 def test_info_reports_the_episode_peaks(make_env):
     env = make_env(variant="velcro")
     env.reset(seed=0)
@@ -318,3 +369,12 @@ def test_info_reports_the_episode_peaks(make_env):
         peaks.append((info["peak_gripper_speed"], info["peak_pad_force"]))
         assert info["peak_gripper_speed"] >= np.linalg.norm(env.unwrapped.last_frame["grip_linvel"]) - 1e-12
     assert peaks == sorted(peaks, key=lambda p: p[0]) and 0.1 < peaks[-1][0] <= 0.25
+
+
+def test_the_raw_env_refuses_step_before_reset():
+    env = SpaceArmGraspEnv()
+    with pytest.raises(RuntimeError, match=r"step\(\) before reset\(\)"):
+        env.step(env.action_space.sample())
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    env.close()

@@ -26,10 +26,10 @@ from sb3_snn.export import (
     action_error,
     export_actor,
     load_actor,
-    load_vec_normalize,
     policy_actions,
     save_graph,
 )
+from sb3_snn.checkpoints import load_vec_normalize
 from sb3_snn.vec_env import VectorEnvAdapter
 
 ROOT = Path(__file__).resolve().parents[1]

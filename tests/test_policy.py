@@ -280,6 +280,7 @@ def test_policy_save_load_rebuilds_from_constructor_parameters(tmp_path):
         (dict(hidden_sizes=[]), ["hidden_sizes"]),
         (dict(input_rms=0.0), ["input_rms"]),
         (dict(net_arch=[64, 64]), ["net_arch", "hidden_sizes"]),
+        (dict(log_std_init=float("nan")), ["log_std_init", "finite"]),
     ],
 )
 def test_bad_policy_kwargs_raise_value_error(kwargs, words):
@@ -287,6 +288,23 @@ def test_bad_policy_kwargs_raise_value_error(kwargs, words):
         PPO("SNNPolicy", "Pendulum-v1", policy_kwargs=kwargs)
     for word in words:
         assert word in str(info.value)
+
+
+@pytest.mark.parametrize("policy", ["SNNPolicy", "ANNPolicy"])
+def test_dict_observations_are_combined_as_sb3s_multi_input_policy_does(policy):
+    """A Dict observation gets SB3's CombinedExtractor (each key flattened, concatenated) and trains."""
+    from stable_baselines3.common.torch_layers import CombinedExtractor
+
+    import gym_spacearm  # noqa: F401
+
+    env = gym.make("SpaceArmGrasp-v0", obs_mode="dict")
+    model = PPO(policy, env, n_steps=64, batch_size=64, n_epochs=1, device="cpu", seed=0,
+                policy_kwargs={"hidden_sizes": [32]})
+    assert isinstance(model.policy.features_extractor, CombinedExtractor)
+    assert model.policy.features_dim == 58
+    model.learn(128)
+    action, _ = model.predict(env.observation_space.sample(), deterministic=True)
+    assert env.action_space.contains(action)
 
 
 def test_gsde_is_rejected():

@@ -43,7 +43,7 @@ def test_train_then_resume(tmp_path):
     assert summary["env_steps"] == 256 and "energy/saving" in summary and "lifted_rate" in summary
     assert (out / "final_model.zip").is_file() and (out / "final_vecnormalize.pkl").is_file()
     assert sorted(p.name for p in (out / "checkpoints").iterdir()) == [
-        "model_128_steps.zip", "model_256_steps.zip",
+        "model_128_steps.json", "model_128_steps.zip", "model_256_steps.json", "model_256_steps.zip",
         "model_vecnormalize_128_steps.pkl", "model_vecnormalize_256_steps.pkl"]
     assert list((out / "tb").rglob("events.out.tfevents.*"))
 
@@ -91,7 +91,8 @@ def test_resume_without_checkpoint(tmp_path):
     assert result.returncode == 2 and "no checkpoint" in result.stderr
 
 
-@pytest.mark.parametrize("command", ["spacearm-train", "spacearm-evaluate", "spacearm-study", "spacearm-render"])
+@pytest.mark.parametrize("command", ["spacearm-train", "spacearm-evaluate", "spacearm-study", "spacearm-render",
+                                     "sb3-snn-export"])
 def test_console_entry_points(command):
     result = subprocess.run([str(Path(sys.executable).parent / command), "--help"], capture_output=True,
                             text=True, timeout=120)
@@ -155,3 +156,112 @@ def test_demonstration_regularizer_pulls_the_actor_to_the_expert_with_a_halving_
     assert regularizer.current_weight() == pytest.approx(0.5 ** (model.num_timesteps / 128))
     with pytest.raises(ValueError, match="half_life must be > 0"):
         demonstrations.DemonstrationRegularizer(demos, half_life=0)
+
+
+def _tiny_run(tmp_path: Path, out: Path, *extra: str, steps: int = 128, timeout: int = 300):
+    return _train("--total-timesteps", str(steps), "--n-envs", "2", "--checkpoint-every", "64", "--eval-episodes", "1",
+                  "--demo-episodes", "0", "--hyperparams", str(_tiny_hyperparams(tmp_path)), "--out", str(out),
+                  *extra, timeout=timeout)
+
+
+def test_a_second_run_into_a_used_folder_is_refused_unless_overwrite(tmp_path):
+    out = tmp_path / "run"
+    assert _tiny_run(tmp_path, out).returncode == 0
+    first_id = json.loads((out / "run.json").read_text())["run_id"]
+    again = _tiny_run(tmp_path, out)
+    assert again.returncode == 2 and "already holds a run" in again.stderr and "--overwrite" in again.stderr
+    replaced = _tiny_run(tmp_path, out, "--overwrite")
+    assert replaced.returncode == 0, replaced.stderr
+    assert json.loads((out / "run.json").read_text())["run_id"] != first_id
+
+
+def test_resume_refuses_other_arguments_and_other_runs_checkpoints(tmp_path):
+    out, other = tmp_path / "run", tmp_path / "other"
+    assert _tiny_run(tmp_path, out).returncode == 0
+    for flags, words in ((["--policy", "ann"], "policy: 'snn' -> 'ann'"),
+                         (["--obs-mode", "unimodal"], "obs_mode: 'multimodal' -> 'unimodal'")):
+        result = _tiny_run(tmp_path, out, "--resume", *flags, steps=256)
+        assert result.returncode == 2 and words in result.stderr, result.stderr
+    # another run's newer checkpoint dropped into this run's folder is refused, not resumed
+    assert _tiny_run(tmp_path, other, steps=256).returncode == 0
+    for name in ("model_256_steps.zip", "model_vecnormalize_256_steps.pkl", "model_256_steps.json"):
+        (out / "checkpoints" / name).write_bytes((other / "checkpoints" / name).read_bytes())
+    result = _tiny_run(tmp_path, out, "--resume", steps=384)
+    assert result.returncode == 2 and "belongs to run" in result.stderr
+
+
+def test_resume_skips_a_partial_checkpoint(tmp_path):
+    """A kill during a save leaves files without a manifest (or a temporary file): resume takes
+    the newest complete checkpoint."""
+    out = tmp_path / "run"
+    assert _tiny_run(tmp_path, out).returncode == 0
+    ckpt = out / "checkpoints"
+    (ckpt / "model_192_steps.zip").write_bytes((ckpt / "model_128_steps.zip").read_bytes())
+    (ckpt / "model_vecnormalize_192_steps.pkl").write_bytes(b"")
+    (ckpt / ".model_256_steps.zip.x.tmp").write_bytes(b"partial")
+    result = _tiny_run(tmp_path, out, "--resume", steps=256)
+    assert result.returncode == 0, result.stderr
+    assert "resuming from model_128_steps.zip at 128 steps" in result.stdout
+
+
+def _tensorboard_steps(out: Path, tag: str = "time/fps") -> list[int]:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    (run,) = (out / "tb").iterdir()
+    events = EventAccumulator(str(run), size_guidance={"scalars": 0})
+    events.Reload()
+    return [e.step for e in events.Scalars(tag)]
+
+
+@pytest.mark.slow
+def test_training_survives_twenty_kills_without_losing_or_repeating_steps(tmp_path):
+    """Fault injection: a run is killed (SIGINT or SIGKILL, at a random moment) 20 times and resumed
+    each time. Each resume starts from the newest complete checkpoint; a SIGINT loses no step (its
+    checkpoint is at the step it stopped); complete checkpoints are never more than one interval
+    apart (what a SIGKILL can cost); the curriculum stage and the normalisation statistics only move
+    forward across resumes; TensorBoard holds each step once; the final model loads."""
+    import random
+    import re
+    import signal
+    import time as _time
+
+    from stable_baselines3 import PPO
+
+    from sb3_snn import checkpoints
+
+    rng = random.Random(0)
+    out, interval = tmp_path / "run", 64
+    base = [sys.executable, str(TRAIN), "--no-progress", "--total-timesteps", "1000000", "--n-envs", "2",
+            "--checkpoint-every", str(interval), "--demo-episodes", "0", "--hyperparams", str(_tiny_hyperparams(tmp_path)),
+            "--out", str(out)]
+    signals = []
+    for _ in range(20):
+        before = checkpoints.complete(out / "checkpoints")
+        proc = subprocess.Popen(base + (["--resume"] if before else []), stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, cwd=ROOT)
+        _time.sleep(rng.uniform(8.0, 14.0))
+        sig = rng.choice([signal.SIGINT, signal.SIGKILL])
+        proc.send_signal(sig)
+        stdout, stderr = proc.communicate(timeout=180)
+        signals.append(sig.name)
+        if before:
+            assert f"resuming from {before[-1].model.name} at {before[-1].steps} steps" in stdout, stdout + stderr
+        if sig == signal.SIGINT and proc.returncode == 130:   # (a SIGINT during start-up exits earlier)
+            saved = int(re.search(r"a checkpoint at (\d+) steps", stdout).group(1))
+            assert checkpoints.complete(out / "checkpoints")[-1].steps == saved   # nothing lost
+            assert "--resume" in stdout.split("continue with:")[1]
+        else:
+            assert proc.returncode in (-signal.SIGKILL, -signal.SIGINT, 1), (proc.returncode, stderr)
+    final = checkpoints.complete(out / "checkpoints")
+    assert len(final) > 20 and {"SIGINT", "SIGKILL"} <= set(signals)
+    gaps = [b.steps - a.steps for a, b in zip(final, final[1:])]
+    assert max(gaps) <= interval + 2, gaps
+    model = PPO.load(final[-1].model, device="cpu")
+    assert model.num_timesteps == final[-1].steps
+    stages = [c.manifest["curriculum"]["stage"] for c in final]
+    assert stages == sorted(stages) and model.curriculum_state["stage"] == stages[-1]
+    counts = [checkpoints.load_vec_normalize(c.vecnormalize, model.observation_space, model.action_space).obs_rms.count
+              for c in final]
+    assert counts == sorted(counts)
+    steps = _tensorboard_steps(out)
+    assert steps == sorted(set(steps)), "a step was logged twice"

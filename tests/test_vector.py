@@ -165,3 +165,15 @@ def test_a_diverged_world_is_truncated_alone_and_reset(tmp_path, monkeypatch):
     assert np.isfinite(new_obs).all() and venv.observation_space.contains(new_obs)
     _, _, _, truncated, infos = venv.step(np.zeros((3, 7), np.float32))
     assert not truncated.any() and "physics_error" not in infos
+
+
+def test_step_before_reset_and_bad_stage_indices_are_refused():
+    venv = SpaceArmGraspVectorEnv(2)
+    with pytest.raises(RuntimeError, match=r"step\(\) before reset\(\)"):
+        venv.step(np.zeros((2, 7), dtype=np.float32))
+    with pytest.raises(ValueError, match=r"indices must be world numbers in \[0, 1\], got \[9\]"):
+        venv.set_stage(2, indices=[9])
+    venv.reset(seed=0)
+    venv.step(np.zeros((2, 7), dtype=np.float32))
+    venv.set_stage(2, indices=[1])
+    venv.close()

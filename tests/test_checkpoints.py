@@ -1,0 +1,62 @@
+"""sb3_snn.checkpoints: atomic writes, complete checkpoints only, and the run they belong to."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import pytest
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+import sb3_snn  # noqa: F401
+from sb3_snn import checkpoints
+
+
+def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
+    target = tmp_path / "model.zip"
+    target.write_bytes(b"complete")
+
+    def crash(tmp):
+        with open(tmp, "wb") as f:
+            f.write(b"half")
+        raise KeyboardInterrupt  # a Ctrl-C in the middle of a save
+
+    with pytest.raises(KeyboardInterrupt):
+        checkpoints.atomic_write(target, crash)
+    assert target.read_bytes() == b"complete"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["model.zip"]
+
+
+@pytest.fixture
+def model():
+    venv = VecNormalize(DummyVecEnv([lambda: gym.make("Pendulum-v1")]))
+    return PPO("SNNPolicy", venv, n_steps=32, batch_size=32, n_epochs=1, policy_kwargs={"hidden_sizes": [8]},
+               device="cpu", seed=0)
+
+
+def test_checkpoints_are_complete_only_with_their_manifest_and_files(model, tmp_path):
+    saved = checkpoints.save(model, tmp_path, "run-a", {"seed": 0}, {"curriculum": {"stage": 2}})
+    assert saved.steps == 0 and saved.manifest["curriculum"] == {"stage": 2}
+    assert [c.steps for c in checkpoints.complete(tmp_path)] == [0]
+    model.learn(64)
+    newer = checkpoints.save(model, tmp_path, "run-a", {"seed": 0})
+    newer.vecnormalize.write_bytes(b"")          # as a kill in the middle of its write would leave it
+    assert checkpoints.latest(tmp_path, "run-a", {"seed": 0}).steps == 0
+    loaded = checkpoints.load_vec_normalize(saved.vecnormalize, model.observation_space, model.action_space)
+    assert loaded.obs_rms.mean.shape == (3,)
+
+
+def test_latest_refuses_another_runs_or_other_arguments_checkpoint(model, tmp_path):
+    checkpoints.save(model, tmp_path, "run-a", {"seed": 0, "policy": "snn"})
+    with pytest.raises(checkpoints.CheckpointMismatch, match="belongs to run 'run-a'"):
+        checkpoints.latest(tmp_path, "run-b")
+    with pytest.raises(checkpoints.CheckpointMismatch, match="policy: 'snn' -> 'ann'"):
+        checkpoints.latest(tmp_path, "run-a", {"seed": 0, "policy": "ann"})
+    assert checkpoints.latest(tmp_path / "empty") is None
+
+
+def test_the_callback_saves_every_interval(model, tmp_path):
+    callback = checkpoints.AtomicCheckpointCallback(32, tmp_path, "run-a", {})
+    model.learn(96, callback=callback)
+    assert [c.steps for c in checkpoints.complete(tmp_path)] == [32, 64, 96]
+    with pytest.raises(ValueError, match="every must be an int >= 1"):
+        checkpoints.AtomicCheckpointCallback(0, tmp_path, "run-a", {})
