@@ -106,6 +106,7 @@ nav:
       - Energy model: energy.md
       - Curriculum: curriculum.md
       - Neuromorphic export: nir.md
+      - Bad input: bad-input.md
   - Tutorials:
       - tutorials/index.md
       - 1. Train your first SNN: tutorials/01_train_first_snn.md
@@ -133,6 +134,7 @@ nav:
           - diagnostics: api/gym_spacearm.diagnostics.md
           - ik: api/gym_spacearm.ik.md
           - vecmath: api/gym_spacearm.vecmath.md
+          - checks: api/gym_spacearm.checks.md
       - sb3_snn:
           - sb3_snn: api/sb3_snn.md
           - policy: api/sb3_snn.policy.md
@@ -142,5 +144,6 @@ nav:
           - energy: api/sb3_snn.energy.md
           - energy_report: api/sb3_snn.energy_report.md
           - export: api/sb3_snn.export.md
+          - checkpoints: api/sb3_snn.checkpoints.md
           - callbacks: api/sb3_snn.callbacks.md
           - vec_env: api/sb3_snn.vec_env.md

@@ -5,6 +5,7 @@ positions; a trial's success rate is the fraction of its envs whose episode gras
 
     python examples/evaluate.py runs/snn_multimodal/final_model.zip            # 10 trials x 10 envs
     python examples/evaluate.py MODEL.zip --trials 10 --n-envs 10 --out runs/eval
+    (without --out: eval_<variant>/ beside the model)
 
 Writes to ``--out``: ``success.csv`` (one row per trial), ``summary.json``, ``energy.md`` /
 ``energy.csv`` (the paper's energy table), ``trajectory.png`` (the gripper approaching the cube, and
@@ -56,7 +57,9 @@ class EvalArgs:
     seed: int = field(default=1_000_000, metadata={"help": "seed of the first env of the first trial"})
     variant: str = field(default=DEFAULT_VARIANT, metadata={"help": f"task variant, one of {list(VARIANTS)}, or "
                                                                    "several joined by commas"})
-    out: Path = field(default=Path("runs/eval"), metadata={"help": "output directory"})
+    out: Path | None = field(default=None, metadata={"help": "output directory (default: eval_<variant> beside "
+                                                             "the model, so evaluations of two models or "
+                                                             "variants do not overwrite each other)"})
     figure_episodes: int = field(default=3, metadata={"help": "episodes drawn in trajectory.png"})
     video_episodes: int = field(default=1, metadata={"help": "episodes in episode.gif (0: no video)"})
     video_size: int = field(default=320, metadata={"help": "video frame width in pixels"})
@@ -71,8 +74,15 @@ def parse_args(argv: list[str] | None = None) -> EvalArgs:
         parser.add_argument("--" + f.name.replace("_", "-"), type=kind, default=f.default,
                             help=f.metadata["help"] + " (default: %(default)s)")
     args = EvalArgs(**vars(parser.parse_args(argv)))
+    if args.model.is_dir():
+        inside = args.model / "final_model.zip"
+        parser.error(f"model: {args.model} is a folder; give the model file in it, e.g. {inside}"
+                     + ("" if inside.is_file() else " (a training run's final model; a checkpoint is "
+                                                    "checkpoints/model_<n>_steps.zip)"))
     if not args.model.is_file():
         parser.error(f"model: no such file {args.model}")
+    if args.out is None:
+        args.out = args.model.parent / f"eval_{args.variant.replace(',', '+')}"
     if args.vecnormalize is None and (args.model.parent / "final_vecnormalize.pkl").is_file():
         args.vecnormalize = args.model.parent / "final_vecnormalize.pkl"
     if args.vecnormalize is not None and not args.vecnormalize.is_file():

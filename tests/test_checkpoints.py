@@ -26,6 +26,15 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["model.zip"]
 
 
+def test_an_atomic_write_has_the_permissions_of_a_plain_one(tmp_path):
+    import os
+
+    plain = tmp_path / "plain"
+    plain.write_bytes(b"x")
+    written = checkpoints.atomic_write(tmp_path / "atomic", lambda tmp: open(tmp, "wb").write(b"x"))
+    assert os.stat(written).st_mode == os.stat(plain).st_mode
+
+
 @pytest.fixture
 def model():
     venv = VecNormalize(DummyVecEnv([lambda: gym.make("Pendulum-v1")]))

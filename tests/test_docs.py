@@ -113,7 +113,7 @@ def test_tutorials_have_a_docstring_and_take_their_budget_from_a_flag_or_the_env
     for script in TUTORIALS:
         source = script.read_text()
         assert ast.get_docstring(ast.parse(source)), f"{script.name} has no module docstring"
-        assert "--timesteps" in source and "SPACEARM_TUTORIAL_TIMESTEPS" in source, script.name
+        assert "--total-timesteps" in source and "SPACEARM_TUTORIAL_TIMESTEPS" in source, script.name
 
 
 def _image_references(path: Path) -> list[str]:

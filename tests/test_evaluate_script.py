@@ -56,3 +56,21 @@ def test_evaluate_rejects_an_unknown_variant(tmp_path):
     result = subprocess.run([sys.executable, str(ROOT / "examples" / "evaluate.py"), str(model), "--variant", "glued"],
                             capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert result.returncode == 2 and "--variant must be one of ['velcro', 'floating', 'drifting']" in result.stderr
+
+
+def test_evaluate_given_a_run_folder_names_the_file_it_expected(tmp_path):
+    (tmp_path / "final_model.zip").write_bytes(b"")
+    result = subprocess.run([sys.executable, str(ROOT / "examples" / "evaluate.py"), str(tmp_path)],
+                            capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert result.returncode == 2
+    assert f"{tmp_path} is a folder; give the model file in it, e.g. {tmp_path / 'final_model.zip'}" in result.stderr
+
+
+def test_evaluate_writes_beside_the_model_by_default(tmp_path):
+    """Without --out the evaluation lands in eval_<variant>/ next to the model: two evaluations of
+    two models (or variants) never overwrite each other."""
+    from spacearm_examples import evaluate
+
+    (tmp_path / "final_model.zip").write_bytes(b"")
+    args = evaluate.parse_args([str(tmp_path / "final_model.zip"), "--variant", "velcro,floating"])
+    assert args.out == tmp_path / "eval_velcro+floating"

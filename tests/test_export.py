@@ -115,7 +115,8 @@ def test_write_read_round_trip_is_bit_exact(nir_model, tmp_path):
     graph = export_actor(model, stats)
     path = save_graph(tmp_path / "actor.nir", graph)
     back = nir.read(str(path))
-    assert list(back.nodes) == list(graph.nodes) and back.edges == graph.edges
+    assert sorted(back.nodes) == sorted(graph.nodes)        # (nir.read returns them sorted by name)
+    assert sorted(map(tuple, back.edges)) == sorted(graph.edges)
     for name, node in graph.nodes.items():
         other = back.nodes[name]
         assert type(other) is type(node)
@@ -249,3 +250,14 @@ def test_the_console_script_exports_the_committed_model(tmp_path):
     result = subprocess.run([sys.executable, "-m", "sb3_snn.export", str(SUBTRACT_MODEL / "final_model.zip"),
                              "--out", str(tmp_path / "x.nir")], capture_output=True, text=True, timeout=300)
     assert result.returncode == 2 and "--allow-subtract-reset" in result.stderr
+
+
+def test_the_committed_graph_is_the_committed_models_export(nir_model):
+    """results/nir/actor.nir is what sb3-snn-export makes of results/nir/final_model.zip, bit for bit."""
+    model, stats, _ = nir_model
+    fresh, committed = export_actor(model, stats), nir.read(str(NIR_MODEL / "actor.nir"))
+    assert sorted(committed.nodes) == sorted(fresh.nodes)
+    for name, node in fresh.nodes.items():
+        for key, value in node.to_dict().items():
+            if isinstance(value, np.ndarray):
+                assert np.array_equal(committed.nodes[name].to_dict()[key], value), (name, key)

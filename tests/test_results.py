@@ -76,3 +76,18 @@ def test_evaluate_reproduces_the_first_trial_of_the_microgravity_model(tmp_path)
         again = next(csv.DictReader(f))
     for key in ("approached_rate", "grasped_rate", "lifted_rate", "held_at_end_rate"):
         assert float(again[key]) == pytest.approx(float(committed[key])), key
+
+
+NIR = ROOT / "results" / "nir"
+
+
+def test_the_nir_model_is_committed_with_its_evidence_and_quoted():
+    """The zero-reset model: its files, the argument that made it, and docs/nir.md quoting its evaluation."""
+    for name in ("final_model.zip", "final_vecnormalize.pkl", "actor.nir", "args.json", "train_log.txt"):
+        assert (NIR / name).is_file(), name
+    assert json.loads((NIR / "args.json").read_text())["reset_mechanism"] == "zero"
+    text = (ROOT / "docs" / "nir.md").read_text()
+    for folder in (NIR, MICROGRAVITY):
+        lifted = json.loads((folder / "eval_drifting" / "summary.json").read_text())["lifted_rate"]
+        row = next(line for line in text.splitlines() if f"(`results/{folder.name}/`)" in line)
+        assert f"**{lifted:.0%}**".replace("%", " %") in row, (folder.name, row)

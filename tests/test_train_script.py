@@ -265,3 +265,6 @@ def test_training_survives_twenty_kills_without_losing_or_repeating_steps(tmp_pa
     assert counts == sorted(counts)
     steps = _tensorboard_steps(out)
     assert steps == sorted(set(steps)), "a step was logged twice"
+    print(f"\nfault injection: {signals.count('SIGINT')} SIGINT and {signals.count('SIGKILL')} SIGKILL survived, "
+          f"{len(final)} complete checkpoints up to {final[-1].steps} steps, largest gap {max(gaps)} steps "
+          f"(interval {interval}), {len(steps)} TensorBoard points, none twice")

@@ -1,7 +1,7 @@
 """Every tutorial script in ``docs/tutorials/`` runs to the end with a tiny budget.
 
 Each runs as a user would run it, ``python docs/tutorials/<script>.py``, in a subprocess, with the
-budget from ``SPACEARM_TUTORIAL_TIMESTEPS`` (the variable the scripts read when no ``--timesteps``
+budget from ``SPACEARM_TUTORIAL_TIMESTEPS`` (the variable the scripts read when no ``--total-timesteps``
 is given) and its output in a temporary folder. The docs image script runs the same way.
 """
 
@@ -68,7 +68,7 @@ def test_tutorial_runs(script, tmp_path):
 def test_docs_images_script_makes_every_image(tmp_path):
     result = subprocess.run(
         [sys.executable, str(ROOT / "docs" / "scripts" / "make_images.py"), "--out", str(tmp_path),
-         "--timesteps", "384"],
+         "--total-timesteps", "384"],
         cwd=ROOT, capture_output=True, text=True, timeout=180, env=_env(),
     )
     assert result.returncode == 0, result.stdout + result.stderr

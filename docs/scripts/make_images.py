@@ -135,7 +135,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=IMAGES, help="output folder (default: docs/images)")
     parser.add_argument("--only", choices=TARGETS, action="append", help="make only these images")
-    parser.add_argument("--timesteps", type=int, default=768, help="env steps of the tiny training run")
+    parser.add_argument("--total-timesteps", type=int, default=768, help="env steps of the tiny training run")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     written = []
@@ -145,7 +145,7 @@ def main(argv: list[str] | None = None) -> None:
         elif target == "study":
             written += copy_study_figures(args.out)
         else:
-            written += make_tensorboard_image(args.out, args.timesteps)
+            written += make_tensorboard_image(args.out, args.total_timesteps)
     for path in written:
         print(f"wrote {path} ({path.stat().st_size // 1024} KiB)")
 

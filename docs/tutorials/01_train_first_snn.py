@@ -6,7 +6,7 @@ Stable-Baselines3, and ``"SNNPolicy"``: a layer of 256 leaky integrate-and-fire 
 (approach the cube), the stage a fresh policy can make progress in; tutorial 4 shows the curriculum.
 
     python docs/tutorials/01_train_first_snn.py                      # 50,000 env steps, ~3 min
-    python docs/tutorials/01_train_first_snn.py --timesteps 200000   # a longer run
+    python docs/tutorials/01_train_first_snn.py --total-timesteps 200000   # a longer run
     SPACEARM_TUTORIAL_TIMESTEPS=2000 python docs/tutorials/01_train_first_snn.py   # a smoke test
 
 Headless machines: ``MUJOCO_GL=osmesa`` (nothing is rendered here, but MuJoCo's viewer is set up).
@@ -31,7 +31,7 @@ from gym_spacearm.evaluation import evaluate_success
 
 def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--timesteps", type=int,
+    parser.add_argument("--total-timesteps", type=int,
                         default=int(os.environ.get("SPACEARM_TUTORIAL_TIMESTEPS", 50_000)),
                         help="env steps of training (default: $SPACEARM_TUTORIAL_TIMESTEPS or 50000)")
     parser.add_argument("--eval-episodes", type=int, default=10, help="deterministic episodes to evaluate")
@@ -53,7 +53,7 @@ def main() -> None:
     print(f"observation: {venv.observation_space.shape}, action: {venv.action_space.shape}")
 
     # 2. The model: PPO with the spiking policy. Every policy_kwargs option is in the policy reference.
-    n_steps = max(64, min(1024, args.timesteps))          # a rollout: at most the whole budget
+    n_steps = max(64, min(1024, args.total_timesteps))          # a rollout: at most the whole budget
     model = PPO(
         "SNNPolicy", venv, seed=args.seed, device="cpu", verbose=0,
         n_steps=n_steps, batch_size=min(256, n_steps), n_epochs=5, gamma=0.98, learning_rate=3e-4,
@@ -63,7 +63,7 @@ def main() -> None:
 
     # 3. Train, then save the model and the normalisation statistics (both are needed to reload).
     start = time.perf_counter()
-    model.learn(args.timesteps)
+    model.learn(args.total_timesteps)
     wall = time.perf_counter() - start
     print(f"trained {model.num_timesteps} env steps in {wall:.0f} s ({model.num_timesteps / wall:.0f} steps/s)")
     model.save(args.out / "model")

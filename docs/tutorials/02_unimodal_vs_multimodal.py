@@ -7,7 +7,7 @@ trains one SNN per mode with the same seed, hyperparameters and budget, and prin
 rates and their energy per inference: the first layer's cost grows with the input size N0.
 
     python docs/tutorials/02_unimodal_vs_multimodal.py                     # 2 x 30,000 env steps
-    python docs/tutorials/02_unimodal_vs_multimodal.py --stage 2 --timesteps 300000
+    python docs/tutorials/02_unimodal_vs_multimodal.py --stage 2 --total-timesteps 300000
 
 The tactile cues matter from stage 2 on (grasping); the paper's four-model study, with the
 curriculum and several seeds, is ``python examples/study.py``.
@@ -36,7 +36,7 @@ OBS_MODES = ("unimodal", "multimodal")
 
 def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--timesteps", type=int,
+    parser.add_argument("--total-timesteps", type=int,
                         default=int(os.environ.get("SPACEARM_TUTORIAL_TIMESTEPS", 30_000)),
                         help="env steps of training per model (default: $SPACEARM_TUTORIAL_TIMESTEPS or 30000)")
     parser.add_argument("--stage", type=int, default=1, choices=(1, 2, 3), help="curriculum stage to train and evaluate in")
@@ -59,12 +59,12 @@ def train_and_evaluate(obs_mode: str, args: argparse.Namespace) -> dict[str, flo
     env_kwargs = dict(obs_mode=obs_mode, stage=args.stage)
     venv = VecNormalize(make_vec_env("SpaceArmGrasp-v0", n_envs=1, seed=args.seed, env_kwargs=env_kwargs),
                         gamma=0.98)
-    n_steps = max(64, min(1024, args.timesteps))
+    n_steps = max(64, min(1024, args.total_timesteps))
     model = PPO("SNNPolicy", venv, seed=args.seed, device="cpu", n_steps=n_steps,
                 batch_size=min(256, n_steps), n_epochs=5, gamma=0.98,
                 policy_kwargs=dict(hidden_sizes=[256], num_steps=5, log_std_init=-0.5))
     energy = EnergyCallback()                              # spike rate and energy of each rollout
-    model.learn(args.timesteps, callback=energy)
+    model.learn(args.total_timesteps, callback=energy)
     model.save(args.out / f"snn_{obs_mode}")
 
     eval_venv = make_vec_env("SpaceArmGrasp-v0", n_envs=1, seed=args.seed + 1000, env_kwargs=env_kwargs)
@@ -94,7 +94,7 @@ def main() -> None:
 
     results = {obs_mode: train_and_evaluate(obs_mode, args) for obs_mode in OBS_MODES}
 
-    print(f"\nSNN, stage {args.stage}, {args.timesteps} env steps each, {args.eval_episodes} evaluation episodes")
+    print(f"\nSNN, stage {args.stage}, {args.total_timesteps} env steps each, {args.eval_episodes} evaluation episodes")
     print("| obs_mode | N0 | approached | grasped | lifted | spike rate | SNN nJ/inference | ANN dense bound nJ |")
     print("|---|---|---|---|---|---|---|---|")
     for obs_mode, r in results.items():

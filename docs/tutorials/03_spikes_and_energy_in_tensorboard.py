@@ -37,7 +37,7 @@ PREFIXES = ("curriculum/", "snn/", "energy/", "reward/")
 
 def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--timesteps", type=int,
+    parser.add_argument("--total-timesteps", type=int,
                         default=int(os.environ.get("SPACEARM_TUTORIAL_TIMESTEPS", 20_000)),
                         help="env steps of training (default: $SPACEARM_TUTORIAL_TIMESTEPS or 20000)")
     parser.add_argument("--out", type=Path, default=Path("runs/tutorial_03"))
@@ -50,7 +50,7 @@ def main() -> None:
     th.set_num_threads(1)                                 # small batches: one thread is fastest
     venv = VecNormalize(make_vec_env("SpaceArmGrasp-v0", n_envs=1, seed=args.seed,
                                      env_kwargs=dict(obs_mode="multimodal", stage=1)), gamma=0.98)
-    n_steps = max(64, min(512, args.timesteps // 4))       # several rollouts: several points per curve
+    n_steps = max(64, min(512, args.total_timesteps // 4))       # several rollouts: several points per curve
     common = dict(n_steps=n_steps, batch_size=min(256, n_steps), n_epochs=5, gamma=0.98, seed=args.seed,
                   device="cpu")
     model = PPO("SNNPolicy", venv, tensorboard_log=str(args.out / "tb"),
@@ -61,7 +61,7 @@ def main() -> None:
 
     curriculum = CurriculumCallback(CurriculumSchedule(window=20, min_steps=0))
     energy = EnergyCallback(ann_twin=twin)
-    model.learn(args.timesteps, callback=CallbackList([curriculum, energy]), tb_log_name="snn")
+    model.learn(args.total_timesteps, callback=CallbackList([curriculum, energy]), tb_log_name="snn")
     venv.training = False                                  # freeze the statistics from here on
 
     # 1. Read the event file back (what TensorBoard shows) and print each scalar's last value.

@@ -75,7 +75,7 @@ CUBE_SPEED_WEIGHTS = {3: 0.5, 4: 1.0}                     # only once grasping s
 
 def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--timesteps", type=int,
+    parser.add_argument("--total-timesteps", type=int,
                         default=int(os.environ.get("SPACEARM_TUTORIAL_TIMESTEPS", 40_000)),
                         help="env steps of training (default: $SPACEARM_TUTORIAL_TIMESTEPS or 40000)")
     parser.add_argument("--fixed-schedule", action="store_true",
@@ -104,17 +104,17 @@ def main() -> None:
     venv = VecNormalize(make_vec_env(make_env, n_envs=1, seed=args.seed), gamma=0.98)
 
     if args.fixed_schedule:
-        starts = tuple(args.timesteps * k // 4 for k in (1, 2, 3))
+        starts = tuple(args.total_timesteps * k // 4 for k in (1, 2, 3))
         schedule = CurriculumSchedule(n_stages=4, success_thresholds=(1.0, 1.0, 1.0), timestep_schedule=starts)
     else:
         schedule = CurriculumSchedule(n_stages=4, success_thresholds=(0.6, 0.6, 0.6), window=50, min_steps=10_000)
     curriculum = CurriculumCallback(schedule, verbose=1)   # prints each stage change
 
-    n_steps = max(64, min(1024, args.timesteps // 4))
+    n_steps = max(64, min(1024, args.total_timesteps // 4))
     model = PPO("SNNPolicy", venv, seed=args.seed, device="cpu", n_steps=n_steps, batch_size=min(256, n_steps),
                 n_epochs=5, gamma=0.98, policy_kwargs=dict(num_steps=5, log_std_init=-0.5))
     model.set_logger(configure(str(args.out), ["csv"]))  # what TensorBoard would show, as progress.csv
-    model.learn(args.timesteps, callback=curriculum)
+    model.learn(args.total_timesteps, callback=curriculum)
     model.save(args.out / "model")                        # model.curriculum_state goes with it
     venv.close()
     print(f"stage changes (env steps, stage): {curriculum.history}")

@@ -8,7 +8,7 @@ spikes. Truncated episodes (the 200-step time limit) bootstrap from the value of
 observation; terminated ones (the cube left the workspace) do not.
 
     python docs/tutorials/05_cleanrl_style_ppo.py                     # 50,000 env steps, stage 1
-    python docs/tutorials/05_cleanrl_style_ppo.py --timesteps 500000 --stage 2
+    python docs/tutorials/05_cleanrl_style_ppo.py --total-timesteps 500000 --stage 2
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from sb3_snn.neurons import LIF, NonSpikingLIF
 
 def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--timesteps", type=int,
+    parser.add_argument("--total-timesteps", type=int,
                         default=int(os.environ.get("SPACEARM_TUTORIAL_TIMESTEPS", 50_000)),
                         help="env steps of training (default: $SPACEARM_TUTORIAL_TIMESTEPS or 50000)")
     parser.add_argument("--stage", type=int, default=1, choices=(1, 2, 3))
@@ -104,10 +104,10 @@ class Agent(nn.Module):
 def main() -> None:
     args = parse_args()
     torch.set_num_threads(1)                              # small batches: one thread is fastest
-    num_steps = max(16, min(args.num_steps, args.timesteps // args.num_envs))
+    num_steps = max(16, min(args.num_steps, args.total_timesteps // args.num_envs))
     batch_size = args.num_envs * num_steps
     minibatch_size = max(1, batch_size // args.num_minibatches)
-    iterations = max(1, args.timesteps // batch_size)
+    iterations = max(1, args.total_timesteps // batch_size)
     torch.manual_seed(args.seed)
     np.random.seed(args.seed)
 

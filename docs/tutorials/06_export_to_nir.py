@@ -34,7 +34,7 @@ from sb3_snn.export import ObservationNormalization, export_actor, load_actor, p
 
 def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--timesteps", type=int,
+    parser.add_argument("--total-timesteps", type=int,
                         default=int(os.environ.get("SPACEARM_TUTORIAL_TIMESTEPS", 20_000)),
                         help="env steps of training when no --model is given "
                              "(default: $SPACEARM_TUTORIAL_TIMESTEPS or 20000)")
@@ -53,15 +53,15 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
 
     # 1. A trained SNN and the VecNormalize it was trained behind: trained here (zero reset), or loaded.
-    venv = VecNormalize(make_vec_env("SpaceArmGrasp-v0", n_envs=1, seed=args.seed, env_kwargs={"stage": 1}),
-                        gamma=0.98)
+    env = make_vec_env("SpaceArmGrasp-v0", n_envs=1, seed=args.seed, env_kwargs={"stage": 1})
     if args.model is None:
-        n_steps = max(64, min(1024, args.timesteps))
+        venv = VecNormalize(env, gamma=0.98)
+        n_steps = max(64, min(1024, args.total_timesteps))
         model = PPO("SNNPolicy", venv, n_steps=n_steps, batch_size=min(256, n_steps), gamma=0.98, seed=args.seed,
                     device="cpu", policy_kwargs={"neuron_kwargs": {"reset_mechanism": "zero"}, "log_std_init": -0.5})
-        model.learn(args.timesteps)
+        model.learn(args.total_timesteps)
     else:
-        venv = VecNormalize.load(str(args.model / "final_vecnormalize.pkl"), venv)  # (a pickle: trusted files only)
+        venv = VecNormalize.load(str(args.model / "final_vecnormalize.pkl"), env)  # (a pickle: trusted files only)
         model = PPO.load(args.model / "final_model.zip", device="cpu")
     venv.training, venv.norm_reward = False, False
 

@@ -6,9 +6,14 @@ snn:
   n_steps: 256           # per env: a rollout of n_steps * n_envs transitions (2,048 with 8 envs)
   batch_size: 256
   n_epochs: 5
-  gamma: 0.98            # 200-step episodes: a horizon of ~50 steps (1 s)
+  gamma: 0.98            # a horizon of ~50 steps (1 s) in 400-step episodes
   gae_lambda: 0.95
   clip_range: 0.2
+  # PPO stops an update's epochs once the approx. KL to the rollout policy passes 1.5 x this. The
+  # SNN's updates ran at approx_kl 0.2-0.8 without it (several times the ANN's), and a seed that
+  # had lifted in 97 % of its episodes at 600k steps fell to 37 % by 1M; with 0.05 both seeds
+  # tried end at 94 % and 99 % (docs/results.md).
+  target_kl: 0.05
   ent_coef: 0.0
   max_grad_norm: 0.5
   policy_kwargs:
@@ -23,6 +28,7 @@ ann:
   gamma: 0.98
   gae_lambda: 0.95
   clip_range: 0.2
+  target_kl: 0.05        # the twin's hyperparameters are the SNN's
   ent_coef: 0.0
   max_grad_norm: 0.5
   policy_kwargs:
