@@ -2,7 +2,7 @@
 
 Usage (from the repository root)::
 
-    PYTHONPATH=. python benchmarks/bench_policy.py [--env-id Pendulum-v1] [--timesteps 4096]
+    PYTHONPATH=. python benchmarks/bench_policy.py [--env-id Pendulum-v1] [--total-timesteps 4096]
 
 Reports, from one run on one machine (single torch thread by default):
 
@@ -80,7 +80,7 @@ def make_model(policy: str, env_id: str, n_steps: int, seed: int, num_steps: int
 def main(argv: list[str] | None = None) -> dict[str, float]:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--env-id", default="Pendulum-v1", help="gymnasium env id (e.g. SpaceArmGrasp-v0)")
-    parser.add_argument("--timesteps", type=int, default=4096, help="env steps per PPO learn() trial")
+    parser.add_argument("--total-timesteps", type=int, default=4096, help="env steps per PPO learn() trial")
     parser.add_argument("--n-steps", type=int, default=1024, help="PPO rollout length")
     parser.add_argument("--num-steps", type=int, default=None, help="SNN time steps (default: SNNPolicy's)")
     parser.add_argument("--repeats", type=int, default=3, help="interleaved trials per measurement")
@@ -105,8 +105,8 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         for name in POLICIES:
             model = make_model(name, args.env_id, args.n_steps, args.seed, args.num_steps)
             start = time.perf_counter()
-            model.learn(args.timesteps)
-            best[name] = max(best[name], args.timesteps / (time.perf_counter() - start))
+            model.learn(args.total_timesteps)
+            best[name] = max(best[name], args.total_timesteps / (time.perf_counter() - start))
     for name in POLICIES:
         results[f"{name}/ppo_steps_per_s"] = best[name]
 

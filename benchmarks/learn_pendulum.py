@@ -1,6 +1,6 @@
 """Learning check: PPO with SNNPolicy versus its ANN twin on Pendulum-v1, same budget and hyperparameters.
 
-    python benchmarks/learn_pendulum.py [--timesteps 150000] [--seeds 0 1 2] [--out results/pendulum.json]
+    python benchmarks/learn_pendulum.py [--total-timesteps 150000] [--seeds 0 1 2] [--out results/pendulum.json]
 
 For each policy and seed it trains PPO and evaluates the deterministic policy over 20 episodes; it
 prints a Markdown table (mean return per seed, mean over seeds) and the SNN/ANN ratio of the means.
@@ -46,7 +46,7 @@ def run(policy: str, seed: int, timesteps: int, norm_reward: bool) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--timesteps", type=int, default=150_000)
+    parser.add_argument("--total-timesteps", type=int, default=150_000)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--norm-reward", action="store_true", help="normalise rewards with VecNormalize")
     parser.add_argument("--out", type=Path, default=None, help="write the runs as JSON here")
@@ -55,10 +55,10 @@ def main() -> None:
     runs = []
     for seed in args.seeds:
         for policy in POLICIES:
-            runs.append(run(policy, seed, args.timesteps, args.norm_reward))
+            runs.append(run(policy, seed, args.total_timesteps, args.norm_reward))
             print(json.dumps(runs[-1]), flush=True)
     means = {p: float(np.mean([r["mean_return"] for r in runs if r["policy"] == p])) for p in POLICIES}
-    print(f"\nPendulum-v1, PPO, {args.timesteps} env steps per run, norm_reward={args.norm_reward}, "
+    print(f"\nPendulum-v1, PPO, {args.total_timesteps} env steps per run, norm_reward={args.norm_reward}, "
           f"20 evaluation episodes each\n")
     print("| policy | " + " | ".join(f"seed {s}" for s in args.seeds) + " | mean | env steps/s |")
     print("|---|" + "---|" * (len(args.seeds) + 2))
@@ -70,7 +70,7 @@ def main() -> None:
           f"(higher is better; returns are negative)")
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps({"timesteps": args.timesteps, "norm_reward": args.norm_reward,
+        args.out.write_text(json.dumps({"timesteps": args.total_timesteps, "norm_reward": args.norm_reward,
                                         "runs": runs, "means": means}, indent=2))
 
 
