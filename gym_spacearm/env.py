@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import atexit
 import math
+import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -166,6 +168,15 @@ MODALITIES: tuple[str, ...] = ("geometry", "tactile", "semantic")
 _DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
                         mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL,
                         mujoco.mjtWarning.mjWARN_CONTACTFULL, mujoco.mjtWarning.mjWARN_CNSTRFULL)
+
+
+def _close_renderer_at_exit(ref: weakref.ref) -> None:
+    """Close a still-open env's renderer while the interpreter still works: at teardown, the GL
+    bindings are half gone and the viewer's ``__del__`` prints a traceback instead of freeing."""
+    env = ref()
+    renderer = getattr(env, "mujoco_renderer", None) if env is not None else None
+    if renderer is not None:
+        renderer.close()
 
 
 def _index(ids: np.ndarray) -> slice | np.ndarray:
@@ -484,6 +495,8 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         self._state = EpisodeState(stage=stage, previous_action=np.zeros(n_act))
         self._pending_stage = stage
         self._has_reset = False
+        if render_mode is not None:  # an env left open frees its GL context before the interpreter's teardown
+            atexit.register(_close_renderer_at_exit, weakref.ref(self))
 
     # ------------------------------------------------------------------ set-up
     def _resolve_ids(self) -> None:

@@ -421,13 +421,33 @@ def policy_actions(model_or_policy: Any, obs: np.ndarray, vec_normalize: Any = N
         policy.to(original)
 
 
-def action_error(model_or_policy: Any, graph_or_actor: Any, obs: np.ndarray, vec_normalize: Any = None) -> float:
-    """Largest absolute difference between the policy's and the graph's outputs on raw ``obs``
-    ``(B, obs_dim)`` (float64 on both sides)."""
+def action_errors(model_or_policy: Any, graph_or_actor: Any, obs: np.ndarray, vec_normalize: Any = None) -> np.ndarray:
+    """``|policy - graph|`` of the outputs on raw ``obs`` ``(B, obs_dim)``, ``(B, n_out)`` (float64 on both sides)."""
     actor = graph_or_actor if isinstance(graph_or_actor, NIRActor) else NIRActor(graph_or_actor)
     expected = policy_actions(model_or_policy, obs, vec_normalize)
     got = actor(th.as_tensor(np.asarray(obs, dtype=np.float64))).numpy()
-    return float(np.abs(expected - got).max())
+    return np.abs(expected - got)
+
+
+def action_error(model_or_policy: Any, graph_or_actor: Any, obs: np.ndarray, vec_normalize: Any = None) -> float:
+    """Largest absolute difference between the policy's and the graph's outputs on raw ``obs``
+    ``(B, obs_dim)`` (float64 on both sides)."""
+    return float(action_errors(model_or_policy, graph_or_actor, obs, vec_normalize).max())
+
+
+def sample_observations(observation_space: Any, vec_normalize: Any, n: int, seed: int = 0) -> np.ndarray:
+    """``n`` raw observations ``(n, obs_dim)``: Gaussian with ``vec_normalize``'s running mean and
+    variance, or uniform in a bounded Box (standard normal where it is unbounded) without it."""
+    rng = np.random.default_rng(seed)
+    shape = (n, *observation_space.shape)
+    if vec_normalize is not None:
+        norm = vec_normalize if isinstance(vec_normalize, ObservationNormalization) else \
+            ObservationNormalization.from_vec_normalize(vec_normalize)
+        return norm.mean + rng.standard_normal(shape) * np.sqrt(norm.var)
+    low, high = np.asarray(observation_space.low, np.float64), np.asarray(observation_space.high, np.float64)
+    bounded = np.isfinite(low) & np.isfinite(high)
+    return np.where(bounded, rng.uniform(np.where(bounded, low, 0), np.where(bounded, high, 1), shape),
+                    rng.standard_normal(shape))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -441,8 +461,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--dt", type=float, default=DEFAULT_DT, help="s, the time step of the NIR parameters "
                                                                       "(default: %(default)s)")
     parser.add_argument("--allow-subtract-reset", action="store_true",
-                        help="export reset-by-subtraction neurons as NIR's reset to 0 (an approximation; warns)")
+                        help="export reset-by-subtraction neurons as NIR's reset to 0 (an approximation; warns "
+                             "and prints its measured action error)")
+    parser.add_argument("--error-samples", type=int, default=2000,
+                        help="observations the approximation's action error is measured on (default: %(default)s)")
     args = parser.parse_args(argv)
+    if args.error_samples < 1:
+        parser.error(f"--error-samples must be >= 1, got {args.error_samples}")
     from stable_baselines3 import A2C, PPO
 
     for name, path in (("model", args.model), ("--vecnormalize", args.vecnormalize)):
@@ -460,6 +485,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     meta = graph.metadata
     print(f"wrote {args.out}: {' -> '.join(_chain(graph))}; dt {meta['dt']} s, {meta['num_steps']} steps, "
           f"readout {meta['readout']!r}, reset {meta['reset_mechanism']!r} ({'exact' if meta['exact'] else 'approximate'})")
+    if not meta["exact"]:
+        obs = sample_observations(model.observation_space, vec_normalize, args.error_samples, seed=0)
+        error = action_errors(model, graph, obs, vec_normalize)
+        print(f"action error of the approximation on {len(obs)} observations drawn from the "
+              f"{'VecNormalize statistics' if vec_normalize is not None else 'observation space'}: "
+              f"max {error.max():.3g}, mean {error.mean():.3g} (measure it on your task's observations with "
+              "sb3_snn.export.action_error)")
     return 0
 
 

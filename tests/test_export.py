@@ -3,6 +3,7 @@ NumPy simulator (tests/nir_reference.py); round trips, energy, the subtract-rese
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -250,6 +251,14 @@ def test_the_console_script_exports_the_committed_model(tmp_path):
     result = subprocess.run([sys.executable, "-m", "sb3_snn.export", str(SUBTRACT_MODEL / "final_model.zip"),
                              "--out", str(tmp_path / "x.nir")], capture_output=True, text=True, timeout=300)
     assert result.returncode == 2 and "--allow-subtract-reset" in result.stderr
+    # ... and with the flag: written, with a warning and the measured action error
+    result = subprocess.run([sys.executable, "-m", "sb3_snn.export", str(SUBTRACT_MODEL / "final_model.zip"),
+                             "--vecnormalize", str(SUBTRACT_MODEL / "final_vecnormalize.pkl"), "--out",
+                             str(tmp_path / "x.nir"), "--allow-subtract-reset", "--error-samples", "200"],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert "UserWarning" in result.stderr and "(approximate)" in result.stdout
+    assert re.search(r"action error of the approximation on 200 observations .*: max \d", result.stdout)
 
 
 def test_the_committed_graph_is_the_committed_models_export(nir_model):

@@ -27,3 +27,19 @@ def test_depth_array(make_env):
     env.reset(seed=0)
     depth = env.render()
     assert depth.shape == (120, 160) and np.isfinite(depth).all() and depth.max() > depth.min()
+
+
+def test_an_env_left_open_exits_quietly():
+    """A rendering env that is never closed frees its GL context before the interpreter's teardown,
+    so the exit prints no OffScreenViewer / GLContext traceback."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import gymnasium, gym_spacearm\n"
+            "env = gymnasium.make('SpaceArmGrasp-v0', render_mode='rgb_array')\n"
+            "env.reset(seed=0)\nprint(env.render().shape)\n")
+    env = {**os.environ, "MUJOCO_GL": "osmesa", "PYOPENGL_PLATFORM": "osmesa"}
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    assert result.returncode == 0 and "(480, 640, 3)" in result.stdout
+    assert "Traceback" not in result.stderr and "Exception ignored" not in result.stderr, result.stderr
