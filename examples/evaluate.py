@@ -200,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
         table = energy_table({args.model.parent.name or "model": model.policy}, obs)
         (args.out / "energy.md").write_text(to_markdown(table))
         (args.out / "energy.csv").write_text(to_csv(table))
-        summary["energy_mJ_per_inference"] = table[0].energy_mj / table[0].batch
+        summary["energy_nJ_per_inference"] = table[0].energy_nj_per_inference
 
     # --- figures and video
     if args.figure_episodes or args.video_episodes:

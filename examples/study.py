@@ -100,7 +100,7 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
         "episodes": evaluated["episodes"],
         **{k: evaluated[k] for k in ("approached_rate", "grasped_rate", "lifted_rate", "held_at_end_rate")},
         "snn_spike_rate": trained.get("snn/spike_rate", ""),
-        "energy_mJ_per_step": trained.get("energy/snn_mJ_per_step", trained.get("energy/ann_mJ_per_step", "")),
+        "energy_nJ_per_inference": trained.get("energy/snn_nJ_per_inference", trained.get("energy/ann_nJ_per_inference", "")),
         "run_dir": str(run_dir),
     }
 

@@ -338,13 +338,13 @@ def main(argv: list[str] | None = None) -> int:
           f" (curriculum stage reached: {summary['final_stage']})")
     print(f"success over {report.episodes} episodes: approach {report.rate('approached'):.0%}, "
           f"grasp {report.rate('grasped'):.0%}, lift {report.rate('lifted'):.0%}")
-    if "energy/snn_mJ_per_step" in energy.last:
+    if "energy/snn_nJ_per_inference" in energy.last:
         e = energy.last
-        print(f"energy per inference: SNN {e['energy/snn_mJ_per_step'] * 1e6:.1f} nJ "
+        print(f"energy per inference: SNN {e['energy/snn_nJ_per_inference']:.1f} nJ "
               f"(spike rate {e['snn/spike_rate']:.2f}) vs ANN dense bound "
-              f"{e['energy/ann_mJ_per_step'] * 1e6:.1f} nJ: saving {e['energy/saving']:.1%}")
-    elif "energy/ann_mJ_per_step" in energy.last:
-        print(f"energy per inference: ANN {energy.last['energy/ann_mJ_per_step'] * 1e6:.1f} nJ")
+              f"{e['energy/ann_nJ_per_inference']:.1f} nJ: saving {e['energy/saving']:.1%}")
+    elif "energy/ann_nJ_per_inference" in energy.last:
+        print(f"energy per inference: ANN {energy.last['energy/ann_nJ_per_inference']:.1f} nJ")
     print(f"wrote {args.out}/final_model.zip, summary.json; TensorBoard logs in {args.out / 'tb'}")
     return 0
 

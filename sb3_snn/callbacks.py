@@ -25,11 +25,10 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from gym_spacearm.curriculum import CurriculumSchedule
 from sb3_snn.activity import ActivityRecorder
-from sb3_snn.energy import ann_estimate, energy_saving, estimate_policy_energy
+from sb3_snn.energy import NJ_PER_J, ann_estimate, energy_saving, estimate_policy_energy
 from sb3_snn.policy import ANNPolicy, SNNPolicy
 
 #: Joules to millijoules.
-MJ_PER_J = 1e3
 
 #: Name of the model attribute that carries the curriculum's state through save and load.
 STATE_ATTRIBUTE = "curriculum_state"
@@ -142,17 +141,17 @@ class EnergyCallback(BaseCallback):
     The rates come from an :class:`~sb3_snn.activity.ActivityRecorder` attached to the trained
     policy, which counts only the rollout's forward passes (run under ``no_grad``) on the real
     observations. Energies are per env step: one inference on one observation (``B = 1``), ``T =
-    num_steps`` SNN time steps for the SNN and one pass for the ANN, in millijoules.
+    num_steps`` SNN time steps for the SNN and one pass for the ANN, in nanojoules.
 
     Logged keys, for an :class:`~sb3_snn.policy.SNNPolicy`: ``snn/spike_rate`` (mean over the
     actor's LIF layers) and ``snn/spike_rate/<layer>``, ``snn/dead_fraction``,
     ``snn/saturated_fraction``, ``snn/out_active_rate`` (``r_mem`` of the action readout),
-    ``energy/snn_mJ_per_step``, ``energy/ann_mJ_per_step``, ``energy/saving``,
+    ``energy/snn_nJ_per_inference``, ``energy/ann_nJ_per_inference``, ``energy/saving``,
     ``energy/ann_measured`` (1 when the ANN figure was measured on a twin, 0 when it is the twin's
-    dense upper bound ``r_in = r_out = 1``) and the operation counts ``energy/snn_macs_per_step``,
-    ``energy/snn_acs_per_step``, ``energy/ann_macs_per_step``. For an
+    dense upper bound ``r_in = r_out = 1``) and the operation counts ``energy/snn_macs_per_inference``,
+    ``energy/snn_acs_per_inference``, ``energy/ann_macs_per_inference``. For an
     :class:`~sb3_snn.policy.ANNPolicy`: ``ann/active_rate`` (and per layer), ``ann/dead_fraction``,
-    ``energy/ann_mJ_per_step`` (measured) and ``energy/ann_macs_per_step``.
+    ``energy/ann_nJ_per_inference`` (measured) and ``energy/ann_macs_per_inference``.
 
     :param ann_twin: an equal-sized :class:`~sb3_snn.policy.ANNPolicy` (or a model holding one) to
         run on the rollout's observations for a measured ANN figure; without it, the dense bound.
@@ -208,12 +207,12 @@ class EnergyCallback(BaseCallback):
             figures["snn/dead_fraction"] = float(np.mean([layer.dead_fraction for layer in layers]))
             figures["snn/saturated_fraction"] = float(np.mean([layer.saturated_fraction for layer in layers]))
             figures["snn/out_active_rate"] = self.recorder.activity_of(policy.action_net).rate
-            figures["energy/snn_mJ_per_step"] = own.energy_j * MJ_PER_J
-            figures["energy/snn_macs_per_step"] = own.ops.macs
-            figures["energy/snn_acs_per_step"] = own.ops.acs
+            figures["energy/snn_nJ_per_inference"] = own.energy_j * NJ_PER_J
+            figures["energy/snn_macs_per_inference"] = own.ops.macs
+            figures["energy/snn_acs_per_inference"] = own.ops.acs
             ann = self._ann_estimate(policy)
-            figures["energy/ann_mJ_per_step"] = ann.energy_j * MJ_PER_J
-            figures["energy/ann_macs_per_step"] = ann.ops.macs
+            figures["energy/ann_nJ_per_inference"] = ann.energy_j * NJ_PER_J
+            figures["energy/ann_macs_per_inference"] = ann.ops.macs
             figures["energy/ann_measured"] = float(self.ann_twin is not None)
             figures["energy/saving"] = energy_saving(own.energy_j, ann.energy_j)
         else:
@@ -222,8 +221,8 @@ class EnergyCallback(BaseCallback):
             for layer, rate in zip(layers, rates):
                 figures[f"ann/active_rate/{layer.name}"] = rate
             figures["ann/dead_fraction"] = float(np.mean([layer.dead_fraction for layer in layers]))
-            figures["energy/ann_mJ_per_step"] = own.energy_j * MJ_PER_J
-            figures["energy/ann_macs_per_step"] = own.ops.macs
+            figures["energy/ann_nJ_per_inference"] = own.energy_j * NJ_PER_J
+            figures["energy/ann_macs_per_inference"] = own.ops.macs
         for key, value in figures.items():
             self.logger.record(key, value)
         self.last = figures

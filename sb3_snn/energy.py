@@ -30,6 +30,10 @@ MAC_PJ = 4.6
 AC_PJ = 0.9
 #: Joules per picojoule.
 JOULES_PER_PJ = 1e-12
+#: Nanojoules per joule: every energy per inference this package prints or logs is in nJ.
+NJ_PER_J = 1e9
+#: Millijoules per joule: the unit of the paper's table (the energy of B inferences).
+MJ_PER_J = 1e3
 #: What the estimates leave out.
 MEMORY_CAVEAT = "arithmetic only: memory access (weights, activations, membrane state) is not counted"
 #: How the ANN's input activity is measured: "nonzero" (x != 0, a skippable MAC) or "positive" (x > 0).

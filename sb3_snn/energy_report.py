@@ -27,12 +27,14 @@ import numpy as np
 import torch as th
 
 from sb3_snn.activity import ActivityRecorder
-from sb3_snn.energy import energy_saving, estimate_policy_energy
+from sb3_snn.energy import MJ_PER_J, NJ_PER_J, energy_saving, estimate_policy_energy
 from sb3_snn.policy import ANNPolicy, SNNPolicy
 
-#: Joules to millijoules.
-MJ_PER_J = 1e3
-COLUMNS = ("model", "r (r_in)", "r_mem (r_out)", "B", "T", "N0", "N1", "N2", "E (mJ)", "MACs", "ACs", "saving")
+#: The table's columns: the paper's (``E (mJ)`` is the energy of the ``B`` inferences, its unit),
+#: then the energy of one inference in nJ (the unit of every other output), then the saving
+#: against the ANN row, which appears only when the table has one.
+COLUMNS = ("model", "r (r_in)", "r_mem (r_out)", "B", "T", "N0", "N1", "N2", "E (mJ)", "E per inference (nJ)",
+           "MACs", "ACs", "saving")
 
 
 @dataclass(frozen=True)
@@ -64,12 +66,18 @@ class EnergyRow:
     acs: float
     saving: float | None = None
 
-    def cells(self) -> list[str]:
+    @property
+    def energy_nj_per_inference(self) -> float:
+        """The energy of one inference, nJ."""
+        return self.energy_mj / MJ_PER_J * NJ_PER_J / self.batch
+
+    def cells(self, with_saving: bool = True) -> list[str]:
         hidden = "-".join(str(n) for n in self.sizes[1:-1])
         saving = "" if self.saving is None else f"{self.saving:.2%}"
         return [self.model, f"{self.rate:.3f}", f"{self.out_rate:.3f}", str(self.batch), str(self.steps),
                 str(self.sizes[0]), hidden, str(self.sizes[-1]), f"{self.energy_mj:.6g}",
-                f"{self.macs:.4g}", f"{self.acs:.4g}", saving]
+                f"{self.energy_nj_per_inference:.4g}", f"{self.macs:.4g}", f"{self.acs:.4g}"] + (
+                    [saving] if with_saving else [])
 
 
 def measure_row(name: str, policy: SNNPolicy | ANNPolicy, observations: np.ndarray) -> EnergyRow:
@@ -113,10 +121,16 @@ def energy_table(policies: Mapping[str, SNNPolicy | ANNPolicy],
             for r in rows]
 
 
+def _has_saving(rows: list[EnergyRow]) -> bool:
+    return any(r.saving is not None for r in rows)
+
+
 def to_markdown(rows: list[EnergyRow]) -> str:
-    """The table as GitHub Markdown."""
-    lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
-    lines += ["| " + " | ".join(row.cells()) + " |" for row in rows]
+    """The table as GitHub Markdown (without the saving column when no row has an ANN to compare with)."""
+    with_saving = _has_saving(rows)
+    columns = COLUMNS if with_saving else COLUMNS[:-1]
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(row.cells(with_saving)) + " |" for row in rows]
     return "\n".join(lines) + "\n"
 
 
@@ -124,10 +138,13 @@ def to_csv(rows: list[EnergyRow]) -> str:
     """The table as CSV (full precision)."""
     out = io.StringIO()
     writer = csv.writer(out)
-    writer.writerow(["model", "kind", "rate", "out_rate", "B", "T", "sizes", "energy_mJ", "macs", "acs", "saving"])
+    with_saving = _has_saving(rows)
+    writer.writerow(["model", "kind", "rate", "out_rate", "B", "T", "sizes", "energy_mJ", "energy_nJ_per_inference",
+                     "macs", "acs"] + (["saving"] if with_saving else []))
     for r in rows:
         writer.writerow([r.model, r.kind, r.rate, r.out_rate, r.batch, r.steps, "-".join(map(str, r.sizes)),
-                         r.energy_mj, r.macs, r.acs, "" if r.saving is None else r.saving])
+                         r.energy_mj, r.energy_nj_per_inference, r.macs, r.acs]
+                        + (["" if r.saving is None else r.saving] if with_saving else []))
     return out.getvalue()
 
 

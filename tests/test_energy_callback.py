@@ -36,19 +36,19 @@ def test_snn_energy_keys_in_tensorboard_with_dense_ann_bound(tmp_path):
     callback = EnergyCallback()
     model.learn(128, callback=callback, tb_log_name="snn")
     logged = _scalars(tmp_path)
-    for key in ("snn/spike_rate", "snn/dead_fraction", "snn/out_active_rate", "energy/snn_mJ_per_step",
-                "energy/ann_mJ_per_step", "energy/saving", "energy/ann_measured"):
+    for key in ("snn/spike_rate", "snn/dead_fraction", "snn/out_active_rate", "energy/snn_nJ_per_inference",
+                "energy/ann_nJ_per_inference", "energy/saving", "energy/ann_measured"):
         assert key in logged and len(logged[key]) == 2, key
     assert any(k.startswith("snn/spike_rate/") for k in logged)
     rate = logged["snn/spike_rate"][-1]
     assert 0.0 < rate < 1.0
     # Without a twin, the ANN figure is the dense bound of the same sizes: r_in = r_out = 1.
     n0 = model.observation_space.shape[0]
-    dense = ann_energy(1, 1, n0, 32, 7, 1.0, 1.0) * 1e3
-    assert logged["energy/ann_mJ_per_step"][-1] == pytest.approx(dense, rel=1e-5)
+    dense = ann_energy(1, 1, n0, 32, 7, 1.0, 1.0) * 1e9  # J -> nJ
+    assert logged["energy/ann_nJ_per_inference"][-1] == pytest.approx(dense, rel=1e-5)
     assert logged["energy/ann_measured"][-1] == 0.0
     assert callback.last["energy/saving"] == pytest.approx(
-        1 - callback.last["energy/snn_mJ_per_step"] / callback.last["energy/ann_mJ_per_step"])
+        1 - callback.last["energy/snn_nJ_per_inference"] / callback.last["energy/ann_nJ_per_inference"])
 
 
 def test_measured_ann_twin(tmp_path):
@@ -58,9 +58,9 @@ def test_measured_ann_twin(tmp_path):
     model.learn(64, callback=callback, tb_log_name="snn")
     assert callback.last["energy/ann_measured"] == 1.0
     n0 = model.observation_space.shape[0]
-    dense = ann_energy(1, 1, n0, 32, 7, 1.0, 1.0) * 1e3
+    dense = ann_energy(1, 1, n0, 32, 7, 1.0, 1.0) * 1e9  # J -> nJ
     # ReLU sparsity makes the measured twin cheaper than its dense bound.
-    assert 0 < callback.last["energy/ann_mJ_per_step"] < dense
+    assert 0 < callback.last["energy/ann_nJ_per_inference"] < dense
 
 
 def test_energy_callback_on_ann_policy(tmp_path):
@@ -68,7 +68,7 @@ def test_energy_callback_on_ann_policy(tmp_path):
     callback = EnergyCallback()
     model.learn(64, callback=callback, tb_log_name="ann")
     logged = _scalars(tmp_path)
-    assert {"ann/active_rate", "ann/dead_fraction", "energy/ann_mJ_per_step"} <= set(logged)
+    assert {"ann/active_rate", "ann/dead_fraction", "energy/ann_nJ_per_inference"} <= set(logged)
     assert not any(k.startswith("snn/") for k in logged)
 
 

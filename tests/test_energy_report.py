@@ -49,6 +49,17 @@ def test_rows_match_the_energy_formulas(raw_observations):
     parsed = list(csv.DictReader(io.StringIO(to_csv(rows))))
     assert [r["model"] for r in parsed] == ["SNN", "ANN"]
     assert float(parsed[0]["energy_mJ"]) == pytest.approx(s.energy_mj)
+    # one unit per kind of figure: the paper's batch energy in mJ, one inference in nJ (as everywhere else)
+    assert s.energy_nj_per_inference == pytest.approx(s.energy_mj * 1e6 / s.batch)
+    assert float(parsed[0]["energy_nJ_per_inference"]) == pytest.approx(s.energy_nj_per_inference)
+    assert md.splitlines()[0].endswith("| E per inference (nJ) | MACs | ACs | saving |")
+
+
+def test_a_table_without_an_ann_row_has_no_empty_saving_column(raw_observations):
+    rows = energy_table({"SNN": _model("SNNPolicy").policy}, flatten_for(raw_observations, 58))
+    header = to_markdown(rows).splitlines()[0]
+    assert header.endswith("| MACs | ACs |") and "saving" not in header
+    assert "saving" not in to_csv(rows).splitlines()[0]
 
 
 def test_flatten_for_each_obs_mode(raw_observations):

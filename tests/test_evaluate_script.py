@@ -38,7 +38,7 @@ def test_evaluate_writes_every_output(tmp_path):
     assert summary["episodes"] == 4 and 0.0 <= summary["lifted_rate"] <= 1.0
     assert summary["variant"] == "velcro,floating"
     assert 0.0 < summary["max_peak_gripper_speed"] <= 0.25 and summary["median_peak_pad_force"] >= 0.0
-    assert summary["energy_mJ_per_inference"] > 0
+    assert summary["energy_nJ_per_inference"] > 0
     assert "| N0 |" in (out / "energy.md").read_text() and "| 39 |" in (out / "energy.md").read_text()
     assert (out / "trajectory.png").stat().st_size > 10_000
     assert (out / "episode.gif").read_bytes()[:6] in (b"GIF89a", b"GIF87a")

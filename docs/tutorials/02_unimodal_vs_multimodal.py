@@ -80,8 +80,8 @@ def train_and_evaluate(obs_mode: str, args: argparse.Namespace) -> dict[str, flo
         "grasped": report.rate("grasped"),
         "lifted": report.rate("lifted"),
         "spike_rate": energy.last["snn/spike_rate"],
-        "snn_nJ": energy.last["energy/snn_mJ_per_step"] * 1e6,
-        "ann_nJ": energy.last["energy/ann_mJ_per_step"] * 1e6,   # the equal-sized ANN, dense bound
+        "snn_nJ": energy.last["energy/snn_nJ_per_inference"],
+        "ann_nJ": energy.last["energy/ann_nJ_per_inference"],   # the equal-sized ANN, dense bound
     }
 
 
