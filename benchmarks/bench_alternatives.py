@@ -102,7 +102,8 @@ def main(argv: list[str] | None = None) -> None:
     for name, value in times.items():
         print(f"| {name} | {value:,.1f} |")
     for b in (8, 256):
-        print(f"torch.compile / eager, batch {b}: {times[f'torch.compile, batch {b} (us)'] / times[f'eager, batch {b} (us)']:.2f}x")
+        ratio = times[f"torch.compile, batch {b} (us)"] / times[f"eager, batch {b} (us)"]
+        print(f"torch.compile / eager, batch {b}: {ratio:.2f}x")
 
 
 if __name__ == "__main__":

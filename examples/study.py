@@ -146,7 +146,8 @@ def plot_reward_terms(run_dir: Path, path: Path) -> None:
         if stages[i] != stages[i - 1]:
             ax.axvline(steps[i], color="gray", ls="--")
             ax.text(steps[i], ax.get_ylim()[1], f" stage {int(stages[i])}", va="top", fontsize=8)
-    ax.set(xlabel="env steps", ylabel="per-episode sum (weighted)", title=f"reward terms across the curriculum: {run_dir.name}")
+    ax.set(xlabel="env steps", ylabel="per-episode sum (weighted)",
+           title=f"reward terms across the curriculum: {run_dir.name}")
     ax.legend(fontsize=8, ncol=3)
     fig.tight_layout()
     fig.savefig(path, dpi=90)

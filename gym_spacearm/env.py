@@ -15,13 +15,19 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from gym_spacearm import rewards as R
-from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, REWARD_TERMS, SUCCESS_KEYS, Stage, check_stage
 from gym_spacearm.checks import check_fields
+from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, REWARD_TERMS, SUCCESS_KEYS, Stage, check_stage
 from gym_spacearm.ik import damped_least_squares
 from gym_spacearm.measure import Readings, measure
-from gym_spacearm.microgravity import (DEFAULT_VARIANT, Conditions, MicrogravityConfig,
-                                       check_variants, draw_conditions, initial_velocity,
-                                       velcro_hold_force)
+from gym_spacearm.microgravity import (
+    DEFAULT_VARIANT,
+    Conditions,
+    MicrogravityConfig,
+    check_variants,
+    draw_conditions,
+    initial_velocity,
+    velcro_hold_force,
+)
 from gym_spacearm.objects import OBJECT_KINDS, ObjectKind, object_kind_index
 from gym_spacearm.tactile import TACTILE_FEATURE_NAMES
 from gym_spacearm.vecmath import norm
@@ -381,7 +387,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     | Term          | Formula                                                                   | Stages |
     |---------------|---------------------------------------------------------------------------|--------|
     | `geo`         | ``sum_i alpha_i (1 - tanh(lambda_i d_i))``, eq. (2)                       | 1 2 3  |
-    | `sym`         | ``alpha_4 (1 - tanh(lambda_4 \|y_lf - y_rf\|)) + gamma_1 max(0, delta_1 - \|y_mid - y_obj\|)``, eq. (3) | 1 2 3 |
+    | `sym` | ``alpha_4 (1 - tanh(lambda_4 \|y_lf - y_rf\|)) + gamma_1 max(0, delta_1 - \|y_mid - y_obj\|)``, eq. (3) | 1 2 3 |
     | `hover`       | ``-exp(lambda_5 (\|y_mid - y_obj\| - delta_2))``, eq. (4)                 | 1 2 3  |
     | `t_g`         | gap kernel + 1/2 (balance + force alignment + contact flags), eq. (5)     | 2 3    |
     | `p_l`         | ``alpha_8 y_eef . (-y) + alpha_9 min(gamma_2 (h + delta_3), gamma_2)``, eq. (6) | 3 |

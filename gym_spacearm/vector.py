@@ -28,11 +28,11 @@ from gymnasium.vector.utils import batch_space
 
 from gym_spacearm import rewards as R
 from gym_spacearm.curriculum import REWARD_TERMS, SUCCESS_KEYS, check_stage
-from gym_spacearm.env import (MAX_EPISODE_STEPS, N_ARM_JOINTS, SpaceArmGraspEnv, joint_targets,
-                              modality_observations)
+from gym_spacearm.env import MAX_EPISODE_STEPS, N_ARM_JOINTS, SpaceArmGraspEnv, joint_targets, modality_observations
 from gym_spacearm.measure import Readings, measure
 from gym_spacearm.objects import OBJECT_KINDS
 from gym_spacearm.wrappers import OBS_MODES, FlattenModalities, check_obs_mode
+
 
 class SpaceArmGraspVectorEnv(VectorEnv):
     """``num_envs`` worlds of :class:`~gym_spacearm.env.SpaceArmGraspEnv` with batched step math.

@@ -30,8 +30,8 @@ of up to :data:`FLUSH_CALLS` calls, and whenever a statistic is read.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any
 
 import torch as th
@@ -113,7 +113,8 @@ class LayerActivity:
                 pending = _readout_currents(pending)
                 self._calls += len(pending) if self.kind == "relu" else 0
                 if self.kind == "relu":
-                    flat = th.cat(pending if all(a.dim() == 2 for a in pending) else [a.reshape(-1, self.n_neurons) for a in pending])
+                    parts = pending if all(a.dim() == 2 for a in pending) else [a.reshape(-1, self.n_neurons) for a in pending]
+                    flat = th.cat(parts)
                     counts = flat.gt(0).sum(0)
                     self._samples += flat.shape[0]
                     self._events += flat.shape[0]
@@ -314,7 +315,8 @@ class ActivityRecorder:
         }
         skipped: set[int] = set()
         if not self.include_critic:
-            critic_parts = [getattr(policy, "value_net", None), getattr(getattr(policy, "mlp_extractor", None), "critic", None)]
+            extractor = getattr(policy, "mlp_extractor", None)
+            critic_parts = [getattr(policy, "value_net", None), getattr(extractor, "critic", None)]
             skipped = {id(sub) for part in critic_parts if part is not None for sub in part.modules()}
         found = False
         for name, module in policy.named_modules():

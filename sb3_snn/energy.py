@@ -171,8 +171,8 @@ def snn_layer_ops(
     samples = float(batch_size) * float(steps)
     n0, n1 = layer_sizes[0], layer_sizes[1]
     layers = [_dense_dot(n0).scaled(samples * n1 * spike_rates[0])]
-    for l in range(2, len(layer_sizes) - 1):
-        layers.append(OpCounts(acs=samples * layer_sizes[l] * spike_rates[l - 1] * layer_sizes[l - 1]))
+    for k in range(2, len(layer_sizes) - 1):
+        layers.append(OpCounts(acs=samples * layer_sizes[k] * spike_rates[k - 1] * layer_sizes[k - 1]))
     layers.append(OpCounts(acs=samples * layer_sizes[-1] * out_active_rate * layer_sizes[-2]))
     return tuple(layers)
 
@@ -204,7 +204,7 @@ def ann_layer_ops(
     samples = float(batch_size) * float(steps)
     gates = [in_active_rate, *hidden_active_rates]
     return tuple(
-        _dense_dot(layer_sizes[l - 1]).scaled(samples * layer_sizes[l] * gates[l - 1]) for l in range(1, len(layer_sizes))
+        _dense_dot(layer_sizes[k - 1]).scaled(samples * layer_sizes[k] * gates[k - 1]) for k in range(1, len(layer_sizes))
     )
 
 

@@ -184,8 +184,9 @@ def flatten_for(observations: list[dict[str, np.ndarray]], n_inputs: int) -> np.
 
 
 def _load(spec: str) -> tuple[str, SNNPolicy | ANNPolicy, Callable[[np.ndarray], np.ndarray]]:
-    import sb3_snn  # noqa: F401  (policy aliases for loading)
     from stable_baselines3 import PPO
+
+    import sb3_snn  # noqa: F401  (policy aliases for loading)
 
     name, _, paths = spec.partition("=")
     if not paths:

@@ -14,7 +14,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from gym_spacearm import REWARD_TERMS, SpaceArmGraspEnv, apply_obs_mode
 from gym_spacearm import rewards as R
-from gym_spacearm.env import ControlConfig, ResetConfig, GEOMETRY_NAMES, MAX_EPISODE_STEPS, SEMANTIC_NAMES, TACTILE_NAMES
+from gym_spacearm.env import GEOMETRY_NAMES, MAX_EPISODE_STEPS, SEMANTIC_NAMES, TACTILE_NAMES, ControlConfig, ResetConfig
 from gym_spacearm.microgravity import VARIANTS, MicrogravityConfig
 from gym_spacearm.objects import OBJECT_KIND_NAMES
 

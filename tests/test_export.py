@@ -13,7 +13,6 @@ import nir
 import numpy as np
 import pytest
 import torch as th
-from nir_reference import simulate
 from stable_baselines3 import PPO
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
@@ -21,6 +20,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormali
 import sb3_snn  # noqa: F401
 from gym_spacearm.vector import SpaceArmGraspVectorEnv
 from sb3_snn import ActivityRecorder, estimate_policy_energy
+from sb3_snn.checkpoints import load_vec_normalize
 from sb3_snn.export import (
     NIRActor,
     ObservationNormalization,
@@ -30,8 +30,9 @@ from sb3_snn.export import (
     policy_actions,
     save_graph,
 )
-from sb3_snn.checkpoints import load_vec_normalize
 from sb3_snn.vec_env import VectorEnvAdapter
+
+from nir_reference import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 NIR_MODEL = ROOT / "results" / "nir"                 # trained with reset_mechanism="zero"

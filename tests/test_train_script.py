@@ -53,8 +53,9 @@ def test_train_then_resume(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["env_steps"] == 512
     # The curriculum carried on: its history starts in the first run.
-    import sb3_snn  # noqa: F401
     from stable_baselines3 import PPO
+
+    import sb3_snn  # noqa: F401
 
     model = PPO.load(out / "final_model.zip", device="cpu")
     assert model.curriculum_state["history"][0] == [0, 1]
