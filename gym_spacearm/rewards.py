@@ -47,8 +47,7 @@ class RewardConfig:
     # policies settled at the object's height 10 cm beside it (the sym band pays for the height);
     # 1.0 / 10 makes "above it first" worth more than "level with it" (docs/results.md).
     alpha_3: float = 1.0    # weight of the in-plane (paper X-Z) distance kernel d_3
-    # 1/m: wide, so the start (0.2-0.4 m away) already has a gradient: 1 - tanh(4 d) is 0.1 at 30 cm, 0.62 at 10 cm
-    lambda_1: float = 4.0
+    lambda_1: float = 4.0   # 1/m: wide, a gradient from the start (0.2-0.4 m): 1 - tanh(4 d) is 0.1 at 30 cm, 0.62 at 10 cm
     lambda_2: float = 10.0  # 1/m
     lambda_3: float = 10.0  # 1/m: 1 - tanh(10 d_3) is 0.24 at 10 cm, 0.54 at 5 cm, 0.80 at 2 cm
     # --- r_sym, eq. (3): fingertips level, gripper centre at the object's height
