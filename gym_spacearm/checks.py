@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import fields
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -26,8 +26,14 @@ def _is_number(value: Any) -> bool:
     return not isinstance(value, (bool, np.bool_)) and isinstance(value, (int, float, np.integer, np.floating))
 
 
-def check_number(where: str, value: Any, kind: str) -> float:
-    """``value`` as a float if it is a number of ``kind`` (:data:`KINDS`), else ``ValueError`` naming ``where``."""
+def check_number(where: str, value: Any, kind: str = "finite", bounds: tuple[float, float] | None = None) -> float:
+    """``value`` as a float if it is a number of ``kind`` (:data:`KINDS`), or a finite number in the
+    closed interval ``bounds`` when given; else ``ValueError`` naming ``where``."""
+    if bounds is not None:
+        low, high = bounds
+        if not (_is_number(value) and math.isfinite(value) and low <= value <= high):
+            raise ValueError(f"{where} must be a number in [{low}, {high}], got {value!r}")
+        return float(value)
     low, high, low_in, high_in, words = KINDS[kind]
     ok = _is_number(value) and math.isfinite(value) and (low <= value if low_in else low < value) \
         and (value <= high if high_in else value < high)
@@ -36,23 +42,27 @@ def check_number(where: str, value: Any, kind: str) -> float:
     return float(value)
 
 
-def check_range(where: str, value: Any, kind: str = "finite") -> tuple[float, float]:
-    """``value`` as a ``(low, high)`` pair of ``kind`` numbers with ``low <= high``, else ``ValueError``."""
+def check_range(where: str, value: Any, kind: str = "finite",
+                bounds: tuple[float, float] | None = None) -> tuple[float, float]:
+    """``value`` as a ``(low, high)`` pair with ``low <= high``, each a number of ``kind`` (or
+    inside ``bounds``, see :func:`check_number`), else ``ValueError``."""
     try:
         low, high = value
     except (TypeError, ValueError):
         raise ValueError(f"{where} must be a (low, high) pair of numbers, got {value!r}") from None
-    low, high = check_number(where, low, kind), check_number(where, high, kind)
+    low, high = check_number(where, low, kind, bounds), check_number(where, high, kind, bounds)
     if low > high:
         raise ValueError(f"{where} must be a (low, high) pair with low <= high, got {value!r}")
     return low, high
 
 
-def check_fields(config: Any, **kinds: tuple[str, ...]) -> None:
+def check_fields(config: Any, bounds: Mapping[str, tuple[float, float]] | None = None, **kinds: tuple[str, ...]) -> None:
     """Check every field of the dataclass instance ``config``.
 
+    :param bounds: field -> closed interval, for the fields of kind ``"bounded_range"``.
     :param kinds: kind -> field names; the kinds are those of :data:`KINDS`, plus ``"flag"`` (a
-        bool) and ``"<kind>_range"`` (a ``(low, high)`` pair of that kind). Every field must be named.
+        bool), ``"<kind>_range"`` (a ``(low, high)`` pair of that kind) and ``"bounded_range"`` (a
+        pair inside ``bounds[field]``). Every field must be named.
     """
     owner = type(config).__name__
     named = {name: kind for kind, names in kinds.items() for name in names}
@@ -64,6 +74,8 @@ def check_fields(config: Any, **kinds: tuple[str, ...]) -> None:
         if kind == "flag":
             if not isinstance(value, (bool, np.bool_)):
                 raise ValueError(f"{where} must be True or False, got {value!r}")
+        elif kind == "bounded_range":
+            object.__setattr__(config, name, check_range(where, value, bounds=bounds[name]))
         elif kind.endswith("_range"):
             object.__setattr__(config, name, check_range(where, value, kind[: -len("_range")]))
         else:

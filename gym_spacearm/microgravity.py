@@ -27,12 +27,12 @@ quantity can be fixed for one episode with ``reset(options=...)``; see :data:`RE
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from gym_spacearm.checks import check_fields, check_number
 from gym_spacearm.objects import OBJECT_KIND_NAMES, object_kind_index
 
 #: Every task variant, in the order of ``info["variant_index"]``.
@@ -47,25 +47,6 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "float_height": (0.0, 0.3), "drift_speed": (0.0, 1.0), "tumble_rate": (0.0, 10.0),
     "mass_scale": (0.1, 10.0), "friction_scale": (0.1, 10.0),
 }
-
-
-def _check_range(name: str, value: Any, low: float, high: float = math.inf) -> tuple[float, float]:
-    """``value`` as a ``(lo, hi)`` float pair with ``low <= lo <= hi <= high``, else ``ValueError``."""
-    try:
-        lo, hi = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a (low, high) pair of numbers, got {value!r}") from None
-    if not (math.isfinite(lo) and math.isfinite(hi) and low <= lo <= hi <= high):
-        raise ValueError(f"{name} must satisfy {low} <= low <= high <= {high} (finite), got {value!r}")
-    return lo, hi
-
-
-def _check_positive(name: str, value: Any, allow_zero: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
-            or not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name} must be a finite number {bound}, got {value!r}")
-    return float(value)
 
 
 @dataclass(frozen=True)
@@ -89,11 +70,8 @@ class MicrogravityConfig:
     friction_scale: tuple[float, float] = (1.0, 1.0)  # factor on the object's sliding friction
 
     def __post_init__(self) -> None:
-        _check_positive("air_density", self.air_density, allow_zero=True)
-        _check_positive("air_viscosity", self.air_viscosity, allow_zero=True)
-        _check_positive("velcro_hold_acceleration", self.velcro_hold_acceleration, allow_zero=True)
-        for name, (low, high) in BOUNDS.items():
-            object.__setattr__(self, name, _check_range(name, getattr(self, name), low, high))
+        check_fields(self, bounds=BOUNDS, nonnegative=("air_density", "air_viscosity", "velcro_hold_acceleration"),
+                     bounded_range=tuple(BOUNDS))
 
 
 @dataclass(frozen=True)
@@ -158,13 +136,9 @@ def draw_conditions(rng: np.random.Generator, variants: tuple[str, ...], kind: i
             raise ValueError(f"options['variant'] must be one of {list(VARIANTS)}, got {variant!r}")
     if "object_kind" in options:
         kind = object_kind_index(options["object_kind"])
-    for name, (lo, hi) in BOUNDS.items():
+    for name, bounds in BOUNDS.items():
         if name in options:
-            value = options[name]
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
-                    or not (math.isfinite(value) and lo <= value <= hi):
-                raise ValueError(f"options[{name!r}] must be a number in [{lo}, {hi}], got {value!r}")
-            draws[name] = float(value)
+            draws[name] = check_number(f"options[{name!r}]", options[name], bounds=bounds)
     if variant != "drifting":
         for name in ("drift_speed", "tumble_rate"):
             if options.get(name):
