@@ -281,7 +281,7 @@ def main(argv: list[str] | None = None) -> int:
         demos = collect_demonstrations(args, stage=1 if args.curriculum else 3, gamma=model.gamma)
         if not resumed:
             warm_start(model, venv, demos, args)
-    (args.out / "args.json").write_text(json.dumps(dataclasses.asdict(args), default=str, indent=2))
+    checkpoints.save_json(dataclasses.asdict(args), args.out / "args.json")
 
     # --- callbacks: curriculum first (its state is on the model before a checkpoint saves it)
     callbacks = []
@@ -333,7 +333,7 @@ def main(argv: list[str] | None = None) -> int:
         "final_stage": curriculum.stage if curriculum else 3,
         **report.as_dict(), **energy.last,
     }
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
+    checkpoints.save_json(summary, args.out / "summary.json")
     print(f"\n{args.policy.upper()} {args.obs_mode}, {model.num_timesteps} env steps in {wall / 60:.1f} min"
           f" (curriculum stage reached: {summary['final_stage']})")
     print(f"success over {report.episodes} episodes: approach {report.rate('approached'):.0%}, "

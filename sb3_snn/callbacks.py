@@ -28,8 +28,6 @@ from sb3_snn.activity import ActivityRecorder
 from sb3_snn.energy import NJ_PER_J, ann_estimate, energy_saving, estimate_policy_energy
 from sb3_snn.policy import ANNPolicy, SNNPolicy
 
-#: Joules to millijoules.
-
 #: Name of the model attribute that carries the curriculum's state through save and load.
 STATE_ATTRIBUTE = "curriculum_state"
 

@@ -98,6 +98,14 @@ class ObservationNormalization:
         return cls(np.asarray(rms.mean, dtype=np.float64), np.asarray(rms.var, dtype=np.float64),
                    float(vec_normalize.epsilon), float(vec_normalize.clip_obs))
 
+    @classmethod
+    def of(cls, vec_normalize: Any) -> ObservationNormalization | None:
+        """``vec_normalize`` as statistics: ``None`` stays ``None``, an instance of this class is
+        returned as it is, an SB3 ``VecNormalize`` is read by :meth:`from_vec_normalize`."""
+        if vec_normalize is None or isinstance(vec_normalize, cls):
+            return vec_normalize
+        return cls.from_vec_normalize(vec_normalize)
+
     @property
     def scale(self) -> np.ndarray:
         """``1 / sqrt(var + epsilon)``, float64 ``(obs_dim,)``."""
@@ -185,9 +193,7 @@ def export_actor(model_or_policy: Any, vec_normalize: Any = None, dt: float = DE
     if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (np.isfinite(dt) and dt > 0):
         raise ValueError(f"dt must be a finite number of seconds > 0, got {dt!r}")
     check_exportable(policy, allow_subtract_reset)
-    norm = vec_normalize
-    if norm is not None and not isinstance(norm, ObservationNormalization):
-        norm = ObservationNormalization.from_vec_normalize(norm)
+    norm = ObservationNormalization.of(vec_normalize)
     obs_dim = policy.observation_space.shape[0]
     if norm is not None and norm.mean.shape != (obs_dim,):
         raise ValueError(f"vec_normalize has statistics of shape {norm.mean.shape}, the policy takes ({obs_dim},)")
@@ -407,9 +413,7 @@ def policy_actions(model_or_policy: Any, obs: np.ndarray, vec_normalize: Any = N
     """The policy's deterministic action-net output (mean action or logits, unclipped) for raw
     observations ``(B, obs_dim)``, normalised like ``vec_normalize`` does, computed in ``dtype``."""
     policy = _policy_of(model_or_policy)
-    norm = vec_normalize
-    if norm is not None and not isinstance(norm, ObservationNormalization):
-        norm = ObservationNormalization.from_vec_normalize(norm)
+    norm = ObservationNormalization.of(vec_normalize)
     x = np.asarray(obs, dtype=np.float64) if norm is None else norm(obs)
     original = next(policy.parameters()).dtype
     try:
@@ -440,9 +444,8 @@ def sample_observations(observation_space: Any, vec_normalize: Any, n: int, seed
     variance, or uniform in a bounded Box (standard normal where it is unbounded) without it."""
     rng = np.random.default_rng(seed)
     shape = (n, *observation_space.shape)
-    if vec_normalize is not None:
-        norm = vec_normalize if isinstance(vec_normalize, ObservationNormalization) else \
-            ObservationNormalization.from_vec_normalize(vec_normalize)
+    norm = ObservationNormalization.of(vec_normalize)
+    if norm is not None:
         return norm.mean + rng.standard_normal(shape) * np.sqrt(norm.var)
     low, high = np.asarray(observation_space.low, np.float64), np.asarray(observation_space.high, np.float64)
     bounded = np.isfinite(low) & np.isfinite(high)
