@@ -27,7 +27,12 @@ checkpoint: the same command continues a study. Several processes may share one 
 per core): each run's folder is held by the process training it (:func:`sb3_snn.checkpoints.held`)
 and the others go on to the next run; the process that finishes last reports every run.
 ``--report-only`` writes the report of the runs finished so far and trains nothing; ``--export DIR``
-copies the report with every run's final model and evaluations (what ``results/study`` holds).
+copies the report with every run's final model, evaluations and training-time curves (each finished
+run keeps its curves in ``training_curves.csv``, so it needs no TensorBoard files): what
+``results/study`` holds. An export is itself a study folder: copied to ``--out`` (``cp -r
+results/study runs/study``), the same command reports its runs without training them again and
+trains the ones it lacks, so a study may be spread over machines or sessions that keep only what
+was committed.
 
     python examples/study.py                                       # docs/results.md: 10 + 10 + 5 + 5 runs of 1M steps
     python examples/study.py --seeds 0 1 --unimodal-seeds 0 1 --total-timesteps 20000 --trials 2 --n-envs 4  # a quick look
@@ -119,20 +124,64 @@ def planned_runs(args: argparse.Namespace) -> list[tuple[str, str, int]]:
             if seed in seeds_of[name.split("_")[1]]]
 
 
+#: The per-run file that keeps a finished run's training-time curves (every tag of ``RUN_CURVES_TAGS``),
+#: so a run needs no TensorBoard files once it is finished: what ``--export`` commits and what a study
+#: continued from an export reads.
+RUN_CURVES = "training_curves.csv"
+#: The TensorBoard scalars of a run that the report reads: the curves, the reward terms, the stage.
+RUN_CURVES_TAGS = (*CURVES_TAGS, *(f"reward/{term}" for term in TERMS), "curriculum/stage")
+
+
 def scalars(run_dir: Path, tag: str) -> tuple[np.ndarray, np.ndarray]:
-    """``(steps, values)`` of a TensorBoard scalar of a training run (empty if absent)."""
+    """``(steps, values)`` of a training-time scalar of a run (empty if absent), sorted by step.
+
+    Read from the run's ``RUN_CURVES`` file where it has one; otherwise from its TensorBoard files,
+    and a finished run (``summary.json`` written) then gets the file, for every tag at once.
+    """
+    if tag not in RUN_CURVES_TAGS:
+        raise ValueError(f"tag must be among {RUN_CURVES_TAGS} (the curves {RUN_CURVES} keeps), got {tag!r}")
+    path = run_dir / RUN_CURVES
+    if path.is_file():
+        curves = read_run_curves(path)
+    else:
+        curves = tensorboard_curves(run_dir)
+        if (run_dir / "summary.json").is_file():
+            write_run_curves(curves, path)
+    return curves.get(tag, (np.zeros(0, dtype=np.int64), np.zeros(0)))
+
+
+def tensorboard_curves(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """tag -> ``(steps, values)`` of every tag of ``RUN_CURVES_TAGS`` that the run's TensorBoard files hold."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    steps, values = [], []
+    points: dict[str, list[tuple[int, float]]] = {}
     for events_dir in sorted({p.parent for p in (run_dir / "tb").rglob("events.out.tfevents.*")}):
-        acc = EventAccumulator(str(events_dir))
+        acc = EventAccumulator(str(events_dir), size_guidance={"scalars": 0})  # every point, not a sample
         acc.Reload()
-        if tag in acc.Tags()["scalars"]:
-            for e in acc.Scalars(tag):
-                steps.append(e.step)
-                values.append(e.value)
-    order = np.argsort(steps, kind="stable")
-    return np.asarray(steps)[order], np.asarray(values)[order]
+        for tag in set(RUN_CURVES_TAGS) & set(acc.Tags()["scalars"]):
+            points.setdefault(tag, []).extend((e.step, e.value) for e in acc.Scalars(tag))
+    curves = {}
+    for tag, pairs in points.items():
+        steps, values = np.asarray([s for s, _ in pairs]), np.asarray([v for _, v in pairs])
+        order = np.argsort(steps, kind="stable")
+        curves[tag] = steps[order], values[order]
+    return curves
+
+
+def write_run_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], path: Path) -> None:
+    """One run's curves as CSV rows ``tag, env_steps, value`` (atomically: a reader sees all or nothing)."""
+    lines = ["tag,env_steps,value"] + [f"{tag},{int(step)},{float(value)!r}" for tag, (steps, values) in curves.items()
+                                       for step, value in zip(steps, values)]
+    checkpoints.atomic_write(path, lambda tmp: Path(tmp).write_text("\n".join(lines) + "\n"))
+
+
+def read_run_curves(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """What :func:`write_run_curves` wrote."""
+    points: dict[str, list[tuple[int, float]]] = {}
+    with open(path) as f:
+        for row in csv.DictReader(f):
+            points.setdefault(row["tag"], []).append((int(row["env_steps"]), float(row["value"])))
+    return {tag: (np.asarray([s for s, _ in pairs]), np.asarray([v for _, v in pairs])) for tag, pairs in points.items()}
 
 
 def full_window_step(run_args: dict) -> float:
@@ -157,6 +206,7 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
     """Train (or continue, or reuse) one run, evaluate it on every variant (or reuse), return its row."""
     run_dir = args.out / f"{policy}_{obs_mode}_seed{seed}"
     if not (run_dir / "summary.json").is_file():
+        (run_dir / RUN_CURVES).unlink(missing_ok=True)  # the curves of an earlier finish, if any: stale now
         # A run cut short continues from its newest complete checkpoint; one cut short before its
         # first checkpoint has nothing to continue from and starts over in its folder.
         if checkpoints.complete(run_dir / "checkpoints"):
@@ -324,7 +374,8 @@ def write_energy_table(rows: list[dict], out: Path) -> None:
 STUDY_FILES = ("curves.csv", "stats.json", "stats.md", "learning_curves.png", "success.png",
                "reward_curves.png", "reward_terms.png", "energy_multimodal.md", "energy_multimodal.csv",
                "energy_unimodal.md", "energy_unimodal.csv")
-EXPORTED_RUN_FILES = ("args.json", "run.json", "summary.json", "final_model.zip", "final_vecnormalize.pkl")
+EXPORTED_RUN_FILES = ("args.json", "run.json", "summary.json", "final_model.zip", "final_vecnormalize.pkl",
+                      RUN_CURVES)
 
 
 def export(out: Path, target: Path) -> int:

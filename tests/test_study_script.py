@@ -6,11 +6,13 @@ from __future__ import annotations
 import csv
 import json
 import math
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from conftest import load_example
 
 from sb3_snn import checkpoints
@@ -87,6 +89,17 @@ def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
         assert json.loads((run / "eval_drifting" / "summary.json").read_text())["lifted_rate"] == float(
             row["drifting/lifted_rate"])
     assert (tmp_path / "exported" / "stats.md").read_text() == (out / "stats.md").read_text()
+    # An export is a study folder: continued from it (a session that keeps only what was committed),
+    # the study trains and evaluates nothing again and reports the same statistics.
+    continued = tmp_path / "continued"
+    shutil.copytree(tmp_path / "exported", continued)
+    assert all((continued / Path(row["run_dir"]).name / "training_curves.csv").is_file() for row in copies)
+    report_again = subprocess.run([*command, "--out", str(continued)], capture_output=True, text=True, timeout=300,
+                                  cwd=ROOT)
+    assert report_again.returncode == 0, report_again.stderr
+    assert "env steps in" not in report_again.stdout and "trials x" not in report_again.stdout
+    assert json.loads((continued / "stats.json").read_text())["success"] == stats["success"]
+    assert (continued / "curves.csv").read_text() == (out / "curves.csv").read_text()
     table = (out / "energy_multimodal.md").read_text()
     assert "| snn_multimodal |" in table and "| ann_multimodal |" in table and "%" in table
     # Continuing a finished study trains and evaluates nothing again: no run prints its training
@@ -159,3 +172,30 @@ def test_curves_csv_holds_each_runs_tensorboard_curves(tmp_path):
         for (steps_csv, values_csv), (steps_tb, values_tb) in zip(from_csv[model], from_tb[model], strict=True):
             np.testing.assert_array_equal(steps_csv, steps_tb)
             np.testing.assert_allclose(values_csv, values_tb, rtol=1e-6)
+
+
+def test_a_finished_run_keeps_its_curves_without_tensorboard(tmp_path):
+    """A finished run's first read writes training_curves.csv with every tag the report uses; from then
+    on its curves need no TensorBoard files (an exported run has none), and a run trained again
+    (summary.json gone) reads TensorBoard's newer curves, not the stale file."""
+    from torch.utils.tensorboard import SummaryWriter
+
+    study = load_example("study")
+    run_dir = tmp_path / "snn_multimodal_seed0"
+    with SummaryWriter(str(run_dir / "tb" / "PPO_1")) as writer:
+        for k in range(4):
+            writer.add_scalar("outcome/lifted", 0.25 * k, 1024 * (k + 1))
+            writer.add_scalar("reward/geo", -1.5 * k, 1024 * (k + 1))
+            writer.add_scalar("curriculum/stage", min(k, 2), 1024 * (k + 1))
+    steps, lifted = study.scalars(run_dir, "outcome/lifted")
+    assert not (run_dir / study.RUN_CURVES).exists()      # not finished: nothing kept yet
+    (run_dir / "summary.json").write_text("{}")
+    assert np.array_equal(study.scalars(run_dir, "outcome/lifted")[0], steps)
+    assert (run_dir / study.RUN_CURVES).is_file()
+    shutil.rmtree(run_dir / "tb")
+    np.testing.assert_array_equal(study.scalars(run_dir, "outcome/lifted")[1], lifted)
+    np.testing.assert_array_equal(study.scalars(run_dir, "reward/geo")[1], [0.0, -1.5, -3.0, -4.5])
+    np.testing.assert_array_equal(study.scalars(run_dir, "curriculum/stage")[1], [0, 1, 2, 2])
+    assert len(study.scalars(run_dir, "outcome/grasped")[0]) == 0   # a tag the run never logged: empty
+    with pytest.raises(ValueError, match="tag must be among"):
+        study.scalars(run_dir, "train/approx_kl")
