@@ -21,7 +21,8 @@ Several processes may share one ``--out`` (one per core): each run is held by an
 skips the runs another one is training, so ``N`` copies of the same command share the queue.
 ``--export DIR`` copies each finished run's final model (``model.zip``), normalisation statistics
 (``vecnormalize.pkl``) and ``result.json`` into ``DIR/<task>/<policy>_seed<k>/`` with the table as
-``DIR/summary.md`` (what ``results/mujoco_tasks`` holds).
+``DIR/summary.md`` (what ``results/mujoco_tasks`` holds); the table covers every run ``DIR`` holds, so
+runs trained in different sessions or on different machines are exported into one folder.
 ``--summary`` prints the table of mean and spread over seeds from the ``result.json`` files found
 (every call also writes it to ``<out>/summary.md``).
 """
@@ -206,7 +207,8 @@ def summary(out: Path) -> str:
 
 def export(out: Path, target: Path) -> list[Path]:
     """Copy every finished run of ``out`` (final model, its VecNormalize statistics, ``result.json``)
-    into ``target``, with the summary table; the run folders written."""
+    into ``target``, with the summary table of every run ``target`` then holds (runs exported before,
+    from another machine or session, stay in it); the run folders written."""
     import shutil
 
     written = []
@@ -220,7 +222,7 @@ def export(out: Path, target: Path) -> list[Path]:
         shutil.copyfile(final.vecnormalize, folder / "vecnormalize.pkl")
         shutil.copyfile(result_path, folder / "result.json")
         written.append(folder)
-    (target / "summary.md").write_text(summary(out) + "\n")
+    (target / "summary.md").write_text(summary(target) + "\n")
     return written
 
 

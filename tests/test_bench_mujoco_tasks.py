@@ -48,11 +48,16 @@ def test_a_run_trains_evaluates_and_resumes_from_its_checkpoint(tmp_path):
     assert "evaluated again" in again.stdout and "resuming" not in again.stdout
     assert reevaluated["env_steps"] == 1536 and len(reevaluated["returns"]) == 2
     # --export: the final model with its statistics, loadable and evaluated as committed
+    # (into a folder that holds a run exported before, from another session: it stays, and in the table)
+    earlier = tmp_path / "export" / "Hopper-v5" / "MlpPolicy_seed0"
+    earlier.mkdir(parents=True)
+    (earlier / "result.json").write_text(json.dumps({**reevaluated, "policy": "MlpPolicy", "mean_return": 1000.0}))
     exported = _run("--out", str(tmp_path), "--export", str(tmp_path / "export"))
     assert exported.returncode == 0 and "exported 1 finished runs" in exported.stdout, exported.stderr
     copy = tmp_path / "export" / "Hopper-v5" / "SNNPolicy_seed0"
     assert json.loads((copy / "result.json").read_text()) == reevaluated
-    assert "| Hopper-v5 | SNNPolicy | 1 |" in (tmp_path / "export" / "summary.md").read_text()
+    table = (tmp_path / "export" / "summary.md").read_text()
+    assert "| Hopper-v5 | SNNPolicy | 1 |" in table and "| Hopper-v5 | MlpPolicy | 1 | 1000.0 |" in table
     assert PPO.load(copy / "model.zip", device="cpu").num_timesteps == 1536
     assert (copy / "vecnormalize.pkl").stat().st_size > 0
 
