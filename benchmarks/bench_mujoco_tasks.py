@@ -46,6 +46,7 @@ import sb3_snn  # noqa: F401  (registers "SNNPolicy" and "ANNPolicy")
 from sb3_snn import checkpoints
 from sb3_snn.activity import ActivityRecorder
 from sb3_snn.energy import NJ_PER_J
+from sb3_snn.provenance import software_versions
 
 HYPERPARAMS = Path(__file__).with_name("mujoco_ppo.yml")
 POLICIES = ("MlpPolicy", "SNNPolicy", "ANNPolicy")
@@ -132,8 +133,9 @@ def reevaluate(folder: Path, episodes: int) -> dict:
     task, policy, seed = result["task"], result["policy"], result["seed"]
     final = checkpoints.latest(folder / "checkpoints", f"{task}/{policy}_seed{seed}")
     model = PPO.load(final.model, device="cpu")
-    kept = {k: result[k] for k in ("task", "policy", "seed", "env_steps", "train_wall_s_this_session")}
-    result = {**kept, **evaluate(model, task, final.vecnormalize, episodes)}
+    kept = {k: result[k] for k in ("task", "policy", "seed", "env_steps", "train_wall_s_this_session", "versions")
+            if k in result}   # the training's record, with the software that trained it
+    result = {**kept, **evaluate(model, task, final.vecnormalize, episodes), "evaluated_with": software_versions()}
     checkpoints.save_json(result, folder / "result.json")
     print(f"{task} {policy} seed {seed}: evaluated again, return {result['mean_return']:.1f} "
           f"+/- {result['std_return']:.1f}", flush=True)
@@ -169,7 +171,8 @@ def _train_and_evaluate(task: str, policy: str, seed: int, total: int, folder: P
     final = checkpoints.save(model, folder / "checkpoints", run_id, identity)
     checkpoints.prune(folder / "checkpoints", keep=1)
     result = {"task": task, "policy": policy, "seed": seed, "env_steps": model.num_timesteps,
-              "train_wall_s_this_session": wall, **evaluate(model, task, final.vecnormalize, episodes)}
+              "train_wall_s_this_session": wall, **evaluate(model, task, final.vecnormalize, episodes),
+              "versions": software_versions()}
     checkpoints.save_json(result, folder / "result.json")
     print(f"{task} {policy} seed {seed}: return {result['mean_return']:.1f} +/- {result['std_return']:.1f} "
           f"({wall / 60:.1f} min)", flush=True)

@@ -36,7 +36,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize  # noqa: 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-import gym_spacearm  # noqa: E402,F401
+import gym_spacearm  # noqa: E402
 import sb3_snn  # noqa: E402,F401
 from gym_spacearm.evaluation import evaluate_success  # noqa: E402
 from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS  # noqa: E402
@@ -45,6 +45,7 @@ from gym_spacearm.wrappers import flatten_observations  # noqa: E402
 from sb3_snn.activity import ActivityRecorder  # noqa: E402
 from sb3_snn.energy import inference_figures  # noqa: E402
 from sb3_snn.energy_report import energy_table, to_csv, to_markdown  # noqa: E402
+from sb3_snn.provenance import software_versions  # noqa: E402
 
 OBS_MODE_BY_SIZE = {58: "multimodal", 39: "unimodal"}
 
@@ -197,6 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     # one inference's energy, both ways (sb3_snn.energy.ENERGY_CONVENTIONS), on the evaluation's own states
     summary.update(inference_figures(recorder, model.policy))
     recorder.detach()
+    summary["versions"] = software_versions(modules=(gym_spacearm,))
 
     # --- the energy table on shared scripted observations
     table = []

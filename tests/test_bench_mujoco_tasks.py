@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import mujoco
 import numpy as np
 from conftest import load_script
 from stable_baselines3 import PPO
@@ -31,6 +32,7 @@ def test_a_run_trains_evaluates_and_resumes_from_its_checkpoint(tmp_path):
     assert result["env_steps"] == 1024 and result["kind"] == "snn" and 0.0 <= result["activity"] <= 1.0
     assert result["nJ_per_inference"] > 0 and len(result["returns"]) == 1
     assert 1 <= result["episode_lengths"][0] <= 1000 and np.isfinite(result["x_travelled_m"][0])
+    assert result["versions"]["mujoco"] == mujoco.__version__    # the simulator that made it
     assert "| Hopper-v5 | SNNPolicy | 1 |" in first.stdout
     assert "| Hopper-v5 | SNNPolicy | 1 |" in (tmp_path / "summary.md").read_text()   # the table, also as a file
     # A finished run is not trained again; an interrupted one (no result yet) continues from its checkpoint.
@@ -47,6 +49,7 @@ def test_a_run_trains_evaluates_and_resumes_from_its_checkpoint(tmp_path):
     reevaluated = json.loads((folder / "result.json").read_text())
     assert "evaluated again" in again.stdout and "resuming" not in again.stdout
     assert reevaluated["env_steps"] == 1536 and len(reevaluated["returns"]) == 2
+    assert reevaluated["versions"] == result["versions"] and reevaluated["evaluated_with"]["mujoco"] == mujoco.__version__
     # --export: the final model with its statistics, loadable and evaluated as committed
     # (into a folder that holds a run exported before, from another session: it stays, and in the table)
     earlier = tmp_path / "export" / "Hopper-v5" / "MlpPolicy_seed0"

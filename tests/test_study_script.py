@@ -11,6 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 from conftest import load_example
@@ -37,6 +38,7 @@ def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
     assert [(r["model"], r["seed"]) for r in rows] == [("snn_multimodal", "0"), ("ann_multimodal", "0"),
                                                        ("snn_multimodal", "1"), ("ann_multimodal", "1")]
     assert all(int(r["env_steps"]) == 128 for r in rows)
+    assert all(r["mujoco"] == mujoco.__version__ for r in rows)   # which simulator made each run
     # 128 steps of one env finish no 100 episodes: no run's rolling rate is over a full window yet
     assert all(math.isnan(float(r["time_to_80"])) for r in rows)
     for variant in ("velcro", "floating", "drifting"):  # every model on every variant, unseen seeds

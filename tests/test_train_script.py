@@ -7,10 +7,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 import torch as th
 import yaml
+
+import gym_spacearm
 
 ROOT = Path(__file__).resolve().parents[1]
 TRAIN = ROOT / "examples" / "train.py"
@@ -41,6 +44,9 @@ def test_train_then_resume(tmp_path):
     assert "success over 2 episodes" in first.stdout and "energy per inference: SNN" in first.stdout
     summary = json.loads((out / "summary.json").read_text())
     assert summary["env_steps"] == 256 and "energy/saving" in summary and "lifted_rate" in summary
+    # the software that made it, recorded beside its numbers
+    assert summary["versions"]["mujoco"] == mujoco.__version__
+    assert summary["versions"]["gym_spacearm"] == gym_spacearm.__version__
     assert (out / "final_model.zip").is_file() and (out / "final_vecnormalize.pkl").is_file()
     assert sorted(p.name for p in (out / "checkpoints").iterdir()) == [
         "model_128_steps.json", "model_128_steps.zip", "model_256_steps.json", "model_256_steps.zip",
