@@ -36,6 +36,7 @@ import json
 import math
 import sys
 import warnings
+from collections import Counter
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
@@ -228,6 +229,12 @@ def _fmt_ci(ci: Sequence[float], percent: bool = True) -> str:
 def to_markdown(stats: Mapping[str, object]) -> str:
     """``stats.md``: the per-model table per variant, the claims, the energy and the time to 80 %."""
     lines = [f"# Study statistics ({stats['reps']} bootstrap replications, {CONFIDENCE:.0%} intervals)", ""]
+    simulators = stats.get("mujoco", {})
+    if simulators:
+        made = ", ".join(f"{version} ({n} run{'s' if n != 1 else ''})" for version, n in simulators.items())
+        lines += [f"MuJoCo: {made}." + (" **Mixed releases**: another release changes every trajectory, so the "
+                                        "runs are not all samples of one installation." if len(simulators) > 1
+                                        else ""), ""]
     for variant, table in stats["success"].items():
         lines += [f"## Success on `{variant}` (per run: {stats['episodes']} evaluation episodes)", "",
                   "| model | runs | grasp mean [95 % CI] | grasp IQM [95 % CI] | lift mean [95 % CI] | lift IQM [95 % CI] |",
@@ -274,8 +281,10 @@ def analyze(rows: Sequence[Mapping[str, object]], variants: Sequence[str], claim
             scores = {m: v for m, v in scores_by_model(rows, f"{variant}/{metric}").items() if len(v) >= 2}
             success[variant][metric] = interval_estimates(scores, reps) if scores else {}
     episodes = sorted({int(r["episodes"]) for r in rows if r.get("episodes") not in ("", None)})
+    simulators = Counter(str(r.get("mujoco") or "not recorded") for r in rows)
     return {
-        "reps": reps, "episodes": episodes[0] if len(episodes) == 1 else episodes, "success": success,
+        "reps": reps, "episodes": episodes[0] if len(episodes) == 1 else episodes,
+        "mujoco": dict(sorted(simulators.items())), "success": success,
         "claims_variant": claims_variant, "claims": judge_claims(rows, claims_variant, reps),
         "energy": energy_claims(rows, ENERGY_CONVENTIONS, reps),
         "time_to_threshold": {m: [float(r["time_to_80"]) for r in rows if r["model"] == m]

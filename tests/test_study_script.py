@@ -53,6 +53,8 @@ def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
     for name in ("success.png", "reward_curves.png", "reward_terms.png", "learning_curves.png"):
         assert (out / name).stat().st_size > 5_000, name
     stats = json.loads((out / "stats.json").read_text())
+    assert stats["mujoco"] == {mujoco.__version__: 4} and f"MuJoCo: {mujoco.__version__} (4 runs)." in (
+        out / "stats.md").read_text()
     lift = stats["success"]["drifting"]["lifted_rate"]
     assert set(lift) == {"snn_multimodal", "ann_multimodal"} and lift["snn_multimodal"]["runs"] == 2
     assert lift["snn_multimodal"]["mean_ci"][0] <= lift["snn_multimodal"]["mean"] <= lift["snn_multimodal"]["mean_ci"][1]

@@ -81,3 +81,16 @@ def test_claims_are_judged_on_the_variant_and_unrun_models_say_so():
     markdown = stats.to_markdown(stats.analyze(rows, ["drifting"], "drifting", reps=REPS))
     assert "| snn_multimodal | 5 |" in markdown and "| not run |" in markdown
     assert "| snn_multimodal | 5 of 5 | 42,000 |" in markdown and "| ann_multimodal | 0 of 5 | - |" in markdown
+
+
+def test_the_statistics_name_the_simulator_and_flag_mixed_releases():
+    """A study spread over sessions may meet a new MuJoCo release: stats.md says which made each run."""
+    rows = [{"model": m, "episodes": 100, "drifting/grasped_rate": 0.5, "drifting/lifted_rate": 0.5,
+             "time_to_80": "nan", "mujoco": version}
+            for m in ("snn_multimodal", "ann_multimodal") for version in ("4.1.0", "4.1.0")]
+    one = stats.analyze(rows, ["drifting"], "drifting", reps=REPS)
+    assert one["mujoco"] == {"4.1.0": 4}
+    assert "MuJoCo: 4.1.0 (4 runs)." in stats.to_markdown(one) and "Mixed" not in stats.to_markdown(one)
+    rows[0]["mujoco"] = "4.0.1"
+    mixed = stats.to_markdown(stats.analyze(rows, ["drifting"], "drifting", reps=REPS))
+    assert "MuJoCo: 4.0.1 (1 run), 4.1.0 (3 runs). **Mixed releases**" in mixed
