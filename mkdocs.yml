@@ -158,6 +158,7 @@ nav:
           - energy_report: api/sb3_snn.energy_report.md
           - export: api/sb3_snn.export.md
           - checkpoints: api/sb3_snn.checkpoints.md
+          - provenance: api/sb3_snn.provenance.md
           - curriculum: api/sb3_snn.curriculum.md
           - demonstrations: api/sb3_snn.demonstrations.md
           - callbacks: api/sb3_snn.callbacks.md
