@@ -29,8 +29,8 @@ and the others go on to the next run; the process that finishes last reports eve
 ``--report-only`` writes the report of the runs finished so far and trains nothing; ``--export DIR``
 copies the report with every run's final model, evaluations and training-time curves (each finished
 run keeps its curves in ``training_curves.csv``, so it needs no TensorBoard files): what
-``results/study`` holds. An export is itself a study folder: copied to ``--out`` (``cp -r
-results/study runs/study``), the same command reports its runs without training them again and
+a committed study holds. An export is itself a study folder: copied to ``--out`` (``cp -r
+<export> runs/study``), the same command reports its runs without training them again and
 trains the ones it lacks, so a study may be spread over machines or sessions that keep only what
 was committed.
 
@@ -140,14 +140,19 @@ def scalars(run_dir: Path, tag: str) -> tuple[np.ndarray, np.ndarray]:
     """
     if tag not in RUN_CURVES_TAGS:
         raise ValueError(f"tag must be among {RUN_CURVES_TAGS} (the curves {RUN_CURVES} keeps), got {tag!r}")
+    return run_curves(run_dir).get(tag, (np.zeros(0, dtype=np.int64), np.zeros(0)))
+
+
+def run_curves(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """tag -> ``(steps, values)`` of every tag of ``RUN_CURVES_TAGS`` the run logged, read once
+    (what :func:`scalars` returns one tag of; a caller that needs several tags calls this)."""
     path = run_dir / RUN_CURVES
     if path.is_file():
-        curves = read_run_curves(path)
-    else:
-        curves = tensorboard_curves(run_dir)
-        if (run_dir / "summary.json").is_file():
-            write_run_curves(curves, path)
-    return curves.get(tag, (np.zeros(0, dtype=np.int64), np.zeros(0)))
+        return read_run_curves(path)
+    curves = tensorboard_curves(run_dir)
+    if (run_dir / "summary.json").is_file():
+        write_run_curves(curves, path)
+    return curves
 
 
 def tensorboard_curves(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -265,8 +270,9 @@ def write_curves(rows: list[dict], path: Path) -> None:
         writer.writerow(["model", "seed", "env_steps", *(tag.split("/")[-1] for tag in CURVES_TAGS)])
         for r in rows:
             by_step: dict[int, dict[str, float]] = {}
+            curves = run_curves(Path(r["run_dir"]))
             for tag in CURVES_TAGS:
-                for step, value in zip(*scalars(Path(r["run_dir"]), tag)):
+                for step, value in zip(*curves.get(tag, ((), ()))):
                     by_step.setdefault(int(step), {})[tag] = float(value)
             for step, values in sorted(by_step.items()):
                 writer.writerow([r["model"], r["seed"], step, *(f"{values[t]:.6g}" if t in values else ""
@@ -325,11 +331,12 @@ def plot_reward_curves(rows: list[dict], path: Path) -> None:
 
 def plot_reward_terms(run_dir: Path, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(8, 4.2))
+    curves = run_curves(run_dir)
     for term in TERMS:
-        steps, values = scalars(run_dir, f"reward/{term}")
+        steps, values = curves.get(f"reward/{term}", ((), ()))
         if len(steps):
             ax.plot(steps, values, label=term)
-    steps, stages = scalars(run_dir, "curriculum/stage")
+    steps, stages = curves.get("curriculum/stage", ((), ()))
     for i in range(1, len(stages)):
         if stages[i] != stages[i - 1]:
             ax.axvline(steps[i], color="gray", ls="--")
