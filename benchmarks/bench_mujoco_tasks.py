@@ -46,7 +46,7 @@ import sb3_snn  # noqa: F401  (registers "SNNPolicy" and "ANNPolicy")
 from sb3_snn import checkpoints
 from sb3_snn.activity import ActivityRecorder
 from sb3_snn.energy import NJ_PER_J
-from sb3_snn.provenance import software_versions
+from sb3_snn.provenance import machine, software_versions
 
 HYPERPARAMS = Path(__file__).with_name("mujoco_ppo.yml")
 POLICIES = ("MlpPolicy", "SNNPolicy", "ANNPolicy")
@@ -133,9 +133,11 @@ def reevaluate(folder: Path, episodes: int) -> dict:
     task, policy, seed = result["task"], result["policy"], result["seed"]
     final = checkpoints.latest(folder / "checkpoints", f"{task}/{policy}_seed{seed}")
     model = PPO.load(final.model, device="cpu")
-    kept = {k: result[k] for k in ("task", "policy", "seed", "env_steps", "train_wall_s_this_session", "versions")
+    kept = {k: result[k] for k in ("task", "policy", "seed", "env_steps", "train_wall_s_this_session", "versions",
+                                          "machine")
             if k in result}   # the training's record, with the software that trained it
-    result = {**kept, **evaluate(model, task, final.vecnormalize, episodes), "evaluated_with": software_versions()}
+    result = {**kept, **evaluate(model, task, final.vecnormalize, episodes), "evaluated_with": software_versions(),
+              "evaluated_on": machine()}
     checkpoints.save_json(result, folder / "result.json")
     print(f"{task} {policy} seed {seed}: evaluated again, return {result['mean_return']:.1f} "
           f"+/- {result['std_return']:.1f}", flush=True)
@@ -172,7 +174,7 @@ def _train_and_evaluate(task: str, policy: str, seed: int, total: int, folder: P
     checkpoints.prune(folder / "checkpoints", keep=1)
     result = {"task": task, "policy": policy, "seed": seed, "env_steps": model.num_timesteps,
               "train_wall_s_this_session": wall, **evaluate(model, task, final.vecnormalize, episodes),
-              "versions": software_versions()}
+              "versions": software_versions(), "machine": machine()}
     checkpoints.save_json(result, folder / "result.json")
     print(f"{task} {policy} seed {seed}: return {result['mean_return']:.1f} +/- {result['std_return']:.1f} "
           f"({wall / 60:.1f} min)", flush=True)

@@ -45,7 +45,7 @@ from gym_spacearm.wrappers import flatten_observations  # noqa: E402
 from sb3_snn.activity import ActivityRecorder  # noqa: E402
 from sb3_snn.energy import inference_figures  # noqa: E402
 from sb3_snn.energy_report import energy_table, to_csv, to_markdown  # noqa: E402
-from sb3_snn.provenance import software_versions  # noqa: E402
+from sb3_snn.provenance import machine, software_versions  # noqa: E402
 
 OBS_MODE_BY_SIZE = {58: "multimodal", 39: "unimodal"}
 
@@ -198,7 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     # one inference's energy, both ways (sb3_snn.energy.ENERGY_CONVENTIONS), on the evaluation's own states
     summary.update(inference_figures(recorder, model.policy))
     recorder.detach()
-    summary["versions"] = software_versions(modules=(gym_spacearm,))
+    summary["versions"], summary["machine"] = software_versions(modules=(gym_spacearm,)), machine()
 
     # --- the energy table on shared scripted observations
     table = []

@@ -229,12 +229,15 @@ def _fmt_ci(ci: Sequence[float], percent: bool = True) -> str:
 def to_markdown(stats: Mapping[str, object]) -> str:
     """``stats.md``: the per-model table per variant, the claims, the energy and the time to 80 %."""
     lines = [f"# Study statistics ({stats['reps']} bootstrap replications, {CONFIDENCE:.0%} intervals)", ""]
-    simulators = stats.get("mujoco", {})
-    if simulators:
-        made = ", ".join(f"{version} ({n} run{'s' if n != 1 else ''})" for version, n in simulators.items())
-        lines += [f"MuJoCo: {made}." + (" **Mixed releases**: another release changes every trajectory, so the "
-                                        "runs are not all samples of one installation." if len(simulators) > 1
-                                        else ""), ""]
+    made = []
+    for key, label, mixed in (("mujoco", "MuJoCo", "Mixed releases"), ("cpu", "CPU", "Mixed CPUs")):
+        counts = stats.get(key, {})
+        if counts:
+            named = ", ".join(f"{value} ({n} run{'s' if n != 1 else ''})" for value, n in counts.items())
+            made.append(f"{label}: {named}." + (f" **{mixed}**: another {label} changes every trajectory's bits, "
+                                                "so the runs are not all samples of one installation."
+                                                if len(counts) > 1 else ""))
+    lines += [*made, ""] if made else []
     for variant, table in stats["success"].items():
         lines += [f"## Success on `{variant}` (per run: {stats['episodes']} evaluation episodes)", "",
                   "| model | runs | grasp mean [95 % CI] | grasp IQM [95 % CI] | lift mean [95 % CI] | lift IQM [95 % CI] |",
@@ -281,10 +284,11 @@ def analyze(rows: Sequence[Mapping[str, object]], variants: Sequence[str], claim
             scores = {m: v for m, v in scores_by_model(rows, f"{variant}/{metric}").items() if len(v) >= 2}
             success[variant][metric] = interval_estimates(scores, reps) if scores else {}
     episodes = sorted({int(r["episodes"]) for r in rows if r.get("episodes") not in ("", None)})
-    simulators = Counter(str(r.get("mujoco") or "not recorded") for r in rows)
+    made_with = {key: dict(sorted(Counter(str(r.get(key) or "not recorded") for r in rows).items()))
+                 for key in ("mujoco", "cpu")}
     return {
         "reps": reps, "episodes": episodes[0] if len(episodes) == 1 else episodes,
-        "mujoco": dict(sorted(simulators.items())), "success": success,
+        **made_with, "success": success,
         "claims_variant": claims_variant, "claims": judge_claims(rows, claims_variant, reps),
         "energy": energy_claims(rows, ENERGY_CONVENTIONS, reps),
         "time_to_threshold": {m: [float(r["time_to_80"]) for r in rows if r["model"] == m]

@@ -45,7 +45,7 @@ from sb3_snn import checkpoints, demonstrations
 from sb3_snn.callbacks import CurriculumCallback, EnergyCallback, EpisodeOutcomeCallback
 from sb3_snn.curriculum import CurriculumSchedule
 from sb3_snn.neurons import RESET_MECHANISMS
-from sb3_snn.provenance import software_versions
+from sb3_snn.provenance import machine, software_versions
 from sb3_snn.vec_env import VectorEnvAdapter
 
 POLICIES = {"snn": "SNNPolicy", "ann": "ANNPolicy"}
@@ -335,7 +335,7 @@ def main(argv: list[str] | None = None) -> int:
         "steps_per_s": round(max(remaining, 0) / wall, 1) if wall > 0 else None,
         "final_stage": curriculum.stage if curriculum else 3,
         **report.as_dict(), **energy.last,
-        "versions": software_versions(modules=(gym_spacearm,)),
+        "versions": software_versions(modules=(gym_spacearm,)), "machine": machine(),
     }
     checkpoints.save_json(summary, args.out / "summary.json")
     print(f"\n{args.policy.upper()} {args.obs_mode}, {model.num_timesteps} env steps in {wall / 60:.1f} min"

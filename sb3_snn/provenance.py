@@ -1,14 +1,19 @@
-"""What software made a result: the installed releases of the packages a run's numbers depend on.
+"""What made a result: the installed releases of the packages a run's numbers depend on, and the machine.
 
 A simulator's or a learning library's release changes the bits of every trajectory (MuJoCo 4.1's
 SIMD kernels, for one), so two runs of the same command on two installations are two samples, not
 one result twice. Training and evaluation records carry :func:`software_versions` beside their
 numbers, so a reader can tell which runs were made alike. Read from the installed distributions'
 metadata: nothing is imported (``sb3_snn`` does not load MuJoCo to name its version).
+
+The same release on another CPU is another sample too (the main job's seed 0 lifted in 88 % and
+76 % on two machines with MuJoCo 4.0.1: another instruction set rounds sums differently), so the
+records carry :func:`machine` as well.
 """
 
 from __future__ import annotations
 
+import os
 import platform
 from collections.abc import Iterable
 from importlib import metadata
@@ -32,3 +37,22 @@ def software_versions(packages: Iterable[str] = PACKAGES, modules: Iterable[Modu
     for module in modules:
         versions[module.__name__] = str(getattr(module, "__version__", "unknown"))
     return versions
+
+
+#: Where Linux names the CPU model.
+CPUINFO = "/proc/cpuinfo"
+
+
+def machine() -> dict[str, object]:
+    """``{"cpu": "Intel(R) Xeon(R) ...", "cores": 2, "system": "Linux-6.1-x86_64-with-glibc2.36"}``:
+    the CPU model (``/proc/cpuinfo``'s ``model name``; ``platform.processor()`` where that file is
+    absent, ``"unknown"`` where both say nothing), the cores this process may use, and the OS."""
+    cpu = ""
+    try:
+        with open(CPUINFO) as f:
+            cpu = next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), "")
+    except OSError:
+        pass
+    cpu = cpu or platform.processor() or "unknown"
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return {"cpu": cpu, "cores": cores, "system": platform.platform()}

@@ -13,6 +13,7 @@ from conftest import load_script
 from stable_baselines3 import PPO
 
 import sb3_snn  # noqa: F401  (a committed model loads with the plugin imported)
+from sb3_snn.provenance import machine
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "benchmarks" / "bench_mujoco_tasks.py"
@@ -33,6 +34,7 @@ def test_a_run_trains_evaluates_and_resumes_from_its_checkpoint(tmp_path):
     assert result["nJ_per_inference"] > 0 and len(result["returns"]) == 1
     assert 1 <= result["episode_lengths"][0] <= 1000 and np.isfinite(result["x_travelled_m"][0])
     assert result["versions"]["mujoco"] == mujoco.__version__    # the simulator that made it
+    assert result["machine"] == machine()                          # and the machine
     assert "| Hopper-v5 | SNNPolicy | 1 |" in first.stdout
     assert "| Hopper-v5 | SNNPolicy | 1 |" in (tmp_path / "summary.md").read_text()   # the table, also as a file
     # A finished run is not trained again; an interrupted one (no result yet) continues from its checkpoint.
@@ -50,6 +52,7 @@ def test_a_run_trains_evaluates_and_resumes_from_its_checkpoint(tmp_path):
     assert "evaluated again" in again.stdout and "resuming" not in again.stdout
     assert reevaluated["env_steps"] == 1536 and len(reevaluated["returns"]) == 2
     assert reevaluated["versions"] == result["versions"] and reevaluated["evaluated_with"]["mujoco"] == mujoco.__version__
+    assert reevaluated["machine"] == result["machine"] and reevaluated["evaluated_on"] == machine()
     # --export: the final model with its statistics, loadable and evaluated as committed
     # (into a folder that holds a run exported before, from another session: it stays, and in the table)
     earlier = tmp_path / "export" / "Hopper-v5" / "MlpPolicy_seed0"

@@ -15,6 +15,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 import sb3_snn  # noqa: F401
+from sb3_snn.provenance import machine
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -42,6 +43,7 @@ def test_evaluate_writes_every_output(tmp_path):
     assert 0.0 < summary["max_peak_gripper_speed"] <= 0.25 and summary["median_peak_pad_force"] >= 0.0
     assert summary["energy_nJ_per_inference"] > 0
     assert summary["versions"]["mujoco"] == mujoco.__version__ and "torch" in summary["versions"]
+    assert summary["machine"] == machine()
     assert "| N0 |" in (out / "energy.md").read_text() and "| 39 |" in (out / "energy.md").read_text()
     assert (out / "trajectory.png").stat().st_size > 10_000
     assert (out / "episode.gif").read_bytes()[:6] in (b"GIF89a", b"GIF87a")

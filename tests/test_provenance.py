@@ -31,3 +31,19 @@ def test_naming_mujocos_version_does_not_load_mujoco():
     import mujoco
 
     assert result.stdout.split() == [mujoco.__version__, "False"]
+
+
+def test_the_machine_names_the_cpu_the_cores_and_the_system(monkeypatch, tmp_path):
+    import os
+
+    from sb3_snn import provenance
+
+    here = provenance.machine()
+    assert here["cores"] == len(os.sched_getaffinity(0)) and here["system"] == platform.platform()
+    cpuinfo = tmp_path / "cpuinfo"
+    cpuinfo.write_text("processor\t: 0\nvendor_id\t: AuthenticAMD\nmodel name\t: AMD EPYC 7B13\nflags\t: fpu\n")
+    monkeypatch.setattr(provenance, "CPUINFO", str(cpuinfo))
+    assert provenance.machine()["cpu"] == "AMD EPYC 7B13"
+    monkeypatch.setattr(provenance, "CPUINFO", str(tmp_path / "absent"))   # not Linux: platform's word
+    monkeypatch.setattr(platform, "processor", lambda: "arm")
+    assert provenance.machine()["cpu"] == "arm"

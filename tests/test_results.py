@@ -109,3 +109,46 @@ def test_the_mujoco_task_table_is_the_committed_runs(name):
         assert result["env_steps"] >= 1_000_000 and len(result["returns"]) == len(result["episode_lengths"]) == 10
         assert (result_path.parent / "model.zip").is_file() and (result_path.parent / "vecnormalize.pkl").is_file()
     assert f'--8<-- "results/{name}/summary.md"' in (ROOT / "docs" / "mujoco-tasks.md").read_text()
+
+
+STUDY_MICROGRAVITY = ROOT / "results" / "study_microgravity"
+
+
+def _study_rows() -> list[dict]:
+    with open(STUDY_MICROGRAVITY / "runs.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def test_the_microgravity_study_commits_every_reported_run_with_its_evidence():
+    """runs.csv names runs of the study's plan, in its order, each with the files a continued study
+    reads (``study.EXPORTED_RUN_FILES``), its arguments and a 100-episode evaluation per variant that
+    is the row's figure; the README says how many of the plan's runs are in."""
+    study = load_script("examples", "study")
+    planned = study.planned_runs(study.parse_args([]))
+    rows = _study_rows()
+    keys = [(r["model"].split("_")[0], r["model"].split("_")[1], int(r["seed"])) for r in rows]
+    assert keys == [run for run in planned if run in keys], "rows out of the plan's order or not in it"
+    assert f"{len(rows)} of the {len(planned)} planned runs" in (STUDY_MICROGRAVITY / "README.md").read_text()
+    for row, (policy, obs_mode, seed) in zip(rows, keys):
+        run = ROOT / row["run_dir"]
+        assert run.parent == STUDY_MICROGRAVITY, row["run_dir"]
+        for name in study.EXPORTED_RUN_FILES:
+            assert (run / name).is_file(), (run.name, name)
+        args = json.loads((run / "args.json").read_text())
+        assert (args["policy"], args["obs_mode"], args["seed"]) == (policy, obs_mode, seed)
+        assert args["variant"] == study.TRAIN_VARIANT and args["total_timesteps"] == 1_000_000
+        for variant in study.EVAL_VARIANTS:
+            evaluated = json.loads((run / f"eval_{variant}" / "summary.json").read_text())
+            assert evaluated["variant"] == variant and evaluated["episodes"] == 100, (run.name, variant)
+            assert evaluated["lifted_rate"] == pytest.approx(float(row[f"{variant}/lifted_rate"]))
+
+
+def test_the_microgravity_study_statistics_recompute_from_its_csv(tmp_path):
+    """stats.json is what ``study_stats.py`` makes of the committed runs.csv and curves.csv."""
+    for name in ("runs.csv", "curves.csv"):
+        (tmp_path / name).write_bytes((STUDY_MICROGRAVITY / name).read_bytes())
+    result = subprocess.run([sys.executable, str(ROOT / "examples" / "study_stats.py"), str(tmp_path)],
+                            capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert result.returncode == 0, result.stderr
+    assert json.loads((tmp_path / "stats.json").read_text()) == json.loads(
+        (STUDY_MICROGRAVITY / "stats.json").read_text())

@@ -17,6 +17,7 @@ import pytest
 from conftest import load_example
 
 from sb3_snn import checkpoints
+from sb3_snn.provenance import machine
 
 from test_train_script import _tiny_hyperparams
 
@@ -39,6 +40,7 @@ def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
                                                        ("snn_multimodal", "1"), ("ann_multimodal", "1")]
     assert all(int(r["env_steps"]) == 128 for r in rows)
     assert all(r["mujoco"] == mujoco.__version__ for r in rows)   # which simulator made each run
+    assert all(r["cpu"] == machine()["cpu"] for r in rows)           # and on which CPU
     # 128 steps of one env finish no 100 episodes: no run's rolling rate is over a full window yet
     assert all(math.isnan(float(r["time_to_80"])) for r in rows)
     for variant in ("velcro", "floating", "drifting"):  # every model on every variant, unseen seeds

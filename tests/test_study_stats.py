@@ -94,3 +94,7 @@ def test_the_statistics_name_the_simulator_and_flag_mixed_releases():
     rows[0]["mujoco"] = "4.0.1"
     mixed = stats.to_markdown(stats.analyze(rows, ["drifting"], "drifting", reps=REPS))
     assert "MuJoCo: 4.0.1 (1 run), 4.1.0 (3 runs). **Mixed releases**" in mixed
+    assert "CPU: not recorded (4 runs)." in mixed and "Mixed CPUs" not in mixed   # runs made before it was
+    rows[1]["cpu"] = "AMD EPYC"
+    cpus = stats.analyze(rows, ["drifting"], "drifting", reps=REPS)
+    assert cpus["cpu"] == {"AMD EPYC": 1, "not recorded": 3} and "**Mixed CPUs**" in stats.to_markdown(cpus)

@@ -14,6 +14,7 @@ import torch as th
 import yaml
 
 import gym_spacearm
+from sb3_snn.provenance import machine
 
 ROOT = Path(__file__).resolve().parents[1]
 TRAIN = ROOT / "examples" / "train.py"
@@ -47,6 +48,7 @@ def test_train_then_resume(tmp_path):
     # the software that made it, recorded beside its numbers
     assert summary["versions"]["mujoco"] == mujoco.__version__
     assert summary["versions"]["gym_spacearm"] == gym_spacearm.__version__
+    assert summary["machine"] == machine()           # and the machine: another CPU is another sample
     assert (out / "final_model.zip").is_file() and (out / "final_vecnormalize.pkl").is_file()
     assert sorted(p.name for p in (out / "checkpoints").iterdir()) == [
         "model_128_steps.json", "model_128_steps.zip", "model_256_steps.json", "model_256_steps.zip",
