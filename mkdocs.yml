@@ -118,6 +118,7 @@ nav:
       - 5. CleanRL-style PPO in plain torch: tutorials/05_cleanrl_style_ppo.md
       - 6. Export to NIR: tutorials/06_export_to_nir.md
   - Results: results.md
+  - The microgravity study: study.md
   - SNNPolicy on MuJoCo tasks: mujoco-tasks.md
   - Performance: performance.md
   - API:

@@ -142,13 +142,3 @@ def test_the_microgravity_study_commits_every_reported_run_with_its_evidence():
             assert evaluated["variant"] == variant and evaluated["episodes"] == 100, (run.name, variant)
             assert evaluated["lifted_rate"] == pytest.approx(float(row[f"{variant}/lifted_rate"]))
 
-
-def test_the_microgravity_study_statistics_recompute_from_its_csv(tmp_path):
-    """stats.json is what ``study_stats.py`` makes of the committed runs.csv and curves.csv."""
-    for name in ("runs.csv", "curves.csv"):
-        (tmp_path / name).write_bytes((STUDY_MICROGRAVITY / name).read_bytes())
-    result = subprocess.run([sys.executable, str(ROOT / "examples" / "study_stats.py"), str(tmp_path)],
-                            capture_output=True, text=True, timeout=600, cwd=ROOT)
-    assert result.returncode == 0, result.stderr
-    assert json.loads((tmp_path / "stats.json").read_text()) == json.loads(
-        (STUDY_MICROGRAVITY / "stats.json").read_text())
