@@ -243,7 +243,7 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
         "env_steps": trained["env_steps"], "wall_s": trained["wall_s"], "final_stage": trained["final_stage"],
         # the simulator's release: another one changes every trajectory's bits (sb3_snn.provenance)
         "mujoco": trained.get("versions", {}).get("mujoco", "not recorded"),
-        # and the CPU it trained on: another instruction set rounds differently too
+        # and the CPU it trained on: the same release on two machines gave two outcomes
         "cpu": trained.get("machine", {}).get("cpu", "not recorded"),
         "episodes": own["episodes"],
         **{f"{v}/{flag}_rate": evaluated[v][f"{flag}_rate"]

@@ -7,7 +7,8 @@ numbers, so a reader can tell which runs were made alike. Read from the installe
 metadata: nothing is imported (``sb3_snn`` does not load MuJoCo to name its version).
 
 The same release on another CPU is another sample too (the main job's seed 0 lifted in 88 % and
-76 % on two machines with MuJoCo 4.0.1: another instruction set rounds sums differently), so the
+76 % on two machines with MuJoCo 4.0.1; another CPU may take other code paths and round sums
+differently), so the
 records carry :func:`machine` as well.
 """
 
