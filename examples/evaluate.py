@@ -6,6 +6,8 @@ positions; a trial's success rate is the fraction of its envs whose episode gras
     python examples/evaluate.py runs/snn_multimodal/final_model.zip            # 10 trials x 10 envs
     python examples/evaluate.py MODEL.zip --trials 10 --n-envs 10 --out runs/eval
     (without --out: eval_<variant>/ beside the model)
+    python examples/evaluate.py MODEL.zip --variant velcro --hold-feature semantic/attached=0 --out runs/ablation
+    (an input ablation: that observation entry held at 0, before normalisation, in every episode)
 
 Writes to ``--out``: ``success.csv`` (one row per trial), ``summary.json``, ``energy.md`` /
 ``energy.csv`` (the paper's energy table), ``trajectory.png`` (the gripper approaching the cube, and
@@ -41,7 +43,7 @@ import sb3_snn  # noqa: E402,F401
 from gym_spacearm.evaluation import evaluate_success  # noqa: E402
 from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS  # noqa: E402
 from gym_spacearm.scripted import scripted_observations  # noqa: E402
-from gym_spacearm.wrappers import flatten_observations  # noqa: E402
+from gym_spacearm.wrappers import HoldFeatures, flatten_observations, parse_held_features  # noqa: E402
 from sb3_snn.activity import ActivityRecorder  # noqa: E402
 from sb3_snn.energy import inference_figures  # noqa: E402
 from sb3_snn.energy_report import energy_table, to_csv, to_markdown  # noqa: E402
@@ -69,12 +71,19 @@ class EvalArgs:
     video_episodes: int = field(default=1, metadata={"help": "episodes in episode.gif (0: no video)"})
     video_size: int = field(default=320, metadata={"help": "video frame width in pixels"})
     energy_episodes: int = field(default=2, metadata={"help": "scripted episodes of observations for the energy table"})
+    hold_feature: list[str] = field(default_factory=list, metadata={
+        "help": "NAME=VALUE: hold an observation entry (a feature name such as semantic/attached) at VALUE "
+                "in every episode, an input ablation; repeatable"})
 
 
 def parse_args(argv: list[str] | None = None) -> EvalArgs:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("model", type=Path, help=EvalArgs.__dataclass_fields__["model"].metadata["help"])
     for f in dataclasses.fields(EvalArgs)[1:]:
+        if f.name == "hold_feature":
+            parser.add_argument("--hold-feature", action="append", default=[], metavar="NAME=VALUE",
+                                help=f.metadata["help"])
+            continue
         kind = Path if f.name in ("vecnormalize", "out") else str if f.name == "variant" else int
         parser.add_argument("--" + f.name.replace("_", "-"), type=kind, default=f.default,
                             help=f.metadata["help"] + " (default: %(default)s)")
@@ -100,12 +109,24 @@ def parse_args(argv: list[str] | None = None) -> EvalArgs:
     for name in ("figure_episodes", "video_episodes", "energy_episodes"):
         if getattr(args, name) < 0:
             parser.error(f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
+    try:
+        parse_held_features(args.hold_feature)
+    except ValueError as error:
+        parser.error(f"--hold-feature: {error}")
     return args
 
 
-def make_venv(obs_mode: str, n_envs: int, seed: int, stats: Path | None, **env_kwargs) -> DummyVecEnv:
-    """N envs of the full task (stage 3), seeded ``seed, seed + 1, ...``, normalised like in training."""
-    venv = DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode, stage=3, **env_kwargs)] * n_envs)
+def make_env(obs_mode: str, held: dict[str, float] | None = None, **env_kwargs) -> gym.Env:
+    """One env of the full task (stage 3); ``held``: feature name -> value, held by :class:`HoldFeatures`."""
+    env = gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode, stage=3, **env_kwargs)
+    return HoldFeatures(env, held) if held else env
+
+
+def make_venv(obs_mode: str, n_envs: int, seed: int, stats: Path | None, held: dict[str, float] | None = None,
+              **env_kwargs) -> DummyVecEnv:
+    """N envs of the full task (stage 3), seeded ``seed, seed + 1, ...``, normalised like in training;
+    ``held``: observation entries held at a value (:class:`gym_spacearm.wrappers.HoldFeatures`)."""
+    venv = DummyVecEnv([lambda: make_env(obs_mode, held, **env_kwargs)] * n_envs)
     venv.seed(seed)
     if stats is not None:
         venv = VecNormalize.load(str(stats), venv)
@@ -116,7 +137,8 @@ def make_venv(obs_mode: str, n_envs: int, seed: int, stats: Path | None, **env_k
 def record_episodes(model, obs_mode: str, args: EvalArgs, episodes: int, render: bool):
     """Roll ``episodes`` out in one env: per step the gripper-centre and cube positions, the lift, frames."""
     kwargs = {"render_mode": "rgb_array", "width": args.video_size, "height": args.video_size * 3 // 4} if render else {}
-    venv = make_venv(obs_mode, 1, args.seed - 1, args.vecnormalize, variant=tuple(args.variant.split(",")), **kwargs)
+    venv = make_venv(obs_mode, 1, args.seed - 1, args.vecnormalize, parse_held_features(args.hold_feature),
+                     variant=tuple(args.variant.split(",")), **kwargs)
     base = venv.venv.envs[0].unwrapped if isinstance(venv, VecNormalize) else venv.envs[0].unwrapped
     traces, frames = [], []
     obs = venv.reset()
@@ -172,12 +194,19 @@ def main(argv: list[str] | None = None) -> int:
         print(f"model: {n_inputs} inputs match no obs_mode of SpaceArmGrasp-v0 ({OBS_MODE_BY_SIZE})", file=sys.stderr)
         return 2
     obs_mode = OBS_MODE_BY_SIZE[n_inputs]
+    held = parse_held_features(args.hold_feature)
+    if held:
+        try:
+            make_env(obs_mode, held).close()
+        except ValueError as error:
+            print(f"--hold-feature: {error}", file=sys.stderr)
+            return 2
 
     # --- K trials of N envs, the policy's activity recorded on its own observations
     rows, peak_forces = [], []
     recorder = ActivityRecorder().attach(model.policy)
     for k in range(args.trials):
-        venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, args.vecnormalize,
+        venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, args.vecnormalize, held,
                          variant=tuple(args.variant.split(",")))
         report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], venv, args.n_envs)
         venv.close()
@@ -188,7 +217,7 @@ def main(argv: list[str] | None = None) -> int:
         writer.writeheader()
         writer.writerows(rows)
     summary = {"model": str(args.model), "obs_mode": obs_mode, "variant": args.variant, "trials": args.trials,
-               "n_envs": args.n_envs, "episodes": args.trials * args.n_envs}
+               "n_envs": args.n_envs, "episodes": args.trials * args.n_envs, "held_features": held}
     summary["max_peak_gripper_speed"] = max(r["max_peak_gripper_speed"] for r in rows)
     summary["median_peak_pad_force"] = float(np.median(peak_forces))
     for key in ("approached_rate", "grasped_rate", "lifted_rate", "held_at_end_rate", "mean_return"):
@@ -228,7 +257,8 @@ def main(argv: list[str] | None = None) -> int:
             imageio.mimsave(args.out / "episode.gif", frames[:steps][::2], duration=2 * dt * 1000, loop=0)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
 
-    print(f"{args.model}: {obs_mode}, variant {args.variant}, {args.trials} trials x {args.n_envs} envs")
+    print(f"{args.model}: {obs_mode}, variant {args.variant}, {args.trials} trials x {args.n_envs} envs"
+          + "".join(f", {name} held at {value:g}" for name, value in held.items()))
     for key, name in (("approached_rate", "approach"), ("grasped_rate", "grasp"), ("lifted_rate", "lift")):
         print(f"  {name:8s} success {summary[key]:6.1%} +- {summary[key + '_std']:.1%} (std over trials)")
     print(f"  peak gripper speed {summary['max_peak_gripper_speed']:.3f} m/s (max over episodes), median peak "

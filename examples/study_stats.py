@@ -4,8 +4,11 @@ The methodology of Agarwal et al. (2021), "Deep Reinforcement Learning at the Ed
 Statistical Precipice", through the ``rliable`` package (``pip install -e ".[study]"``): per
 model the mean and the interquartile mean (IQM) of a per-run score with 95 % percentile-bootstrap
 confidence intervals over runs, and the probability of improvement ``P(X > Y)`` (the Mann-Whitney
-statistic over pairs of runs) with its bootstrap interval. A per-run score is one trained model's
-success rate over its evaluation episodes (100 unseen-seed episodes per variant in the study).
+statistic over pairs of runs) with its bootstrap interval. The resampling is rliable's stratified
+bootstrap; the IQM and ``P(X > Y)`` it bootstraps are rliable's formulas in numpy (:func:`iqm`,
+:func:`pairwise_improvement`, tested equal to its own), 25-70x cheaper per call than its scipy-based
+ones (10 vs 240 us and 16 vs 1,150 us, measured on this project's 2-core CI machine). A per-run
+score is one trained model's success rate over its evaluation episodes (100 unseen-seed episodes per variant in the study).
 
 On top of rliable's estimators, for the paper's claims (:data:`CLAIMS`):
 
@@ -31,6 +34,7 @@ episodes; before it the rate is over fewer episodes and a lucky start would coun
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import json
 import math
@@ -68,16 +72,35 @@ PAPER_SAVING = 0.6569
 
 def _rliable():
     try:
-        from rliable import library, metrics
+        from rliable import library
     except ImportError as error:  # pragma: no cover - the study extra is part of dev
         raise ImportError("the study's statistics need rliable: pip install -e \".[study]\"") from error
-    return library, metrics
+    return library
+
+
+@contextlib.contextmanager
+def _seeded_global_numpy(seed: int):
+    """Seed numpy's global random state for the block and restore the caller's state afterwards."""
+    state = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        yield
+    finally:
+        np.random.set_state(state)
 
 
 def _bootstrap(data: Mapping[str, object], func: Callable[..., np.ndarray], reps: int):
-    """rliable's stratified-bootstrap ``(point, interval)`` estimates with this module's coverage and seed."""
-    library, _ = _rliable()
-    with warnings.catch_warnings():  # arch, under rliable, deprecates the RandomState rliable passes it
+    """
+    rliable's stratified-bootstrap ``(point, interval)`` estimates with this module's coverage and seed.
+
+    rliable 1.2's ``StratifiedBootstrap.update_indices`` draws its resamples with ``np.random.choice``,
+    numpy's global state, whatever ``random_state`` it is given: the global state is seeded with
+    ``BOOTSTRAP_SEED`` for the call (and restored after it), so an interval depends on its data alone,
+    not on what the process drew before.
+    """
+    library = _rliable()
+    with warnings.catch_warnings(), _seeded_global_numpy(BOOTSTRAP_SEED):
+        # arch, under rliable, deprecates the RandomState rliable passes it
         warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
         return library.get_interval_estimates(data, func, reps=reps, confidence_interval_size=CONFIDENCE,
                                               random_state=np.random.RandomState(BOOTSTRAP_SEED))
@@ -90,6 +113,29 @@ def _as_runs(scores: Sequence[float], name: str) -> np.ndarray:
     return values
 
 
+def iqm(scores: np.ndarray, axis: int | None = None) -> np.ndarray:
+    """
+    The interquartile mean: the mean of the middle half of the scores (25 % cut from each end).
+
+    rliable's ``metrics.aggregate_iqm`` (scipy's ``trim_mean(scores, 0.25)``) in plain numpy, so
+    that the bootstrap, which calls it once per replication, does not pay scipy's per-call overhead.
+
+    :param scores: any shape; ``axis=None`` takes all entries (runs x tasks), an int that axis only
+    """
+    values = np.sort(np.asarray(scores, dtype=float), axis=axis)
+    if axis is None:
+        values, axis = values.ravel(), 0
+    cut = int(0.25 * values.shape[axis])
+    return np.take(values, np.arange(cut, values.shape[axis] - cut), axis=axis).mean(axis=axis)
+
+
+def pairwise_improvement(x: np.ndarray, y: np.ndarray) -> float:
+    """``P(X > Y) + P(X = Y) / 2`` over all pairs of one run of X and one of Y (one task, ``(runs, 1)``
+    arrays): the Mann-Whitney statistic over ``runs_x * runs_y``, rliable's ``probability_of_improvement``."""
+    a, b = np.asarray(x, dtype=float).ravel()[:, None], np.asarray(y, dtype=float).ravel()[None, :]
+    return float(np.mean((a > b) + 0.5 * (a == b)))
+
+
 def interval_estimates(scores: Mapping[str, Sequence[float]], reps: int = BOOTSTRAP_REPS) -> dict[str, dict]:
     """
     Per model: ``mean`` and ``iqm`` of its per-run scores, each with a 95 % bootstrap interval.
@@ -97,9 +143,8 @@ def interval_estimates(scores: Mapping[str, Sequence[float]], reps: int = BOOTST
     :param scores: model name -> one score per run (>= 2 runs)
     :return: model -> ``{"runs", "mean", "mean_ci", "iqm", "iqm_ci"}`` (intervals as ``[low, high]``)
     """
-    _, metrics = _rliable()
     data = {name: _as_runs(values, name) for name, values in scores.items()}
-    aggregate = lambda x: np.array([metrics.aggregate_mean(x), metrics.aggregate_iqm(x)])  # noqa: E731
+    aggregate = lambda x: np.array([x.mean(), iqm(x)])  # noqa: E731
     points, intervals = _bootstrap(data, aggregate, reps)
     return {name: {"runs": len(data[name]), "mean": float(points[name][0]), "mean_ci": intervals[name][:, 0].tolist(),
                    "iqm": float(points[name][1]), "iqm_ci": intervals[name][:, 1].tolist()} for name in data}
@@ -107,8 +152,7 @@ def interval_estimates(scores: Mapping[str, Sequence[float]], reps: int = BOOTST
 
 def probability_of_improvement(x: Sequence[float], y: Sequence[float], reps: int = BOOTSTRAP_REPS) -> dict:
     """``P(X > Y)`` over pairs of runs (ties count half) with its 95 % bootstrap interval."""
-    _, metrics = _rliable()
-    point, interval = _bootstrap({"x,y": (_as_runs(x, "x"), _as_runs(y, "y"))}, metrics.probability_of_improvement, reps)
+    point, interval = _bootstrap({"x,y": (_as_runs(x, "x"), _as_runs(y, "y"))}, pairwise_improvement, reps)
     return {"p": float(point["x,y"]), "ci": np.asarray(interval["x,y"]).ravel().tolist()}
 
 
@@ -167,10 +211,8 @@ def curves_on_grid(curves: Sequence[tuple[np.ndarray, np.ndarray]], grid: np.nda
 
 def curve_bands(curves: Mapping[str, np.ndarray], reps: int = 2_000) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per model, the IQM across runs at each grid point and its 95 % bootstrap band ``(2, points)``."""
-    _, metrics = _rliable()
     data = {name: c[:, None, :] for name, c in curves.items() if len(c) >= 2}  # (runs, tasks=1, points)
-    iqm = lambda x: np.array([metrics.aggregate_iqm(x[..., j]) for j in range(x.shape[-1])])  # noqa: E731
-    points, intervals = _bootstrap(data, iqm, reps)
+    points, intervals = _bootstrap(data, lambda x: iqm(x[:, 0, :], axis=0), reps)
     return {name: (points[name], intervals[name]) for name in data}
 
 
@@ -222,12 +264,49 @@ def energy_claims(rows: Sequence[Mapping[str, object]], conventions: Sequence[st
     return out
 
 
+#: Per-run energy columns of runs.csv (``energy/<name>``) the per-model table averages, by network:
+#: the SNN's time steps, input spike rate and readout rate; the ANN's input activity (``!= 0``, the
+#: physical count, and ``> 0``, the paper's definition) and its measured ReLU activity.
+ENERGY_RATES = {"snn": ("T", "r", "r_mem"), "ann": ("T", "r_in_nonzero", "r_in_positive", "r_out")}
+
+
+def energy_by_model(rows: Sequence[Mapping[str, object]], conventions: Sequence[str]) -> list[dict]:
+    """
+    Per model and convention, the means over its runs of the energy per inference (nJ), its MAC and
+    AC counts and the rates the counts come from (:data:`ENERGY_RATES`).
+
+    :return: ``[{"model", "runs", "convention", "nJ", "macs", "acs", "rates": {name: mean}}]``
+    """
+    out = []
+    for model in dict.fromkeys(r["model"] for r in rows):
+        rates = {name: float(np.mean(v)) for name in ENERGY_RATES[model.split("_")[0]]
+                 if (v := scores_by_model(rows, f"energy/{name}").get(model))}
+        for convention in conventions:
+            figures = {k: scores_by_model(rows, f"energy/{convention}_{k}").get(model, []) for k in ("nJ", "macs", "acs")}
+            if figures["nJ"]:
+                out.append({"model": model, "runs": len(figures["nJ"]), "convention": convention,
+                            **{k: float(np.mean(v)) for k, v in figures.items()}, "rates": rates})
+    return out
+
+
 def _fmt_ci(ci: Sequence[float], percent: bool = True) -> str:
     return f"[{ci[0]:.0%}, {ci[1]:.0%}]" if percent else f"[{ci[0]:.2f}, {ci[1]:.2f}]"
 
 
+def _section(kind: str, name: str) -> str:
+    """A pymdownx.snippets section marker, as an HTML comment (invisible wherever the file is shown)."""
+    return f"<!-- --8<-- [{kind}:{name}] -->"
+
+
 def to_markdown(stats: Mapping[str, object]) -> str:
-    """``stats.md``: the per-model table per variant, the claims, the energy and the time to 80 %."""
+    """
+    ``stats.md``: the per-model table per variant, the claims, the energy and the time to 80 %.
+
+    Each table is a named snippet section (``<!-- --8<-- [start:claims] -->`` ... ``[end:claims]``,
+    HTML comments that neither GitHub nor the site shows), so that a docs page includes the one it
+    needs, ``--8<-- "results/<study>/stats.md:claims"``, and never quotes a stale copy:
+    ``success-<variant>``, ``claims``, ``energy``, ``energy-by-model``, ``time-to-80``.
+    """
     lines = [f"# Study statistics ({stats['reps']} bootstrap replications, {CONFIDENCE:.0%} intervals)", ""]
     made = []
     for key, label, mixed in (("mujoco", "MuJoCo", "Mixed releases"), ("cpu", "CPU", "Mixed CPUs")):
@@ -240,6 +319,7 @@ def to_markdown(stats: Mapping[str, object]) -> str:
     lines += [*made, ""] if made else []
     for variant, table in stats["success"].items():
         lines += [f"## Success on `{variant}` (per run: {stats['episodes']} evaluation episodes)", "",
+                  _section("start", f"success-{variant}"),
                   "| model | runs | grasp mean [95 % CI] | grasp IQM [95 % CI] | lift mean [95 % CI] | lift IQM [95 % CI] |",
                   "|---|---|---|---|---|---|"]
         for model in table["lifted_rate"]:
@@ -247,8 +327,8 @@ def to_markdown(stats: Mapping[str, object]) -> str:
             lines.append(f"| {model} | {li['runs']} | {g['mean']:.1%} {_fmt_ci(g['mean_ci'])} | {g['iqm']:.1%} "
                          f"{_fmt_ci(g['iqm_ci'])} | {li['mean']:.1%} {_fmt_ci(li['mean_ci'])} | {li['iqm']:.1%} "
                          f"{_fmt_ci(li['iqm_ci'])} |")
-        lines.append("")
-    lines += [f"## The paper's claims (on `{stats['claims_variant']}`)", "",
+        lines += [_section("end", f"success-{variant}"), ""]
+    lines += [f"## The paper's claims (on `{stats['claims_variant']}`)", "", _section("start", "claims"),
               "| claim | metric | statistic | value [95 % CI] | verdict |", "|---|---|---|---|---|"]
     for c in stats["claims"]:
         if c["verdict"] == "not run":
@@ -256,19 +336,29 @@ def to_markdown(stats: Mapping[str, object]) -> str:
         else:
             lines.append(f"| {c['claim']} | {c['metric']} | {c['statistic']} | {c['value']:.2f} "
                          f"{_fmt_ci(c['ci'], percent=False)} | {c['verdict']} |")
-    lines += ["", "## Energy per inference (mean over trained models) and the saving", "",
+    lines += [_section("end", "claims"), "", "## Energy per inference (mean over trained models) and the saving", "",
+              _section("start", "energy"),
               "| input | convention | SNN nJ | ANN nJ | saving [95 % CI] | vs the paper's 65.69 % |",
               "|---|---|---|---|---|---|"]
     for e in stats["energy"]:
         versus = {"reproduced": "above", "refuted": "below"}.get(e["vs_paper"], "consistent")
         lines.append(f"| {e['obs_mode']} | {e['convention']} | {e['snn_nJ']:.1f} | {e['ann_nJ']:.1f} | "
                      f"{e['saving']:.1%} {_fmt_ci(e['ci'])} | {versus} |")
-    lines += ["", f"## Time to {TIME_TO_THRESHOLD:.0%} training-time lift success", "",
+    lines += [_section("end", "energy"), "", "## Energy per inference per model (means over its runs)", "",
+              _section("start", "energy-by-model"),
+              "| model | runs | convention | nJ | MACs | ACs | rates |", "|---|---|---|---|---|---|---|"]
+    for e in stats.get("energy_by_model", []):
+        rates = ", ".join(f"{name} {value:.3g}" for name, value in e["rates"].items())
+        lines.append(f"| {e['model']} | {e['runs']} | {e['convention']} | {e['nJ']:.1f} | {e['macs']:,.0f} | "
+                     f"{e['acs']:,.0f} | {rates} |")
+    lines += [_section("end", "energy-by-model"), "", f"## Time to {TIME_TO_THRESHOLD:.0%} training-time lift success",
+              "", _section("start", "time-to-80"),
               "| model | runs that reached it | median env steps (those runs) |", "|---|---|---|"]
     for model, t in stats["time_to_threshold"].items():
         reached = [v for v in t if not math.isnan(v)]
         lines.append(f"| {model} | {len(reached)} of {len(t)} | "
                      f"{f'{np.median(reached):,.0f}' if reached else '-'} |")
+    lines.append(_section("end", "time-to-80"))
     return "\n".join(lines) + "\n"
 
 
@@ -291,6 +381,7 @@ def analyze(rows: Sequence[Mapping[str, object]], variants: Sequence[str], claim
         **made_with, "success": success,
         "claims_variant": claims_variant, "claims": judge_claims(rows, claims_variant, reps),
         "energy": energy_claims(rows, ENERGY_CONVENTIONS, reps),
+        "energy_by_model": energy_by_model(rows, ENERGY_CONVENTIONS),
         "time_to_threshold": {m: [float(r["time_to_80"]) for r in rows if r["model"] == m]
                               for m in dict.fromkeys(r["model"] for r in rows)},
     }

@@ -74,3 +74,61 @@ def flatten_observations(observations: list[dict[str, np.ndarray]], n_inputs: in
             return np.stack([np.concatenate([o[m] for m in modalities]) for o in observations])
     sizes = {mode: sum(observations[0][m].size for m in mods) for mode, mods in OBS_MODES.items() if mods}
     raise ValueError(f"n_inputs must be the size of an obs_mode of SpaceArmGrasp-v0 {sizes}, got {n_inputs}")
+
+
+class HoldFeatures(gym.ObservationWrapper):
+    """Hold named entries of a flat observation at fixed values: an input ablation.
+
+    Evaluating a trained policy with one input held at what it saw in training, or at a neutral
+    value, measures how much its behaviour depends on that input (e.g. ``semantic/attached``, 1
+    only on the velcro variant, held at 0 for a policy trained on free cubes).
+
+    :param env: an environment with a flat ``Box`` observation and its ``feature_names`` (the
+        ``multimodal`` or ``unimodal`` obs_mode of SpaceArmGrasp-v0, :class:`FlattenModalities`).
+    :param values: ``feature name -> value`` in the observation's own units, e.g.
+        ``{"semantic/attached": 0.0}``; a name is an entry of ``feature_names``.
+    :raises ValueError: for a name not among the env's features (the message lists them), or a
+        value outside that feature's bounds in the observation space
+    """
+
+    def __init__(self, env: gym.Env, values: Mapping[str, float]) -> None:
+        super().__init__(env)
+        try:
+            names = env.get_wrapper_attr("feature_names")
+        except AttributeError:
+            names = None
+        if not isinstance(env.observation_space, spaces.Box) or not isinstance(names, (tuple, list)):
+            raise TypeError("HoldFeatures needs a flat observation with feature_names (obs_mode multimodal or "
+                            f"unimodal), got {env.observation_space}")
+        names = tuple(names)
+        unknown = [name for name in values if name not in names]
+        if unknown or not values:
+            raise ValueError(f"values must name features of this observation, one or more of {list(names)}, "
+                             f"got {list(values)}")
+        self.values = {name: float(value) for name, value in values.items()}
+        self._index = np.array([names.index(name) for name in self.values])
+        low, high = self.observation_space.low[self._index], self.observation_space.high[self._index]
+        for (name, value), lo, hi in zip(self.values.items(), low, high):
+            if not lo <= value <= hi:
+                raise ValueError(f"values[{name!r}] must lie in the feature's bounds [{lo:g}, {hi:g}], got {value}")
+        self._held = np.array(list(self.values.values()), dtype=self.observation_space.dtype)
+
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        held = np.array(observation, copy=True)
+        held[self._index] = self._held
+        return held
+
+
+def parse_held_features(specs: Sequence[str]) -> dict[str, float]:
+    """``["semantic/attached=0", ...]`` -> ``{"semantic/attached": 0.0, ...}`` (the CLI's ``NAME=VALUE``)."""
+    values: dict[str, float] = {}
+    for spec in specs:
+        name, sep, value = spec.partition("=")
+        try:
+            if not sep or not name:
+                raise ValueError
+            values[name] = float(value)
+        except ValueError:
+            raise ValueError(f"a held feature is NAME=VALUE with a number VALUE, e.g. semantic/attached=0; "
+                             f"got {spec!r}") from None
+    return values

@@ -73,7 +73,7 @@ def test_result_figures_have_one_copy_and_the_site_shows_it(site):
     copies = [p for p in (ROOT / "docs").rglob("*") if p.is_file() and digest(p) in results_files]
     assert not copies, f"byte-identical copies of results/ files in docs/: {copies}"
     page = (site / "results" / "index.html").read_text()
-    assert 'src="study/success.png"' in page      # ../results/study/success.png from docs/results.md
+    assert 'src="study_microgravity/success.png"' in page   # ../results/study_microgravity/success.png, docs/results.md
 
 
 @pytest.mark.parametrize("module, symbols", [

@@ -378,3 +378,30 @@ def test_the_raw_env_refuses_step_before_reset():
     env.reset(seed=0)
     env.step(env.action_space.sample())
     env.close()
+
+
+def test_hold_features_holds_the_named_entries_and_names_the_allowed_ones():
+    """An input ablation: the held entry reads its value in every step; the rest is the env's own."""
+    from gym_spacearm.wrappers import HoldFeatures, parse_held_features
+
+    plain = gym.make("SpaceArmGrasp-v0", obs_mode="multimodal", variant="velcro")
+    held = HoldFeatures(gym.make("SpaceArmGrasp-v0", obs_mode="multimodal", variant="velcro"),
+                        parse_held_features(["semantic/attached=0"]))
+    index = held.get_wrapper_attr("feature_names").index("semantic/attached")
+    expected, _ = plain.reset(seed=3)
+    observed, _ = held.reset(seed=3)
+    assert expected[index] == 1.0 and observed[index] == 0.0            # velcro: mounted, held at 0
+    assert np.array_equal(np.delete(observed, index), np.delete(expected, index))
+    action = plain.action_space.sample()
+    expected, *_ = plain.step(action)
+    observed, *_ = held.step(action)
+    assert observed[index] == 0.0 and np.array_equal(np.delete(observed, index), np.delete(expected, index))
+    assert observed.dtype == expected.dtype and held.observation_space == plain.observation_space
+    with pytest.raises(ValueError, match=r"one or more of \['geometry/mid_rel_obj_0'.*got \['semantic/glue'\]"):
+        HoldFeatures(plain, {"semantic/glue": 0.0})
+    with pytest.raises(ValueError, match=r"values\['semantic/attached'\] must lie in the feature's bounds \[0, 1\], got 2.0"):
+        HoldFeatures(plain, {"semantic/attached": 2.0})
+    with pytest.raises(TypeError, match="flat observation with feature_names"):
+        HoldFeatures(gym.make("SpaceArmGrasp-v0", obs_mode="dict"), {"semantic/attached": 0.0})
+    with pytest.raises(ValueError, match="NAME=VALUE with a number VALUE.*got 'semantic/attached'"):
+        parse_held_features(["semantic/attached"])

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import mujoco
+import pytest
 from conftest import load_example
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
@@ -30,16 +31,17 @@ def test_evaluate_writes_every_output(tmp_path):
     result = subprocess.run(
         [sys.executable, str(ROOT / "examples" / "evaluate.py"), str(tmp_path / "final_model.zip"),
          "--trials", "2", "--n-envs", "2", "--out", str(out), "--figure-episodes", "1",
-         "--video-episodes", "1", "--video-size", "64", "--energy-episodes", "1", "--variant", "velcro,floating"],
+         "--video-episodes", "1", "--video-size", "64", "--energy-episodes", "1", "--variant", "velcro,floating",
+         "--hold-feature", "geometry/gap=0.05"],
         capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert result.returncode == 0, result.stderr
-    assert "unimodal, variant velcro,floating, 2 trials x 2 envs" in result.stdout
+    assert "unimodal, variant velcro,floating, 2 trials x 2 envs, geometry/gap held at 0.05" in result.stdout
     with open(out / "success.csv") as f:
         rows = list(csv.DictReader(f))
     assert [r["trial"] for r in rows] == ["1", "2"] and all(r["episodes"] == "2" for r in rows)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["episodes"] == 4 and 0.0 <= summary["lifted_rate"] <= 1.0
-    assert summary["variant"] == "velcro,floating"
+    assert summary["variant"] == "velcro,floating" and summary["held_features"] == {"geometry/gap": 0.05}
     assert 0.0 < summary["max_peak_gripper_speed"] <= 0.25 and summary["median_peak_pad_force"] >= 0.0
     assert summary["energy_nJ_per_inference"] > 0
     assert summary["versions"]["mujoco"] == mujoco.__version__ and "torch" in summary["versions"]
@@ -61,6 +63,17 @@ def test_evaluate_rejects_an_unknown_variant(tmp_path):
     result = subprocess.run([sys.executable, str(ROOT / "examples" / "evaluate.py"), str(model), "--variant", "glued"],
                             capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert result.returncode == 2 and "--variant must be one of ['velcro', 'floating', 'drifting']" in result.stderr
+
+
+def test_evaluate_rejects_a_held_feature_it_cannot_read_or_the_model_does_not_observe(tmp_path):
+    model = tmp_path / "m.zip"
+    model.write_bytes(b"")
+    result = subprocess.run([sys.executable, str(ROOT / "examples" / "evaluate.py"), str(model),
+                             "--hold-feature", "semantic/attached"], capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert result.returncode == 2 and "--hold-feature: a held feature is NAME=VALUE" in result.stderr
+    evaluate = load_example("evaluate")
+    with pytest.raises(ValueError, match=r"one or more of \['geometry/mid_rel_obj_0'.*got \['semantic/attached'\]"):
+        evaluate.make_env("unimodal", {"semantic/attached": 0.0})      # geometry only: no semantic entries
 
 
 def test_evaluate_given_a_run_folder_names_the_file_it_expected(tmp_path):

@@ -1,8 +1,4 @@
-"""The committed results are complete, and the microgravity model reproduces its evaluation (docs/results.md).
-
-The 0.1.0 study (``results/study``) is stale: its models were trained on a task that no longer
-exists, so only its files are checked, not its rows (``results/study/README.md``).
-"""
+"""The committed results are complete, and the microgravity model reproduces its evaluation (docs/results.md)."""
 
 from __future__ import annotations
 
@@ -16,20 +12,16 @@ import pytest
 from conftest import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
-STUDY = ROOT / "results" / "study"
 
-
-def test_every_study_row_has_its_model_and_evaluation():
-    with open(STUDY / "runs.csv") as f:
-        rows = list(csv.DictReader(f))
-    assert {(r["model"], r["seed"]) for r in rows} == {
-        (m, s) for m in ("snn_multimodal", "ann_multimodal", "snn_unimodal", "ann_unimodal") for s in ("0", "1", "2")}
-    for row in rows:
-        run = ROOT / row["run_dir"]
-        assert (run / "final_model.zip").is_file() and (run / "final_vecnormalize.pkl").is_file()
-        evaluated = json.loads((run / "eval" / "summary.json").read_text())
-        assert evaluated["episodes"] == int(row["episodes"]) == 100
-        assert evaluated["lifted_rate"] == pytest.approx(float(row["lifted_rate"]))
+def test_every_results_folder_says_what_it_holds_and_a_docs_page_reads_it():
+    """results/ is evidence, not a scratch space: each folder has a README and is quoted by the docs."""
+    docs = "".join(p.read_text() for p in (ROOT / "docs").rglob("*.md"))
+    folders = sorted(p for p in (ROOT / "results").iterdir() if p.is_dir())
+    assert folders
+    for folder in folders:
+        assert (folder / "README.md").is_file(), f"{folder.name} has no README.md"
+        assert f"results/{folder.name}/" in docs, f"no docs page reads results/{folder.name}/"
+    assert not [p.name for p in (ROOT / "results").iterdir() if p.is_file()], "stray files at the top of results/"
 
 
 MICROGRAVITY = ROOT / "results" / "microgravity"
@@ -142,3 +134,33 @@ def test_the_microgravity_study_commits_every_reported_run_with_its_evidence():
             assert evaluated["variant"] == variant and evaluated["episodes"] == 100, (run.name, variant)
             assert evaluated["lifted_rate"] == pytest.approx(float(row[f"{variant}/lifted_rate"]))
 
+
+
+def test_the_microgravity_studys_statistics_are_recomputed_from_its_committed_csvs(tmp_path):
+    """``python examples/study_stats.py`` on a copy of runs.csv and curves.csv gives the committed
+    stats.json and stats.md to the last bootstrap draw (the bootstrap is seeded; nothing else counts)."""
+    for name in ("runs.csv", "curves.csv"):
+        (tmp_path / name).write_bytes((STUDY_MICROGRAVITY / name).read_bytes())
+    study_stats = load_script("examples", "study_stats")
+    committed = json.loads((STUDY_MICROGRAVITY / "stats.json").read_text())
+    assert study_stats.main([str(tmp_path), "--reps", str(committed["reps"])]) == 0
+    assert json.loads((tmp_path / "stats.json").read_text()) == committed
+    assert (tmp_path / "stats.md").read_text() == (STUDY_MICROGRAVITY / "stats.md").read_text()
+
+
+def test_the_velcro_ablation_is_committed_for_every_multimodal_run_and_quoted():
+    """The multimodal models' velcro lift with ``semantic/attached`` held at 0 (what training on the
+    drifting cube saw): one 100-episode evaluation per multimodal run, its means quoted in results.md."""
+    page = (ROOT / "docs" / "results.md").read_text()
+    for model in ("snn_multimodal", "ann_multimodal"):
+        rows = [r for r in _study_rows() if r["model"] == model]
+        assert len(rows) >= 10
+        held = []
+        for row in rows:
+            evaluated = json.loads((ROOT / row["run_dir"] / "eval_velcro_attached0" / "summary.json").read_text())
+            assert evaluated["variant"] == "velcro" and evaluated["episodes"] == 100
+            assert evaluated["held_features"] == {"semantic/attached": 0.0}
+            held.append(evaluated["lifted_rate"])
+        observed = sum(float(r["velcro/lifted_rate"]) for r in rows) / len(rows)
+        quoted = f"| {model} | {len(rows)} | {observed:.1%} | {sum(held) / len(held):.1%} |"
+        assert quoted in page, quoted

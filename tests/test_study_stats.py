@@ -22,6 +22,33 @@ def test_interval_estimates_bracket_the_mean_and_iqm_of_the_runs():
         assert low < out[key] < high and 0.2 <= low and high <= 1.0
 
 
+def test_intervals_depend_on_the_scores_alone_and_leave_the_callers_random_state_alone():
+    """rliable draws from numpy's global state: an interval must not depend on what was drawn before."""
+    runs = {"snn": [0.86, 0.78, 0.80, 0.77, 0.95], "ann": [0.45, 0.39, 0.60, 0.52, 0.44]}
+    np.random.seed(1)
+    first = stats.interval_estimates(runs, reps=500)
+    np.random.seed(2)
+    np.random.random(1_000)                                    # another history of global draws
+    after = np.random.get_state()[1].copy()
+    second = stats.interval_estimates(runs, reps=500)
+    assert second == first
+    assert np.array_equal(np.random.get_state()[1], after)     # the caller's stream goes on untouched
+    assert stats.probability_of_improvement(runs["snn"], runs["ann"], reps=500) == \
+        stats.probability_of_improvement(runs["snn"], runs["ann"], reps=500)
+
+
+def test_the_iqm_and_probability_of_improvement_are_rliables():
+    from rliable import metrics
+    rng = np.random.default_rng(3)
+    for runs_x, runs_y in [(10, 5), (7, 7), (4, 9)]:
+        x, y = rng.random((runs_x, 1)).round(2), rng.random((runs_y, 1)).round(2)   # rounded: ties occur
+        assert stats.iqm(x) == pytest.approx(metrics.aggregate_iqm(x))
+        assert stats.pairwise_improvement(x, y) == pytest.approx(metrics.probability_of_improvement(x, y))
+    assert stats.pairwise_improvement(x, x) == 0.5
+    curves = rng.random((6, 40))
+    assert stats.iqm(curves, axis=0) == pytest.approx([metrics.aggregate_iqm(curves[:, j]) for j in range(40)])
+
+
 def test_a_single_run_is_refused_with_the_models_name():
     with pytest.raises(ValueError, match="snn: need at least 2"):
         stats.interval_estimates({"snn": [0.9]}, reps=REPS)
@@ -81,6 +108,9 @@ def test_claims_are_judged_on_the_variant_and_unrun_models_say_so():
     markdown = stats.to_markdown(stats.analyze(rows, ["drifting"], "drifting", reps=REPS))
     assert "| snn_multimodal | 5 |" in markdown and "| not run |" in markdown
     assert "| snn_multimodal | 5 of 5 | 42,000 |" in markdown and "| ann_multimodal | 0 of 5 | - |" in markdown
+    for section in ("success-drifting", "claims", "energy", "energy-by-model", "time-to-80"):  # docs include these
+        start, end = markdown.index(f"<!-- --8<-- [start:{section}] -->"), markdown.index(f"<!-- --8<-- [end:{section}] -->")
+        assert markdown[start:end].count("\n|") >= 2, section       # the table's header and rule at least
 
 
 def test_the_statistics_name_the_simulator_and_flag_mixed_releases():
@@ -98,3 +128,24 @@ def test_the_statistics_name_the_simulator_and_flag_mixed_releases():
     rows[1]["cpu"] = "AMD EPYC"
     cpus = stats.analyze(rows, ["drifting"], "drifting", reps=REPS)
     assert cpus["cpu"] == {"AMD EPYC": 1, "not recorded": 3} and "**Mixed CPUs**" in stats.to_markdown(cpus)
+
+
+def test_energy_per_model_averages_joules_counts_and_rates_of_its_runs_both_ways():
+    """Per trained model: nJ, MACs, ACs and the rates they come from, under each convention."""
+    rows = [{"model": "snn_multimodal", "energy/physical_nJ": nj, "energy/physical_macs": 100, "energy/physical_acs": ac,
+             "energy/paper_nJ": nj / 5, "energy/paper_macs": 20, "energy/paper_acs": ac / 5, "energy/T": 5,
+             "energy/r": r, "energy/r_mem": 1.0, "energy/r_out": ""} for nj, ac, r in ((70, 2000, 0.1), (80, 3000, 0.2))]
+    rows.append({"model": "ann_multimodal", "energy/physical_nJ": 85, "energy/physical_macs": 150,
+                 "energy/physical_acs": 150, "energy/T": 1, "energy/r_in_nonzero": 1.0, "energy/r_in_positive": 0.5,
+                 "energy/r_out": 0.48, "energy/r": ""})       # no paper figures recorded: left out, not zero
+    table = stats.energy_by_model(rows, ("physical", "paper"))
+    assert [(e["model"], e["convention"]) for e in table] == [
+        ("snn_multimodal", "physical"), ("snn_multimodal", "paper"), ("ann_multimodal", "physical")]
+    snn = table[0]
+    assert (snn["runs"], snn["nJ"], snn["macs"], snn["acs"]) == (2, 75.0, 100.0, 2500.0)
+    assert snn["rates"] == pytest.approx({"T": 5.0, "r": 0.15, "r_mem": 1.0})
+    assert table[1]["nJ"] == 15.0 and table[2]["rates"] == {"T": 1.0, "r_in_nonzero": 1.0, "r_in_positive": 0.5,
+                                                             "r_out": 0.48}
+    markdown = stats.to_markdown({"reps": 1, "episodes": 100, "success": {}, "claims_variant": "drifting",
+                                  "claims": [], "energy": [], "energy_by_model": table, "time_to_threshold": {}})
+    assert "| snn_multimodal | 2 | physical | 75.0 | 100 | 2,500 | T 5, r 0.15, r_mem 1 |" in markdown

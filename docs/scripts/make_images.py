@@ -10,8 +10,8 @@
   three stages appear, and ``EnergyCallback``), read back from the event file with TensorBoard's
   ``EventAccumulator`` and drawn with matplotlib. It shows what the curves are, not a result.
 
-The study's figures are not here: ``examples/study.py`` draws them into ``results/study/`` and the
-site shows them from there (``docs/scripts/results_figures.py``).
+The study's figures are not here: ``examples/study.py`` draws them into its study folder
+(``results/study_microgravity/``) and the site shows them from there (``docs/scripts/results_figures.py``).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The figures under ``results/`` on the site, from the one copy there: no duplicates in ``docs/``.
 
 A page links a result's figure the way GitHub resolves it from the page's own folder, e.g.
-``![success](../results/study/success.png)`` in ``docs/results.md``. :func:`on_files` adds every
+``![success](../results/study_microgravity/success.png)`` in ``docs/results.md``. :func:`on_files` adds every
 image under ``results/`` to the site at ``results/...`` (a virtual file backed by the one in
 ``results/``), and :func:`on_page_markdown` drops the one ``../`` that leads out of ``docs/``, so
 MkDocs resolves the same link to that file (and its link check still catches a missing one).
