@@ -134,11 +134,13 @@ def make_venv(obs_mode: str, n_envs: int, seed: int, stats: Path | None, held: d
     return venv
 
 
-def record_episodes(model, obs_mode: str, args: EvalArgs, episodes: int, render: bool):
-    """Roll ``episodes`` out in one env: per step the gripper-centre and cube positions, the lift, frames."""
+def record_episodes(model, obs_mode: str, args: EvalArgs, episodes: int, render: bool,
+                    held: dict[str, float] | None = None):
+    """Roll ``episodes`` out in one env: per step the gripper-centre and cube positions, the lift, frames
+    (``held``: the observation entries held, as in the evaluation)."""
     kwargs = {"render_mode": "rgb_array", "width": args.video_size, "height": args.video_size * 3 // 4} if render else {}
-    venv = make_venv(obs_mode, 1, args.seed - 1, args.vecnormalize, parse_held_features(args.hold_feature),
-                     variant=tuple(args.variant.split(",")), **kwargs)
+    venv = make_venv(obs_mode, 1, args.seed - 1, args.vecnormalize, held, variant=tuple(args.variant.split(",")),
+                     **kwargs)
     base = venv.venv.envs[0].unwrapped if isinstance(venv, VecNormalize) else venv.envs[0].unwrapped
     traces, frames = [], []
     obs = venv.reset()
@@ -244,7 +246,7 @@ def main(argv: list[str] | None = None) -> int:
     # --- figures and video
     if args.figure_episodes or args.video_episodes:
         episodes = max(args.figure_episodes, args.video_episodes)
-        traces, frames = record_episodes(model, obs_mode, args, episodes, render=args.video_episodes > 0)
+        traces, frames = record_episodes(model, obs_mode, args, episodes, render=args.video_episodes > 0, held=held)
         env = gym.make("SpaceArmGrasp-v0")
         dt, lift_height = env.unwrapped.dt, env.unwrapped.reward_config.lift_height
         env.close()

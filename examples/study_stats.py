@@ -6,9 +6,11 @@ model the mean and the interquartile mean (IQM) of a per-run score with 95 % per
 confidence intervals over runs, and the probability of improvement ``P(X > Y)`` (the Mann-Whitney
 statistic over pairs of runs) with its bootstrap interval. The resampling is rliable's stratified
 bootstrap; the IQM and ``P(X > Y)`` it bootstraps are rliable's formulas in numpy (:func:`iqm`,
-:func:`pairwise_improvement`, tested equal to its own), 25-70x cheaper per call than its scipy-based
-ones (10 vs 240 us and 16 vs 1,150 us, measured on this project's 2-core CI machine). A per-run
-score is one trained model's success rate over its evaluation episodes (100 unseen-seed episodes per variant in the study).
+:func:`pairwise_improvement`, tested equal to its own) without scipy's per-call overhead: with
+rliable's own metrics the study's statistics took about 6 min on 2 cores (18 runs), with these about
+a minute (30 runs; ``time python examples/study_stats.py <copy of the study folder>``). A per-run
+score is one trained model's success rate over its evaluation episodes (100 unseen-seed episodes
+per variant in the study).
 
 On top of rliable's estimators, for the paper's claims (:data:`CLAIMS`):
 

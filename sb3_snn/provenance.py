@@ -8,8 +8,7 @@ metadata: nothing is imported (``sb3_snn`` does not load MuJoCo to name its vers
 
 The same release on another CPU is another sample too (the main job's seed 0 lifted in 88 % and
 76 % on two machines with MuJoCo 4.0.1; another CPU may take other code paths and round sums
-differently), so the
-records carry :func:`machine` as well.
+differently), so the records carry :func:`machine` as well.
 """
 
 from __future__ import annotations
