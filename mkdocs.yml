@@ -140,7 +140,6 @@ nav:
           - tactile: api/gym_spacearm.tactile.md
           - wrappers: api/gym_spacearm.wrappers.md
           - objects: api/gym_spacearm.objects.md
-          - evaluation: api/gym_spacearm.evaluation.md
           - scripted: api/gym_spacearm.scripted.md
           - diagnostics: api/gym_spacearm.diagnostics.md
           - ik: api/gym_spacearm.ik.md
@@ -161,7 +160,23 @@ nav:
           - checkpoints: api/sb3_snn.checkpoints.md
           - provenance: api/sb3_snn.provenance.md
           - curriculum: api/sb3_snn.curriculum.md
+          - outcomes: api/sb3_snn.outcomes.md
           - demonstrations: api/sb3_snn.demonstrations.md
           - callbacks: api/sb3_snn.callbacks.md
           - vec_env: api/sb3_snn.vec_env.md
           - torch_ppo: api/sb3_snn.torch_ppo.md
+          - torch_ppo.env: api/sb3_snn.torch_ppo.env.md
+          - torch_ppo.normalization: api/sb3_snn.torch_ppo.normalization.md
+          - torch_ppo.storage: api/sb3_snn.torch_ppo.storage.md
+          - torch_ppo.algorithm: api/sb3_snn.torch_ppo.algorithm.md
+          - torch_ppo.runner: api/sb3_snn.torch_ppo.runner.md
+      - spacearm_lab:
+          - spacearm_lab: api/spacearm_lab.md
+          - recipe: api/spacearm_lab.recipe.md
+          - run_folder: api/spacearm_lab.run_folder.md
+          - train: api/spacearm_lab.train.md
+          - train_torch: api/spacearm_lab.train_torch.md
+          - evaluation: api/spacearm_lab.evaluation.md
+          - evaluate: api/spacearm_lab.evaluate.md
+          - study: api/spacearm_lab.study.md
+          - stats: api/spacearm_lab.stats.md

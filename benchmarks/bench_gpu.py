@@ -28,6 +28,7 @@ import yaml
 
 import gym_spacearm  # noqa: F401
 from sb3_snn.torch_ppo import PPOConfig, TorchPPO
+from spacearm_lab.recipe import HYPERPARAMS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -55,7 +56,7 @@ def env_steps_per_s(env, steps: int, warmup: int, device: torch.device) -> float
 
 
 def ppo_steps_per_s(env, rollouts: int, n_steps: int, device: torch.device) -> float:
-    config = yaml.safe_load((ROOT / "examples" / "hyperparams.yml").read_text())["snn"]
+    config = yaml.safe_load(HYPERPARAMS.read_text())["snn"]
     ppo, policy_kwargs = PPOConfig.from_sb3({**config, "n_steps": n_steps,
                                              "batch_size": max(config["batch_size"], env.num_envs * n_steps // 8)})
     model = TorchPPO("SNNPolicy", env, ppo, policy_kwargs, seed=0)

@@ -3,7 +3,7 @@
     python benchmarks/bench_ppo.py [--envs 8,16,32,64] [--rollouts 3] [--torch-threads 1]
 
 Trains ``PPO("SNNPolicy")`` with the study's hyperparameters (the ``snn`` block of
-``examples/hyperparams.yml``: 256 steps per env per rollout, batch 256, 5 epochs, ``target_kl``
+``spacearm_lab/hyperparams.yml``: 256 steps per env per rollout, batch 256, 5 epochs, ``target_kl``
 0.05) on ``VecNormalize(VecMonitor(VectorEnvAdapter(SpaceArmGraspVectorEnv(N))))``, as
 ``examples/train.py`` builds it, for ``--rollouts`` rollouts per N, and splits the wall time into
 
@@ -33,6 +33,7 @@ import gym_spacearm  # noqa: F401
 import sb3_snn  # noqa: F401
 from gym_spacearm.vector import SpaceArmGraspVectorEnv
 from sb3_snn.vec_env import VectorEnvAdapter
+from spacearm_lab.recipe import HYPERPARAMS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -117,7 +118,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--torch-threads", type=int, default=1, help="torch threads (train.py's default: 1)")
     args = parser.parse_args(argv)
     th.set_num_threads(args.torch_threads)
-    config = dict(yaml.safe_load((ROOT / "examples" / "hyperparams.yml").read_text())["snn"])
+    config = dict(yaml.safe_load(HYPERPARAMS.read_text())["snn"])
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, mujoco "
           f"{mujoco.__version__}, torch {th.__version__} ({args.torch_threads} thread(s)), physics threads: "
           f"{os.cpu_count()}; snn hyperparameters, {args.rollouts} timed rollouts of n_steps={config['n_steps']} "

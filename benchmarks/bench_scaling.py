@@ -8,7 +8,7 @@ From one run on one machine (interleaved repeats, best of each):
    envs: ``SubprocVecEnv`` with 1 and 2 workers, ``gymnasium.make_vec(..., vectorization_mode=
    "async")`` with 1 and 2 workers, SB3's ``DummyVecEnv`` of 16 envs and the batched
    :class:`gym_spacearm.vector.SpaceArmGraspVectorEnv` of 16 worlds; the 2-worker / 1-worker ratios.
-2. PPO training throughput of the SNN policy (``examples/hyperparams.yml``'s ``snn`` block, rollout
+2. PPO training throughput of the SNN policy (``spacearm_lab/hyperparams.yml``'s ``snn`` block, rollout
    of 2,048 steps) on ``dummy`` x8, ``subproc`` x8, ``batched`` x8 (``train.py``'s default) and
    ``batched`` x16, built as ``train.py`` builds them.
 3. Peak resident memory (RSS, summed over the process tree, sampled every 50 ms) of a short
@@ -37,9 +37,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNorm
 import gym_spacearm  # noqa: F401
 import sb3_snn  # noqa: F401
 from gym_spacearm.vector import SpaceArmGraspVectorEnv
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
-import train  # noqa: E402  (examples/train.py: the envs as it builds them)
+from spacearm_lab import train  # the envs as the main job builds them
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV_ID = "SpaceArmGrasp-v0"
@@ -63,7 +61,7 @@ def env_rate(venv, steps: int, seed: int = 0) -> float:
 
 def ppo_rate(kind: str, n_envs: int, timesteps: int) -> float:
     """Env steps/s of ``PPO("SNNPolicy").learn(timesteps)`` on ``n_envs`` envs built as ``kind``."""
-    config = dict(yaml.safe_load((ROOT / "examples" / "hyperparams.yml").read_text())["snn"])
+    config = dict(yaml.safe_load(train.HYPERPARAMS.read_text())["snn"])
     config["n_steps"] = 2048 // n_envs
     venv = VecNormalize(train.make_venv(train.TrainArgs(n_envs=n_envs, vec_env=kind), stage=1, seed=0))
     model = PPO("SNNPolicy", venv, device="cpu", seed=0, **config)

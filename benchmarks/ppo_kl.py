@@ -3,7 +3,7 @@
     python benchmarks/ppo_kl.py [--steps 100000] [--seed 0] [--out runs/ppo_kl]
 
 Two measurements, on the study's recipe (``examples/train.py``: drifting cube, multimodal input,
-curriculum, demonstrations, the ``snn``/``ann`` blocks of ``examples/hyperparams.yml``), for
+curriculum, demonstrations, the ``snn``/``ann`` blocks of ``spacearm_lab/hyperparams.yml``), for
 ``SNNPolicy`` and its ANN twin, same seed:
 
 1. **In training.** Each policy trains ``--steps`` env steps with ``target_kl`` off (so nothing
@@ -39,14 +39,13 @@ from pathlib import Path
 import numpy as np
 import torch as th
 import yaml
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import VecNormalize
+
+from spacearm_lab import train  # the study's recipe
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "examples"))
-
-import train  # noqa: E402  (examples/train.py: the study's recipe)
-from stable_baselines3 import PPO  # noqa: E402
-from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
-from stable_baselines3.common.vec_env import VecNormalize  # noqa: E402
 
 POLICIES = ("snn", "ann")
 #: Surrogate slopes tried on the SNN, as multiples of its own.

@@ -10,7 +10,7 @@ weight * info["raw_<term>"]`` and the step reward is their sum.
 
 *When* to advance is the trainer's business, not the environment's: the schedule (thresholds,
 window, floor) is :class:`sb3_snn.curriculum.CurriculumSchedule`, given as data in
-``examples/hyperparams.yml``. The environment's side of the protocol is ``set_stage(k)`` (from the
+``spacearm_lab/hyperparams.yml``. The environment's side of the protocol is ``set_stage(k)`` (from the
 next reset) and ``info["is_success"]`` (the current stage's criterion, latched over the episode).
 """
 

@@ -18,7 +18,7 @@ and the paper's energy model, logged to the SB3 logger (so to TensorBoard).
 
 from __future__ import annotations
 
-from collections import defaultdict, deque
+from collections import defaultdict
 from typing import Any
 
 import numpy as np
@@ -27,8 +27,9 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_snn.activity import ActivityRecorder
-from sb3_snn.curriculum import CurriculumSchedule
+from sb3_snn.curriculum import CurriculumSchedule, CurriculumTracker
 from sb3_snn.energy import NJ_PER_J, energy_saving, rollout_figures
+from sb3_snn.outcomes import OUTCOME_WINDOW, EpisodeFlagLatch, OutcomeWindow
 from sb3_snn.policy import ANNPolicy
 
 #: Name of the model attribute that carries the curriculum's state through save and load.
@@ -51,35 +52,31 @@ class CurriculumCallback(BaseCallback):
                  verbose: int = 0) -> None:
         super().__init__(verbose)
         self.schedule = schedule or CurriculumSchedule()
-        if not 1 <= start_stage <= self.schedule.n_stages:
-            raise ValueError(f"start_stage must be one of {list(range(1, self.schedule.n_stages + 1))}, "
-                             f"got {start_stage}")
         self.start_stage = start_stage
-        self.stage = start_stage
-        self.stage_start_timestep = 0
-        self.successes: deque[bool] = deque(maxlen=self.schedule.window)
-        #: ``(num_timesteps, stage)`` at the start of the run and at every change.
-        self.history: list[tuple[int, int]] = []
+        #: The run's curriculum state (stage, recent successes, history).
+        self.tracker = CurriculumTracker(self.schedule, start_stage)
         self._episode_terms: list[dict[str, float]] = []
         self._finished_terms: dict[str, list[float]] = defaultdict(list)
 
+    @property
+    def stage(self) -> int:
+        """The current stage."""
+        return self.tracker.stage
+
+    @property
+    def history(self) -> list[tuple[int, int]]:
+        """``(num_timesteps, stage)`` at the start of the run and at every change."""
+        return self.tracker.history
+
     # ------------------------------------------------------------------ state
     def _save_state(self) -> None:
-        setattr(self.model, STATE_ATTRIBUTE, {
-            "stage": self.stage, "stage_start_timestep": self.stage_start_timestep,
-            "history": list(self.history), "successes": list(self.successes),
-        })
+        setattr(self.model, STATE_ATTRIBUTE, self.tracker.state_dict())
 
     def _on_training_start(self) -> None:
         saved = getattr(self.model, STATE_ATTRIBUTE, None)
+        self.tracker = CurriculumTracker(self.schedule, self.start_stage, self.num_timesteps)
         if saved:
-            self.stage = int(saved["stage"])
-            self.stage_start_timestep = int(saved["stage_start_timestep"])
-            self.history = [tuple(h) for h in saved["history"]]
-            self.successes.extend(bool(s) for s in saved["successes"])
-        else:
-            self.stage, self.stage_start_timestep = self.start_stage, self.num_timesteps
-            self.history = [(self.num_timesteps, self.stage)]
+            self.tracker.load_state_dict(saved)
         self._episode_terms = [defaultdict(float) for _ in range(self.training_env.num_envs)]
         self._switch_envs(self.stage)
         # The envs were reset by learn() before this callback ran: restart their episodes so the
@@ -103,41 +100,28 @@ class CurriculumCallback(BaseCallback):
                 if key.startswith("reward_"):
                     terms[key[len("reward_"):]] += float(value)
             if done:
-                if int(info.get("stage", -1)) == self.stage and "is_success" in info:
-                    self.successes.append(bool(info["is_success"]))
+                if "is_success" in info:
+                    self.tracker.record(info["is_success"], info.get("stage", -1))
                 for term, total in terms.items():
                     self._finished_terms[term].append(total)
                 self._episode_terms[i] = defaultdict(float)
-        new = self.schedule.next_stage(self.stage, self.successes,
-                                       self.num_timesteps - self.stage_start_timestep, self.num_timesteps)
-        if new != self.stage:
-            self._advance(new)
+        old = self.stage
+        if self.tracker.update(self.num_timesteps) is not None:
+            if self.verbose:
+                print(f"curriculum: stage {old} -> {self.stage} at {self.num_timesteps} steps "
+                      f"(success rate {self.tracker.rate_at_change:.2f})")
+            self._switch_envs(self.stage)
+            self._save_state()
         return True
-
-    def _advance(self, stage: int) -> None:
-        if self.verbose:
-            rate = float(np.mean(self.successes)) if self.successes else float("nan")
-            print(f"curriculum: stage {self.stage} -> {stage} at {self.num_timesteps} steps "
-                  f"(success rate {rate:.2f})")
-        self.stage = stage
-        self.stage_start_timestep = self.num_timesteps
-        self.successes.clear()
-        self.history.append((self.num_timesteps, stage))
-        self._switch_envs(stage)
-        self._save_state()
 
     def _on_rollout_end(self) -> None:
         self.logger.record("curriculum/stage", self.stage)
-        if self.successes:
-            self.logger.record("curriculum/success_rate", float(np.mean(self.successes)))
+        if self.tracker.successes:
+            self.logger.record("curriculum/success_rate", self.tracker.success_rate)
         for term, totals in self._finished_terms.items():
             self.logger.record(f"reward/{term}", float(np.mean(totals)))
         self._finished_terms.clear()
         self._save_state()
-
-
-#: Finished episodes in :class:`EpisodeOutcomeCallback`'s rolling window (SB3's ``stats_window_size``).
-OUTCOME_WINDOW = 100
 
 
 class EpisodeOutcomeCallback(BaseCallback):
@@ -146,10 +130,10 @@ class EpisodeOutcomeCallback(BaseCallback):
     SB3 logs ``rollout/success_rate`` from ``info["is_success"]``, which under a curriculum means
     the current stage's success; this logs fixed outcomes (for SpaceArmGrasp-v0 ``approached``,
     ``grasped``, ``lifted``) over the last ``window`` finished episodes, so learning curves of
-    different runs compare whatever stage each is in. An episode counts as a success for a key if
-    the flag was true at any of its steps (as an evaluation counts it); an episode none of whose
-    ``info`` had the key does not count for it. Logged at each rollout end once an episode has
-    finished.
+    different runs compare whatever stage each is in. An episode achieved a key when the flag was
+    true at any of its steps (:class:`sb3_snn.outcomes.EpisodeFlagLatch`, as an evaluation counts
+    it); an episode whose final ``info`` lacks the key does not count for it. Logged at each rollout
+    end once an episode has finished.
 
     :param keys: the ``info`` flags to follow
     :param window: finished episodes in the rolling window (SB3's ``stats_window_size`` is 100)
@@ -159,34 +143,24 @@ class EpisodeOutcomeCallback(BaseCallback):
     def __init__(self, keys: tuple[str, ...] | list[str], window: int = OUTCOME_WINDOW, prefix: str = "outcome/",
                  verbose: int = 0) -> None:
         super().__init__(verbose)
-        if isinstance(keys, str) or not keys or not all(isinstance(k, str) and k for k in keys):
-            raise ValueError(f"keys must be a non-empty sequence of info keys, got {keys!r}")
-        if isinstance(window, bool) or not isinstance(window, int) or window < 1:
-            raise ValueError(f"window must be an integer >= 1, got {window!r}")
-        self.keys = tuple(keys)
-        self.window = window
+        self.window = OutcomeWindow(keys, window)
+        self.keys = self.window.keys
         self.prefix = prefix
-        self.outcomes: dict[str, deque[bool]] = {k: deque(maxlen=window) for k in self.keys}
-        self._seen: list[dict[str, bool]] = []   # per env: key -> fired so far in its episode
+        self.latch = EpisodeFlagLatch(self.keys)
 
     def _on_step(self) -> bool:
-        infos, dones = self.locals["infos"], self.locals["dones"]
-        if len(self._seen) != len(infos):
-            self._seen = [{} for _ in infos]
-        for seen, info, done in zip(self._seen, infos, dones):
+        infos, dones = self.locals["infos"], np.asarray(self.locals["dones"], dtype=bool)
+        flags = {key: np.array([bool(info.get(key, False)) for info in infos]) for key in self.keys}
+        outcomes = self.latch.step(flags, dones)
+        for i in np.flatnonzero(dones):
             for key in self.keys:
-                if key in info:
-                    seen[key] = seen.get(key, False) or bool(info[key])
-            if done:
-                for key, fired in seen.items():
-                    self.outcomes[key].append(fired)
-                seen.clear()
+                if key in infos[i]:
+                    self.window.add(key, outcomes[key][i])
         return True
 
     def _on_rollout_end(self) -> None:
-        for key, values in self.outcomes.items():
-            if values:
-                self.logger.record(self.prefix + key, float(np.mean(values)))
+        for key, rate in self.window.rates().items():
+            self.logger.record(self.prefix + key, rate)
 
 
 class EnergyCallback(BaseCallback):

@@ -10,13 +10,17 @@ spirit of SB3's own ``info["is_success"]`` convention:
   success criterion (the value at the episode's end is what counts).
 
 :class:`CurriculumSchedule` is the rule, a pure function of the recent successes and step counts;
-the callback feeds it and switches the environments. ``gym_spacearm`` (SpaceArmGrasp-v0) follows
+:class:`CurriculumTracker` is a run's state under it; the callback feeds it and switches the
+environments. ``gym_spacearm`` (SpaceArmGrasp-v0) follows
 the protocol with its three stages; any other environment that does can use the callback.
 """
 
 from __future__ import annotations
 
+from collections import deque
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -77,3 +81,63 @@ class CurriculumSchedule:
             return stage
         rate = sum(recent) / len(recent)
         return stage + 1 if rate >= self.success_thresholds[stage - 1] else stage
+
+
+class CurriculumTracker:
+    """The curriculum's state during a run: the stage, when it began, the recent successes in it and
+    every change, advanced by a :class:`CurriculumSchedule`. One piece for every trainer (the SB3
+    callback :class:`sb3_snn.callbacks.CurriculumCallback` and :class:`sb3_snn.torch_ppo.TorchPPO`).
+
+    :param schedule: when to advance
+    :param start_stage: the stage of a fresh run
+    :param num_timesteps: the run's env steps at the start
+    """
+
+    def __init__(self, schedule: CurriculumSchedule, start_stage: int = 1, num_timesteps: int = 0) -> None:
+        if not 1 <= start_stage <= schedule.n_stages:
+            raise ValueError(f"start_stage must be one of {list(range(1, schedule.n_stages + 1))}, got {start_stage}")
+        self.schedule = schedule
+        self.stage = start_stage
+        #: The run's env steps when the current stage began.
+        self.stage_start = num_timesteps
+        #: Success flags of the most recent finished episodes that ran in the current stage.
+        self.successes: deque[bool] = deque(maxlen=schedule.window)
+        #: ``(num_timesteps, stage)`` at the start of the run and at every change.
+        self.history: list[tuple[int, int]] = [(num_timesteps, start_stage)]
+        #: The success rate with which the last stage was left (``nan`` before any change).
+        self.rate_at_change = float("nan")
+
+    def record(self, success: bool, episode_stage: int | None = None) -> None:
+        """One finished episode's success; it counts only if it ran in the current stage
+        (``episode_stage``, when known: episodes begun before a change do not count for the new stage)."""
+        if episode_stage is None or int(episode_stage) == self.stage:
+            self.successes.append(bool(success))
+
+    @property
+    def success_rate(self) -> float:
+        """The success rate over the window so far (``nan`` before any episode of this stage)."""
+        return sum(self.successes) / len(self.successes) if self.successes else float("nan")
+
+    def update(self, num_timesteps: int) -> int | None:
+        """Apply the schedule at ``num_timesteps``; the new stage if it changed, else ``None``."""
+        new = self.schedule.next_stage(self.stage, self.successes, num_timesteps - self.stage_start, num_timesteps)
+        if new == self.stage:
+            return None
+        self.rate_at_change = self.success_rate
+        self.stage, self.stage_start = new, num_timesteps
+        self.successes.clear()
+        self.history.append((num_timesteps, new))
+        return new
+
+    def state_dict(self) -> dict[str, Any]:
+        """The state a resumed run continues from (plain values: JSON- and pickle-safe)."""
+        return {"stage": self.stage, "stage_start_timestep": self.stage_start,
+                "history": [list(h) for h in self.history], "successes": list(self.successes)}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Continue from :meth:`state_dict`'s output."""
+        self.stage = int(state["stage"])
+        self.stage_start = int(state["stage_start_timestep"])
+        self.history = [(int(t), int(s)) for t, s in state["history"]]
+        self.successes.clear()
+        self.successes.extend(bool(s) for s in state["successes"])

@@ -24,6 +24,7 @@ import pytest
 
 import gym_spacearm
 import sb3_snn
+import spacearm_lab
 from gym_spacearm.curriculum import DEFAULT_STAGES, REWARD_TERMS
 from gym_spacearm.env import ControlConfig, ResetConfig
 from gym_spacearm.rewards import RewardConfig
@@ -158,7 +159,7 @@ def test_every_referenced_image_exists_and_is_small():
 
 def test_every_module_has_an_api_page_in_the_nav():
     nav = (ROOT / "mkdocs.yml").read_text()
-    for package in (gym_spacearm, sb3_snn):
+    for package in (gym_spacearm, sb3_snn, spacearm_lab):
         modules = [package.__name__] + [
             f"{package.__name__}.{info.name}" for info in pkgutil.iter_modules(package.__path__)
             if not info.name.startswith("_")]

@@ -11,12 +11,12 @@ from pathlib import Path
 import gymnasium as gym
 import mujoco
 import pytest
-from conftest import load_example
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 import sb3_snn  # noqa: F401
 from sb3_snn.provenance import machine
+from spacearm_lab import evaluate
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -71,7 +71,6 @@ def test_evaluate_rejects_a_held_feature_it_cannot_read_or_the_model_does_not_ob
     result = subprocess.run([sys.executable, str(ROOT / "examples" / "evaluate.py"), str(model),
                              "--hold-feature", "semantic/attached"], capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert result.returncode == 2 and "--hold-feature: a held feature is NAME=VALUE" in result.stderr
-    evaluate = load_example("evaluate")
     with pytest.raises(ValueError, match=r"one or more of \['geometry/mid_rel_obj_0'.*got \['semantic/attached'\]"):
         evaluate.make_env("unimodal", {"semantic/attached": 0.0})      # geometry only: no semantic entries
 
@@ -87,7 +86,6 @@ def test_evaluate_given_a_run_folder_names_the_file_it_expected(tmp_path):
 def test_evaluate_writes_beside_the_model_by_default(tmp_path):
     """Without --out the evaluation lands in eval_<variant>/ next to the model: two evaluations of
     two models (or variants) never overwrite each other."""
-    evaluate = load_example("evaluate")
 
     (tmp_path / "final_model.zip").write_bytes(b"")
     args = evaluate.parse_args([str(tmp_path / "final_model.zip"), "--variant", "velcro,floating"])

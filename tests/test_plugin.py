@@ -25,7 +25,8 @@ def test_importing_sb3_snn_and_every_submodule_loads_neither_mujoco_nor_the_env(
     modules = ["sb3_snn"] + [f"sb3_snn.{m.name}" for m in pkgutil.iter_modules(sb3_snn.__path__)]
     code = ("import importlib, json, sys\n"
             f"for name in {modules!r}: importlib.import_module(name)\n"
-            "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in ('mujoco', 'gym_spacearm'))))")
+            "print(json.dumps(sorted(m for m in sys.modules\n"
+            "                        if m.split('.')[0] in ('mujoco', 'gym_spacearm', 'spacearm_lab'))))")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout.splitlines()[-1]) == []
@@ -34,7 +35,8 @@ def test_importing_sb3_snn_and_every_submodule_loads_neither_mujoco_nor_the_env(
 
 def test_importing_the_env_loads_neither_torch_nor_sb3():
     code = ("import json, sys, gym_spacearm, gym_spacearm.vector, gym_spacearm.engine, gym_spacearm.scripted\n"
-            "print(json.dumps(sorted({m.split('.')[0] for m in sys.modules} & {'torch', 'stable_baselines3', 'sb3_snn'})))")
+            "print(json.dumps(sorted({m.split('.')[0] for m in sys.modules}\n"
+            "                        & {'torch', 'stable_baselines3', 'sb3_snn', 'spacearm_lab'})))")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout.splitlines()[-1]) == []

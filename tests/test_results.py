@@ -11,6 +11,8 @@ from pathlib import Path
 import pytest
 from conftest import load_script
 
+from spacearm_lab import study
+
 ROOT = Path(__file__).resolve().parents[1]
 
 def test_every_results_folder_says_what_it_holds_and_a_docs_page_reads_it():
@@ -115,7 +117,6 @@ def test_the_microgravity_study_commits_every_reported_run_with_its_evidence():
     """runs.csv names runs of the study's plan, in its order, each with the files a continued study
     reads (``study.EXPORTED_RUN_FILES``), its arguments and a 100-episode evaluation per variant that
     is the row's figure; the README says how many of the plan's runs are in."""
-    study = load_script("examples", "study")
     planned = study.planned_runs(study.parse_args([]))
     rows = _study_rows()
     keys = [(r["model"].split("_")[0], r["model"].split("_")[1], int(r["seed"])) for r in rows]
@@ -141,9 +142,8 @@ def test_the_microgravity_studys_statistics_are_recomputed_from_its_committed_cs
     stats.json and stats.md to the last bootstrap draw (the bootstrap is seeded; nothing else counts)."""
     for name in ("runs.csv", "curves.csv"):
         (tmp_path / name).write_bytes((STUDY_MICROGRAVITY / name).read_bytes())
-    study_stats = load_script("examples", "study_stats")
     committed = json.loads((STUDY_MICROGRAVITY / "stats.json").read_text())
-    assert study_stats.main([str(tmp_path), "--reps", str(committed["reps"])]) == 0
+    assert study.stats_main([str(tmp_path), "--reps", str(committed["reps"])]) == 0
     assert json.loads((tmp_path / "stats.json").read_text()) == committed
     assert (tmp_path / "stats.md").read_text() == (STUDY_MICROGRAVITY / "stats.md").read_text()
 

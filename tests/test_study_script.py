@@ -14,10 +14,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-from conftest import load_example
 
 from sb3_snn import checkpoints
 from sb3_snn.provenance import machine
+from spacearm_lab import study
 
 from test_train_script import _tiny_hyperparams
 
@@ -161,7 +161,6 @@ def test_curves_csv_holds_each_runs_tensorboard_curves(tmp_path):
     """write_curves / read_lift_curves: the lift curves read back from the CSV are TensorBoard's."""
     from torch.utils.tensorboard import SummaryWriter
 
-    study = load_example("study")
     rows = []
     for model, seed, values in (("snn_multimodal", 0, [0.2, 0.5, 0.9]), ("snn_multimodal", 1, [0.1, 0.3, 0.6]),
                                 ("ann_multimodal", 0, [0.0, 0.25, 0.5])):
@@ -186,7 +185,6 @@ def test_a_finished_run_keeps_its_curves_without_tensorboard(tmp_path):
     (summary.json gone) reads TensorBoard's newer curves, not the stale file."""
     from torch.utils.tensorboard import SummaryWriter
 
-    study = load_example("study")
     run_dir = tmp_path / "snn_multimodal_seed0"
     with SummaryWriter(str(run_dir / "tb" / "PPO_1")) as writer:
         for k in range(4):

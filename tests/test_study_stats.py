@@ -1,4 +1,4 @@
-"""examples/study_stats.py: the interval estimates, the verdicts on the paper's claims, the curves."""
+"""spacearm_lab.stats: the interval estimates, the verdicts on the paper's claims, the curves."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 import pytest
-from conftest import load_example
 
-stats = load_example("study_stats")
+from spacearm_lab import stats
+
 REPS = 2_000
 
 

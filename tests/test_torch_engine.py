@@ -111,7 +111,7 @@ def test_torch_ppo_and_sb3_train_on_the_tensor_env(tmp_path):
     model = TorchPPO("SNNPolicy", env, PPOConfig(n_steps=32, batch_size=128, n_epochs=1), {"hidden_sizes": [32]},
                      curriculum=schedule, outcome_keys=("approached",))
     model.learn(384)
-    assert model.stage == 3 and model.episode_returns and model.outcomes["approached"]
+    assert model.stage == 3 and model.episode_returns and model.outcomes.outcomes["approached"]
 
     env = gym.make_vec("SpaceArmGrasp-v0", num_envs=4, device="cpu", backend="batch", max_episode_steps=40)
     sb3 = PPO("SNNPolicy", VecNormalize(VecMonitor(TensorVecEnvAdapter(env))), n_steps=64, batch_size=128,

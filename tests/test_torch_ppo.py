@@ -40,7 +40,7 @@ def _sb3_twin(model: TorchPPO, n_envs: int) -> PPO:
 
 def _fill_sb3_buffer(sb3: PPO, model: TorchPPO) -> None:
     """SB3's rollout buffer holding the torch rollout's transitions, advantages computed by SB3."""
-    buf, rb = model.buffer, sb3.rollout_buffer
+    buf, rb = model.storage, sb3.rollout_buffer
     rb.reset()
     for t in range(model.config.n_steps):
         rb.add(buf["obs"][t].numpy(), buf["actions"][t].numpy(), buf["rewards"][t].numpy(),
@@ -59,9 +59,9 @@ def test_advantages_match_sb3_rollout_buffer():
         model.collect_rollout()
         _fill_sb3_buffer(sb3, model)
         rb = sb3.rollout_buffer
-        np.testing.assert_allclose(model.buffer["advantages"].numpy(), rb.advantages, rtol=1e-5, atol=1e-6)
-        np.testing.assert_allclose(model.buffer["returns"].numpy(), rb.returns, rtol=1e-5, atol=1e-6)
-    assert model.buffer["done"].any()       # the rollouts did cross episode ends
+        np.testing.assert_allclose(model.storage["advantages"].numpy(), rb.advantages, rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(model.storage["returns"].numpy(), rb.returns, rtol=1e-5, atol=1e-6)
+    assert model.storage["done"].any()       # the rollouts did cross episode ends
 
 
 @pytest.mark.parametrize("target_kl", [None, 1e-7])
@@ -108,7 +108,7 @@ def test_spacearm_curriculum_outcomes_energy_and_a_resumed_run(tmp_path):
     for a, b in zip(model.policy.state_dict().values(), restored.policy.state_dict().values()):
         assert th.equal(a, b)
     assert th.equal(restored.obs_norm.mean, model.obs_norm.mean) and restored.ret_norm.count == model.ret_norm.count
-    assert list(restored.outcomes["lifted"]) == list(model.outcomes["lifted"])
+    assert list(restored.outcomes.outcomes["lifted"]) == list(model.outcomes.outcomes["lifted"])
     restored.learn(1024)
     assert restored.num_timesteps == 1024
     assert [int(s) for s in env.vector_env.engine.stage] == [3, 3, 3, 3]   # every world has reset into stage 3
@@ -164,8 +164,8 @@ def test_an_outcome_counts_if_its_flag_fired_at_any_step_of_the_episode():
     model = TorchPPO("SNNPolicy", _four_step_vector(), PPOConfig(n_steps=8, batch_size=16, n_epochs=1), SMALL,
                      outcome_keys=("mid", "last", "never"))
     model.learn(32)
-    assert list(model.outcomes["mid"]) == [True] * 8 and list(model.outcomes["last"]) == [True] * 8
-    assert list(model.outcomes["never"]) == [False] * 8
+    assert list(model.outcomes.outcomes["mid"]) == [True] * 8 and list(model.outcomes.outcomes["last"]) == [True] * 8
+    assert list(model.outcomes.outcomes["never"]) == [False] * 8
 
 
 def test_a_time_limit_is_bootstrapped_from_the_final_observations_value():
@@ -177,7 +177,7 @@ def test_a_time_limit_is_bootstrapped_from_the_final_observations_value():
         bootstrap = model.config.gamma * model.policy.predict_values(th.ones(1, 1)).item()
     expected = np.zeros((10, 2), np.float32)
     expected[[3, 7]] = bootstrap                     # steps 4 and 8 of each env end by the time limit
-    np.testing.assert_allclose(model.buffer["rewards"].numpy(), expected, rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(model.storage["rewards"].numpy(), expected, rtol=1e-5, atol=1e-7)
     assert bootstrap != 0.0
     assert list(model.episode_lengths) == [4.0] * 4 and list(model.episode_returns) == [0.0] * 4
 

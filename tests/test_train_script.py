@@ -15,13 +15,14 @@ import yaml
 
 import gym_spacearm
 from sb3_snn.provenance import machine
+from spacearm_lab.recipe import HYPERPARAMS
 
 ROOT = Path(__file__).resolve().parents[1]
 TRAIN = ROOT / "examples" / "train.py"
 
 
 def _tiny_hyperparams(tmp_path: Path) -> Path:
-    config = yaml.safe_load((ROOT / "examples" / "hyperparams.yml").read_text())
+    config = yaml.safe_load(HYPERPARAMS.read_text())
     for block in ("snn", "ann"):
         config[block].update(n_steps=64, batch_size=64, n_epochs=1)
         config[block]["policy_kwargs"]["hidden_sizes"] = [32]

@@ -17,10 +17,10 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.vec_env import VecMonitor
 
-from gym_spacearm.evaluation import evaluate_success
 from gym_spacearm.vector import SpaceArmGraspVectorEnv
 from sb3_snn.export import load_actor
 from sb3_snn.vec_env import VectorEnvAdapter
+from spacearm_lab.evaluation import evaluate_success
 
 
 def main() -> None:

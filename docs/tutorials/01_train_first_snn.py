@@ -26,7 +26,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
 import sb3_snn  # noqa: F401  (registers "SNNPolicy" and "ANNPolicy" with PPO)
-from gym_spacearm.evaluation import evaluate_success
+from spacearm_lab.evaluation import evaluate_success
 
 
 def parse_args() -> argparse.Namespace:

@@ -28,8 +28,8 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
 import sb3_snn  # noqa: F401  (registers "SNNPolicy")
-from gym_spacearm.evaluation import evaluate_success
 from sb3_snn.callbacks import EnergyCallback
+from spacearm_lab.evaluation import evaluate_success
 
 OBS_MODES = ("unimodal", "multimodal")
 

@@ -1,4 +1,8 @@
-"""Grasp and lift success of any policy on SpaceArmGrasp-v0, from the environment's own flags."""
+"""Grasp and lift success of any policy on SpaceArmGrasp-v0, from the environment's own flags.
+
+An episode achieved a flag when it was true at some step of it (:class:`sb3_snn.outcomes.EpisodeFlagLatch`,
+the rule of the training-time curves too).
+"""
 
 from __future__ import annotations
 
@@ -8,6 +12,7 @@ from typing import Any, Callable
 import numpy as np
 
 from gym_spacearm.curriculum import SUCCESS_KEYS
+from sb3_snn.outcomes import EpisodeFlagLatch
 
 #: The flags an evaluation counts: the curriculum's stage criteria (approach, grasp, lift).
 SUCCESS_FLAGS: tuple[str, ...] = SUCCESS_KEYS
@@ -59,24 +64,24 @@ def evaluate_success(predict: Callable[[np.ndarray], np.ndarray], venv, n_episod
         raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
     report = SuccessReport()
     n_envs = venv.num_envs
-    fired = [set() for _ in range(n_envs)]
+    latch = EpisodeFlagLatch(SUCCESS_FLAGS)
     returns = np.zeros(n_envs)
     obs = venv.reset()
     while report.episodes < n_episodes:
         obs, rewards, dones, infos = venv.step(predict(obs))
         returns += getattr(venv, "get_original_reward", lambda: rewards)()
+        dones = np.asarray(dones, dtype=bool)
+        achieved = latch.step({k: np.array([bool(info.get(k)) for info in infos]) for k in SUCCESS_FLAGS}, dones)
         for i, (done, info) in enumerate(zip(dones, infos)):
-            fired[i].update(k for k in SUCCESS_FLAGS if info.get(k))
             if done and report.episodes < n_episodes:
                 report.episodes += 1
-                for k in fired[i]:
-                    report.counts[k] += 1
+                for k in SUCCESS_FLAGS:
+                    report.counts[k] += bool(achieved[k][i])
                 report.held_at_end += bool(info.get("lifted"))
                 report.returns.append(float(returns[i]))
                 if "peak_gripper_speed" in info:
                     report.peak_speeds.append(float(info["peak_gripper_speed"]))
                     report.peak_forces.append(float(info["peak_pad_force"]))
             if done:
-                fired[i].clear()
                 returns[i] = 0.0
     return report

@@ -1,0 +1,284 @@
+"""Evaluate a trained SpaceArmGrasp-v0 policy: grasp and lift success, energy, figures and a video.
+
+The paper's protocol: K independent trials, each a batch of N environments with randomised object
+positions; a trial's success rate is the fraction of its envs whose episode grasped (lifted) the cube.
+
+    python examples/evaluate.py runs/snn_multimodal/final_model.zip            # 10 trials x 10 envs
+    python examples/evaluate.py MODEL.zip --trials 10 --n-envs 10 --out runs/eval
+    (without --out: eval_<variant>/ beside the model)
+    python examples/evaluate.py MODEL.zip --variant velcro --hold-feature semantic/attached=0 --out runs/ablation
+    (an input ablation: that observation entry held at 0, before normalisation, in every episode)
+    python -m spacearm_lab.evaluate --help                                   # the same command line
+
+Writes to ``--out``: ``success.csv`` (one row per trial), ``summary.json``, ``energy.md`` /
+``energy.csv`` (the paper's energy table), ``trajectory.png`` (the gripper approaching the cube, and
+the cube's lift over time) and ``episode.gif`` (rendered from the env; headless: ``MUJOCO_GL=osmesa``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import json
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "osmesa")
+os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+
+import gymnasium as gym  # noqa: E402
+import matplotlib  # noqa: E402
+import numpy as np  # noqa: E402
+import torch as th  # noqa: E402
+from stable_baselines3 import PPO  # noqa: E402
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+import gym_spacearm  # noqa: E402
+import sb3_snn  # noqa: E402,F401
+from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS  # noqa: E402
+from gym_spacearm.scripted import scripted_observations  # noqa: E402
+from gym_spacearm.wrappers import HoldFeatures, flatten_observations, parse_held_features  # noqa: E402
+from sb3_snn.activity import ActivityRecorder  # noqa: E402
+from sb3_snn.energy import inference_figures  # noqa: E402
+from sb3_snn.energy_report import energy_table, to_csv, to_markdown  # noqa: E402
+from sb3_snn.provenance import machine, software_versions  # noqa: E402
+from spacearm_lab.evaluation import evaluate_success  # noqa: E402
+
+OBS_MODE_BY_SIZE = {58: "multimodal", 39: "unimodal"}
+
+
+@dataclass
+class EvalArgs:
+    """Arguments of an evaluation (each becomes a ``--flag``; ``model`` is positional)."""
+
+    model: Path = field(metadata={"help": "a saved model (.zip)"})
+    vecnormalize: Path | None = field(default=None, metadata={
+        "help": "its VecNormalize statistics (default: final_vecnormalize.pkl beside the model, if any)"})
+    trials: int = field(default=10, metadata={"help": "independent trials K"})
+    n_envs: int = field(default=10, metadata={"help": "environments (episodes) per trial N"})
+    seed: int = field(default=1_000_000, metadata={"help": "seed of the first env of the first trial"})
+    variant: str = field(default=DEFAULT_VARIANT, metadata={"help": f"task variant, one of {list(VARIANTS)}, or "
+                                                                   "several joined by commas"})
+    out: Path | None = field(default=None, metadata={"help": "output directory (default: eval_<variant> beside "
+                                                             "the model, so evaluations of two models or "
+                                                             "variants do not overwrite each other)"})
+    figure_episodes: int = field(default=3, metadata={"help": "episodes drawn in trajectory.png"})
+    video_episodes: int = field(default=1, metadata={"help": "episodes in episode.gif (0: no video)"})
+    video_size: int = field(default=320, metadata={"help": "video frame width in pixels"})
+    energy_episodes: int = field(default=2, metadata={"help": "scripted episodes of observations for the energy table"})
+    hold_feature: list[str] = field(default_factory=list, metadata={
+        "help": "NAME=VALUE: hold an observation entry (a feature name such as semantic/attached) at VALUE "
+                "in every episode, an input ablation; repeatable"})
+
+
+def parse_args(argv: list[str] | None = None) -> EvalArgs:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("model", type=Path, help=EvalArgs.__dataclass_fields__["model"].metadata["help"])
+    for f in dataclasses.fields(EvalArgs)[1:]:
+        if f.name == "hold_feature":
+            parser.add_argument("--hold-feature", action="append", default=[], metavar="NAME=VALUE",
+                                help=f.metadata["help"])
+            continue
+        kind = Path if f.name in ("vecnormalize", "out") else str if f.name == "variant" else int
+        parser.add_argument("--" + f.name.replace("_", "-"), type=kind, default=f.default,
+                            help=f.metadata["help"] + " (default: %(default)s)")
+    args = EvalArgs(**vars(parser.parse_args(argv)))
+    if args.model.is_dir():
+        inside = args.model / "final_model.zip"
+        parser.error(f"model: {args.model} is a folder; give the model file in it, e.g. {inside}"
+                     + ("" if inside.is_file() else " (a training run's final model; a checkpoint is "
+                                                    "checkpoints/model_<n>_steps.zip)"))
+    if not args.model.is_file():
+        parser.error(f"model: no such file {args.model}")
+    if args.out is None:
+        args.out = args.model.parent / f"eval_{args.variant.replace(',', '+')}"
+    if args.vecnormalize is None and (args.model.parent / "final_vecnormalize.pkl").is_file():
+        args.vecnormalize = args.model.parent / "final_vecnormalize.pkl"
+    if args.vecnormalize is not None and not args.vecnormalize.is_file():
+        parser.error(f"--vecnormalize: no such file {args.vecnormalize}")
+    if any(v not in VARIANTS for v in args.variant.split(",")):
+        parser.error(f"--variant must be one of {list(VARIANTS)} or several joined by commas, got {args.variant!r}")
+    for name in ("trials", "n_envs"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    for name in ("figure_episodes", "video_episodes", "energy_episodes"):
+        if getattr(args, name) < 0:
+            parser.error(f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
+    try:
+        parse_held_features(args.hold_feature)
+    except ValueError as error:
+        parser.error(f"--hold-feature: {error}")
+    return args
+
+
+def make_env(obs_mode: str, held: dict[str, float] | None = None, **env_kwargs) -> gym.Env:
+    """One env of the full task (stage 3); ``held``: feature name -> value, held by :class:`HoldFeatures`."""
+    env = gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode, stage=3, **env_kwargs)
+    return HoldFeatures(env, held) if held else env
+
+
+def make_venv(obs_mode: str, n_envs: int, seed: int, stats: Path | None, held: dict[str, float] | None = None,
+              **env_kwargs) -> DummyVecEnv:
+    """N envs of the full task (stage 3), seeded ``seed, seed + 1, ...``, normalised like in training;
+    ``held``: observation entries held at a value (:class:`gym_spacearm.wrappers.HoldFeatures`)."""
+    venv = DummyVecEnv([lambda: make_env(obs_mode, held, **env_kwargs)] * n_envs)
+    venv.seed(seed)
+    if stats is not None:
+        venv = VecNormalize.load(str(stats), venv)
+        venv.training, venv.norm_reward = False, False
+    return venv
+
+
+def record_episodes(model, obs_mode: str, args: EvalArgs, episodes: int, render: bool,
+                    held: dict[str, float] | None = None):
+    """Roll ``episodes`` out in one env: per step the gripper-centre and cube positions, the lift, frames
+    (``held``: the observation entries held, as in the evaluation)."""
+    kwargs = {"render_mode": "rgb_array", "width": args.video_size, "height": args.video_size * 3 // 4} if render else {}
+    venv = make_venv(obs_mode, 1, args.seed - 1, args.vecnormalize, held, variant=tuple(args.variant.split(",")),
+                     **kwargs)
+    base = venv.venv.envs[0].unwrapped if isinstance(venv, VecNormalize) else venv.envs[0].unwrapped
+    traces, frames = [], []
+    obs = venv.reset()
+    for _ in range(episodes):
+        trace = {"p_mid": [], "p_obj": [], "lift": [], "flags": []}
+        done = False
+        while not done:
+            f = base.last_frame
+            trace["p_mid"].append(f["p_mid"].copy())
+            trace["p_obj"].append(f["p_obj"].copy())
+            trace["lift"].append(f["lift"])
+            if render:
+                frames.append(base.render())
+            obs, _, dones, infos = venv.step(model.predict(obs, deterministic=True)[0])
+            done = bool(dones[0])
+            trace["flags"].append({k: bool(infos[0].get(k)) for k in ("approached", "grasped", "lifted")})
+        traces.append({k: np.asarray(v) if k != "flags" else v for k, v in trace.items()})
+    venv.close()
+    return traces, frames
+
+
+def plot_trajectories(traces, dt: float, lift_height: float, path: Path) -> None:
+    fig, (ax_xy, ax_z, ax_lift) = plt.subplots(1, 3, figsize=(15, 4.2))
+    for i, tr in enumerate(traces):
+        rel = tr["p_mid"] - tr["p_obj"]
+        t = np.arange(len(rel)) * dt
+        ax_xy.plot(rel[:, 0] * 100, rel[:, 1] * 100, label=f"episode {i + 1}")
+        ax_xy.plot(rel[-1, 0] * 100, rel[-1, 1] * 100, "o", color=ax_xy.lines[-1].get_color())
+        ax_z.plot(t, np.linalg.norm(rel, axis=1) * 100)
+        ax_lift.plot(t, tr["lift"] * 100)
+    ax_xy.plot(0, 0, "k*", markersize=12, label="cube centre")
+    ax_xy.set(xlabel="x (cm, world)", ylabel="y (cm, world)", title="gripper centre relative to the cube (X-Z plane)")
+    ax_xy.axis("equal")
+    ax_xy.legend(fontsize=8)
+    ax_z.axhline(2.0, color="gray", ls="--", label="approach radius")
+    ax_z.set(xlabel="time (s)", ylabel="distance (cm)", title="gripper centre to cube centre")
+    ax_z.legend(fontsize=8)
+    ax_lift.axhline(lift_height * 100, color="gray", ls="--", label="lift target h")
+    ax_lift.set(xlabel="time (s)", ylabel="lift (cm, along the paper's Y)", title="cube height over time")
+    ax_lift.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse the command line and evaluate (:func:`evaluate`); the exit code."""
+    return evaluate(parse_args(argv))
+
+
+def evaluate(args: EvalArgs) -> int:
+    """Evaluate ``args.model`` and write the results to ``args.out``; the exit code (0, or 2 for a
+    model or a held feature that does not fit the task)."""
+    th.set_num_threads(1)
+    args.out.mkdir(parents=True, exist_ok=True)
+    model = PPO.load(args.model, device="cpu")
+    n_inputs = model.observation_space.shape[0]
+    if n_inputs not in OBS_MODE_BY_SIZE:
+        print(f"model: {n_inputs} inputs match no obs_mode of SpaceArmGrasp-v0 ({OBS_MODE_BY_SIZE})", file=sys.stderr)
+        return 2
+    obs_mode = OBS_MODE_BY_SIZE[n_inputs]
+    held = parse_held_features(args.hold_feature)
+    if held:
+        try:
+            make_env(obs_mode, held).close()
+        except ValueError as error:
+            print(f"--hold-feature: {error}", file=sys.stderr)
+            return 2
+
+    # --- K trials of N envs, the policy's activity recorded on its own observations
+    rows, peak_forces = [], []
+    recorder = ActivityRecorder().attach(model.policy)
+    for k in range(args.trials):
+        venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, args.vecnormalize, held,
+                         variant=tuple(args.variant.split(",")))
+        report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], venv, args.n_envs)
+        venv.close()
+        rows.append({"trial": k + 1, **report.as_dict()})
+        peak_forces += report.peak_forces
+    with open(args.out / "success.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    summary = {"model": str(args.model), "obs_mode": obs_mode, "variant": args.variant, "trials": args.trials,
+               "n_envs": args.n_envs, "episodes": args.trials * args.n_envs, "held_features": held}
+    summary["max_peak_gripper_speed"] = max(r["max_peak_gripper_speed"] for r in rows)
+    summary["median_peak_pad_force"] = float(np.median(peak_forces))
+    for key in ("approached_rate", "grasped_rate", "lifted_rate", "held_at_end_rate", "mean_return"):
+        values = [r[key] for r in rows]
+        summary[key] = float(np.mean(values))
+        summary[key + "_std"] = float(np.std(values))
+    # one inference's energy, both ways (sb3_snn.energy.ENERGY_CONVENTIONS), on the evaluation's own states
+    summary.update(inference_figures(recorder, model.policy))
+    recorder.detach()
+    summary["versions"], summary["machine"] = software_versions(modules=(gym_spacearm,)), machine()
+
+    # --- the energy table on shared scripted observations
+    table = []
+    if args.energy_episodes:
+        raw = scripted_observations(args.energy_episodes)
+        obs = flatten_observations(raw, n_inputs)
+        if args.vecnormalize is not None:
+            obs = VecNormalize.load(str(args.vecnormalize), make_venv(obs_mode, 1, 0, None)).normalize_obs(obs)
+        table = energy_table({args.model.parent.name or "model": model.policy}, obs)
+        (args.out / "energy.md").write_text(to_markdown(table))
+        (args.out / "energy.csv").write_text(to_csv(table))
+        summary["energy_nJ_per_inference"] = table[0].energy_nj_per_inference
+
+    # --- figures and video
+    if args.figure_episodes or args.video_episodes:
+        episodes = max(args.figure_episodes, args.video_episodes)
+        traces, frames = record_episodes(model, obs_mode, args, episodes, render=args.video_episodes > 0, held=held)
+        env = gym.make("SpaceArmGrasp-v0")
+        dt, lift_height = env.unwrapped.dt, env.unwrapped.reward_config.lift_height
+        env.close()
+        if args.figure_episodes:
+            plot_trajectories(traces[: args.figure_episodes], dt, lift_height, args.out / "trajectory.png")
+        if args.video_episodes:
+            import imageio
+
+            steps = sum(len(tr["lift"]) for tr in traces[: args.video_episodes])
+            imageio.mimsave(args.out / "episode.gif", frames[:steps][::2], duration=2 * dt * 1000, loop=0)
+    (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
+
+    print(f"{args.model}: {obs_mode}, variant {args.variant}, {args.trials} trials x {args.n_envs} envs"
+          + "".join(f", {name} held at {value:g}" for name, value in held.items()))
+    for key, name in (("approached_rate", "approach"), ("grasped_rate", "grasp"), ("lifted_rate", "lift")):
+        print(f"  {name:8s} success {summary[key]:6.1%} +- {summary[key + '_std']:.1%} (std over trials)")
+    print(f"  peak gripper speed {summary['max_peak_gripper_speed']:.3f} m/s (max over episodes), median peak "
+          f"pad force {summary['median_peak_pad_force']:.1f} N")
+    print(f"  energy of one inference on these episodes' states: {summary['energy/physical_nJ']:.1f} nJ "
+          f"(its T time steps or one pass), {summary['energy/paper_nJ']:.1f} nJ per time step (the paper's eqs. (7)-(8))")
+    if table:
+        print(to_markdown(table), end="")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,152 @@
+"""The training recipe of SpaceArmGrasp-v0, shared by every trainer (SB3's PPO, :class:`sb3_snn.torch_ppo.TorchPPO`).
+
+One definition of each step of the main job, so that ``spacearm_lab.train`` (SB3) and
+``spacearm_lab.train_torch`` (PPO on device tensors) train the same thing:
+
+* the hyperparameters: :data:`HYPERPARAMS` (``hyperparams.yml``: one PPO block per network, and
+  the curriculum's schedule), read by :func:`load_hyperparams`, :func:`ppo_kwargs` and
+  :func:`curriculum_schedule`;
+* the environments: :func:`env_kwargs` and :func:`make_venv` (SB3 ``VecEnv`` of the chosen kind);
+* the warm start: :func:`collect_demonstrations` (the scripted expert's episodes, from one batched
+  engine) and :func:`warm_start` (behaviour cloning, then the exploration noise);
+* the seeds: training envs at ``seed``, evaluation envs at ``seed + EVAL_SEED_OFFSET``, the
+  expert's episodes at ``seed + DEMO_SEED_OFFSET``, so the three never share an episode.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium
+import torch as th
+import yaml
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor
+
+import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
+import sb3_snn  # noqa: F401  (registers "SNNPolicy" and "ANNPolicy")
+from gym_spacearm.scripted import ScriptedGraspPolicy
+from gym_spacearm.vector import SpaceArmGraspVectorEnv
+from sb3_snn import demonstrations
+from sb3_snn.curriculum import CurriculumSchedule
+from sb3_snn.vec_env import VectorEnvAdapter
+
+#: The networks by their short names, as SB3 knows their policies.
+POLICIES = {"snn": "SNNPolicy", "ann": "ANNPolicy"}
+#: The PPO hyperparameters of both networks and the curriculum's schedule.
+HYPERPARAMS = Path(__file__).with_name("hyperparams.yml")
+#: How SB3's envs run: ``batched`` steps the N worlds together (one batched step,
+#: :class:`gym_spacearm.vector.SpaceArmGraspVectorEnv`), ``dummy`` loops over N single envs in this
+#: process, ``subproc`` runs one process per env. Measured figures in docs/performance.md.
+VEC_ENVS = ("batched", "dummy", "subproc")
+#: The evaluation's envs are seeded from the run's seed plus this (episodes training never saw).
+EVAL_SEED_OFFSET = 10_000
+#: The scripted expert's demonstration episodes are seeded from the run's seed plus this.
+DEMO_SEED_OFFSET = 20_000
+#: The stage every run is evaluated in (the full task), and the one a run without curriculum trains in.
+FULL_TASK_STAGE = 3
+#: The info flag the warm start counts as the expert's success.
+DEMO_SUCCESS_KEY = "lifted"
+
+
+def load_hyperparams(path: str | Path = HYPERPARAMS) -> dict[str, Any]:
+    """The hyperparameters file as a dict (blocks ``snn``, ``ann``, ``curriculum``).
+
+    :raises ValueError: naming the file, when it is not a mapping
+    """
+    config = yaml.safe_load(Path(path).read_text())
+    if not isinstance(config, dict):
+        raise ValueError(f"{path}: a hyperparameters file is a mapping of blocks (snn, ann, curriculum), "
+                         f"got {type(config).__name__}")
+    return config
+
+
+def ppo_kwargs(config: Mapping[str, Any], policy: str, reset_mechanism: str = "") -> dict[str, Any]:
+    """The SB3 ``PPO`` keyword arguments of ``policy`` (``"snn"`` or ``"ann"``) from ``config``.
+
+    :param reset_mechanism: the SNN's LIF reset instead of the block's (``""``: the block's own)
+    """
+    if policy not in POLICIES:
+        raise ValueError(f"policy must be one of {list(POLICIES)}, got {policy!r}")
+    kwargs = dict(config[policy])
+    if reset_mechanism:
+        policy_kwargs = dict(kwargs.get("policy_kwargs", {}))
+        policy_kwargs["neuron_kwargs"] = {**policy_kwargs.get("neuron_kwargs", {}), "reset_mechanism": reset_mechanism}
+        kwargs["policy_kwargs"] = policy_kwargs
+    return kwargs
+
+
+def curriculum_schedule(config: Mapping[str, Any]) -> CurriculumSchedule:
+    """The curriculum's schedule of ``config``'s ``curriculum`` block (YAML lists become tuples)."""
+    return CurriculumSchedule(**{k: tuple(v) if isinstance(v, list) else v
+                                 for k, v in config.get("curriculum", {}).items()})
+
+
+def first_stage(curriculum: bool) -> int:
+    """The stage a run starts in: 1 with the curriculum, else the full task."""
+    return 1 if curriculum else FULL_TASK_STAGE
+
+
+def env_kwargs(obs_mode: str, variants: Sequence[str], stage: int) -> dict[str, Any]:
+    """The keyword arguments of ``SpaceArmGrasp-v0`` (single or vector) for a run."""
+    return {"obs_mode": obs_mode, "stage": stage, "variant": tuple(variants)}
+
+
+def make_venv(n_envs: int, vec_env: str, kwargs: Mapping[str, Any], seed: int) -> VecEnv:
+    """``n_envs`` environments of ``kwargs`` (:func:`env_kwargs`) as an SB3 ``VecEnv``, seeded
+    ``seed, seed + 1, ...``, with episode statistics.
+
+    :param vec_env: one of :data:`VEC_ENVS`
+    """
+    if vec_env not in VEC_ENVS:
+        raise ValueError(f"vec_env must be one of {list(VEC_ENVS)}, got {vec_env!r}")
+    if vec_env == "batched":
+        venv = VecMonitor(VectorEnvAdapter(SpaceArmGraspVectorEnv(n_envs, **kwargs)))
+        venv.seed(seed)
+        return venv
+    vec_env_cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
+    return make_vec_env("SpaceArmGrasp-v0", n_envs=n_envs, seed=seed, vec_env_cls=vec_env_cls, env_kwargs=dict(kwargs))
+
+
+def collect_demonstrations(kwargs: Mapping[str, Any], n_envs: int, episodes: int, gamma: float, seed: int,
+                           batched: bool = True) -> demonstrations.Demonstrations:
+    """``episodes`` episodes of the scripted expert in envs of ``kwargs`` (:func:`env_kwargs`),
+    seeded from ``seed + DEMO_SEED_OFFSET``; prints one line with their count and time.
+
+    :param batched: run the ``n_envs`` envs as one batched engine (world ``i`` = env ``i``, the same
+        episodes bit for bit as single envs), else as a loop over single envs
+    """
+    start = time.perf_counter()
+    batch: dict[str, Any] = {}
+    if batched:
+        worlds = SpaceArmGraspVectorEnv(n_envs, **kwargs)
+        batch = {"vec_env": VectorEnvAdapter(worlds), "targets": worlds.worlds}
+    demos = demonstrations.collect(lambda: gymnasium.make("SpaceArmGrasp-v0", **kwargs), ScriptedGraspPolicy,
+                                   n_envs, episodes, gamma, seed=seed + DEMO_SEED_OFFSET,
+                                   success_key=DEMO_SUCCESS_KEY, **batch)
+    print(f"demonstrations: {demos.episodes} expert episodes ({demos.successes} lifted, {len(demos.obs)} steps, "
+          f"{time.perf_counter() - start:.0f} s)")
+    return demos
+
+
+def warm_start(policy: ActorCriticPolicy, demos: demonstrations.Demonstrations, epochs: int, log_std: float,
+               seed: int) -> dict[str, float]:
+    """Behaviour-clone the expert's ``demos`` into ``policy`` (:func:`sb3_snn.demonstrations.pretrain`),
+    then set its log-std to ``log_std`` (exploring near the expert); prints one line.
+
+    The caller gives its normaliser the demonstrations' statistics (``demos.stats``): SB3's
+    ``VecNormalize`` or :class:`sb3_snn.torch_ppo.TorchPPO`'s own.
+
+    :return: the final losses (``actor_mse``, ``critic_mse``)
+    """
+    start = time.perf_counter()
+    losses = demonstrations.pretrain(policy, demos, epochs, seed=seed)
+    with th.no_grad():
+        policy.log_std.fill_(log_std)
+    print(f"warm start: {epochs} epochs: actor MSE {losses['actor_mse']:.4f}, critic MSE "
+          f"{losses['critic_mse']:.3f} ({time.perf_counter() - start:.0f} s)")
+    return losses

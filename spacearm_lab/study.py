@@ -1,0 +1,485 @@
+"""The paper's experiment: SNN and ANN, multimodal and unimodal input, many seeds, with statistics.
+
+For every (policy, obs_mode, seed) it trains with :func:`spacearm_lab.train.train` (the curriculum on, the drifting
+cube: the variant that shows microgravity), evaluates the final model with :func:`spacearm_lab.evaluate.evaluate` on every
+variant (``--trials`` x ``--eval-envs`` episodes each, seeds from 1,000,000: never seen in
+training), then writes, in ``--out``:
+
+* ``runs.csv``: one row per run (env steps, wall time, per variant approach / grasp / lift / held
+  rates, one inference's energy both ways with its operation counts and rates, time to 80 %);
+* ``curves.csv``: every run's training-time curves (approach / grasp / lift rates over the last 100
+  episodes and the mean return, at each rollout end), what the learning curves are drawn from;
+* ``stats.json`` / ``stats.md`` (:mod:`spacearm_lab.stats`): per model mean and IQM with 95 % bootstrap
+  intervals, the probability of improvement for each of the paper's claims and the verdict, the
+  energy saving both ways with its interval, the time to 80 % training-time lift success;
+* ``learning_curves.png``: training-time lift rate per model, IQM across runs with 95 % bands;
+* ``success.png``: grasp and lift success per model on the training variant (mean, 95 % interval, runs);
+* ``reward_curves.png``: the mean episode return during training, per run;
+* ``reward_terms.png``: each reward term's per-episode mean across the three curriculum stages
+  (the first SNN multimodal run), with the stage changes marked;
+* ``energy_multimodal.md`` / ``.csv`` and ``energy_unimodal.md`` / ``.csv``: the paper's energy table
+  (SNN against ANN) of the first seed's models, on the same scripted observations.
+
+Runs go seed by seed (every model's seed 0, then seed 1, ...), so a study stopped early is
+balanced. A run whose ``summary.json`` exists is not trained again, an evaluation whose
+``summary.json`` exists is not run again, and a run cut short continues from its newest complete
+checkpoint: the same command continues a study. Several processes may share one ``--out`` (one
+per core): each run's folder is held by the process training it (:func:`sb3_snn.checkpoints.held`)
+and the others go on to the next run; the process that finishes last reports every run.
+``--report-only`` writes the report of the runs finished so far and trains nothing; ``--export DIR``
+copies the report with every run's final model, evaluations and training-time curves (each finished
+run keeps its curves in ``training_curves.csv``, so it needs no TensorBoard files): what
+a committed study holds. An export is itself a study folder: copied to ``--out`` (``cp -r
+<export> runs/study``), the same command reports its runs without training them again and
+trains the ones it lacks, so a study may be spread over machines or sessions that keep only what
+was committed.
+
+    python examples/study.py                                       # docs/results.md: 10 + 10 + 5 + 5 runs of 1M steps
+    python examples/study.py --seeds 0 1 --unimodal-seeds 0 1 --total-timesteps 20000 --trials 2 --n-envs 4  # a quick look
+    python -m spacearm_lab.study --help                            # the same command line
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from gym_spacearm import MAX_EPISODE_STEPS  # noqa: E402
+from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS  # noqa: E402
+from sb3_snn import checkpoints  # noqa: E402
+from sb3_snn.outcomes import OUTCOME_WINDOW  # noqa: E402
+from spacearm_lab import evaluate, recipe, train  # noqa: E402
+from spacearm_lab import stats as study_stats  # noqa: E402
+from spacearm_lab.evaluation import SUCCESS_FLAGS  # noqa: E402
+
+MODELS = (("snn", "multimodal"), ("ann", "multimodal"), ("snn", "unimodal"), ("ann", "unimodal"))
+TERMS = ("geo", "sym", "hover", "t_g", "p_l", "success")
+#: The variant every run trains on, and the one the paper's claims are judged on.
+TRAIN_VARIANT = DEFAULT_VARIANT
+#: The variants every model is evaluated on.
+EVAL_VARIANTS = VARIANTS
+#: The training-time outcome of the learning curves (``EpisodeOutcomeCallback`` in :mod:`spacearm_lab.train`).
+CURVE_TAG = "outcome/lifted"
+#: The training-time curves ``curves.csv`` keeps of every run.
+CURVES_TAGS = ("outcome/approached", "outcome/grasped", "outcome/lifted", "rollout/ep_rew_mean")
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(range(10)),
+                        help="training seeds of the multimodal models (default: 0-9)")
+    parser.add_argument("--unimodal-seeds", type=int, nargs="+", default=list(range(5)),
+                        help="training seeds of the unimodal models (default: 0-4)")
+    parser.add_argument("--total-timesteps", type=int, default=1_000_000,
+                        help="env steps per run (default: %(default)s, the main job's budget)")
+    parser.add_argument("--n-envs", type=int, default=train.TrainArgs.n_envs, help="training envs per run "
+                        "(default: %(default)s, train.py's)")
+    parser.add_argument("--trials", type=int, default=10, help="evaluation trials K per variant")
+    parser.add_argument("--eval-envs", type=int, default=10, help="evaluation envs per trial N")
+    parser.add_argument("--demo-episodes", type=int, default=train.TrainArgs.demo_episodes,
+                        help="scripted-expert episodes each run starts from (default: %(default)s, train.py's; "
+                             "0: PPO and the curriculum alone)")
+    parser.add_argument("--hyperparams", type=Path, default=recipe.HYPERPARAMS, help="PPO hyperparameters YAML")
+    parser.add_argument("--checkpoint-every", type=int, default=train.TrainArgs.checkpoint_every,
+                        help="env steps between each run's checkpoints (a run cut short continues from its last)")
+    parser.add_argument("--reps", type=int, default=study_stats.BOOTSTRAP_REPS, help="bootstrap replications")
+    parser.add_argument("--out", type=Path, default=Path("runs/study"), help="output directory")
+    parser.add_argument("--report-only", action="store_true",
+                        help="train and evaluate nothing: runs.csv, the statistics and the figures of the runs "
+                             "finished so far (a study in progress, looked at)")
+    parser.add_argument("--export", type=Path, metavar="DIR",
+                        help="copy the reported study (runs.csv and what it names: each run's final model, "
+                             "statistics, arguments and evaluations; the statistics and figures) into DIR, "
+                             "without TensorBoard files or checkpoints; trains nothing")
+    parser.add_argument("--models", nargs="+", default=[f"{p}_{o}" for p, o in MODELS],
+                        help="which of snn_multimodal, ann_multimodal, snn_unimodal, ann_unimodal")
+    args = parser.parse_args(argv)
+    known = {f"{p}_{o}" for p, o in MODELS}
+    unknown = [m for m in args.models if m not in known]
+    if unknown:
+        parser.error(f"--models must be among {sorted(known)}, got {unknown}")
+    if args.total_timesteps < 1 or args.trials < 1 or args.eval_envs < 1 or args.n_envs < 1:
+        parser.error("--total-timesteps, --n-envs, --trials and --eval-envs must be >= 1")
+    for name in ("seeds", "unimodal_seeds"):
+        seeds = getattr(args, name)
+        if len(set(seeds)) != len(seeds) or min(seeds) < 0:
+            parser.error(f"--{name.replace('_', '-')} must be distinct seeds >= 0, got {seeds}")
+    return args
+
+
+def planned_runs(args: argparse.Namespace) -> list[tuple[str, str, int]]:
+    """``(policy, obs_mode, seed)`` in the order they run: seed by seed, each model's in ``--models`` order."""
+    seeds_of = {"multimodal": args.seeds, "unimodal": args.unimodal_seeds}
+    order = sorted(set(args.seeds) | set(args.unimodal_seeds))
+    return [(name.split("_")[0], name.split("_")[1], seed) for seed in order for name in args.models
+            if seed in seeds_of[name.split("_")[1]]]
+
+
+#: The per-run file that keeps a finished run's training-time curves (every tag of ``RUN_CURVES_TAGS``),
+#: so a run needs no TensorBoard files once it is finished: what ``--export`` commits and what a study
+#: continued from an export reads.
+RUN_CURVES = "training_curves.csv"
+#: The TensorBoard scalars of a run that the report reads: the curves, the reward terms, the stage.
+RUN_CURVES_TAGS = (*CURVES_TAGS, *(f"reward/{term}" for term in TERMS), "curriculum/stage")
+
+
+def scalars(run_dir: Path, tag: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(steps, values)`` of a training-time scalar of a run (empty if absent), sorted by step.
+
+    Read from the run's ``RUN_CURVES`` file where it has one; otherwise from its TensorBoard files,
+    and a finished run (``summary.json`` written) then gets the file, for every tag at once.
+    """
+    if tag not in RUN_CURVES_TAGS:
+        raise ValueError(f"tag must be among {RUN_CURVES_TAGS} (the curves {RUN_CURVES} keeps), got {tag!r}")
+    return run_curves(run_dir).get(tag, (np.zeros(0, dtype=np.int64), np.zeros(0)))
+
+
+def run_curves(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """tag -> ``(steps, values)`` of every tag of ``RUN_CURVES_TAGS`` the run logged, read once
+    (what :func:`scalars` returns one tag of; a caller that needs several tags calls this)."""
+    path = run_dir / RUN_CURVES
+    if path.is_file():
+        return read_run_curves(path)
+    curves = tensorboard_curves(run_dir)
+    if (run_dir / "summary.json").is_file():
+        write_run_curves(curves, path)
+    return curves
+
+
+def tensorboard_curves(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """tag -> ``(steps, values)`` of every tag of ``RUN_CURVES_TAGS`` that the run's TensorBoard files hold."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    points: dict[str, list[tuple[int, float]]] = {}
+    for events_dir in sorted({p.parent for p in (run_dir / "tb").rglob("events.out.tfevents.*")}):
+        acc = EventAccumulator(str(events_dir), size_guidance={"scalars": 0})  # every point, not a sample
+        acc.Reload()
+        for tag in set(RUN_CURVES_TAGS) & set(acc.Tags()["scalars"]):
+            points.setdefault(tag, []).extend((e.step, e.value) for e in acc.Scalars(tag))
+    curves = {}
+    for tag, pairs in points.items():
+        steps, values = np.asarray([s for s, _ in pairs]), np.asarray([v for _, v in pairs])
+        order = np.argsort(steps, kind="stable")
+        curves[tag] = steps[order], values[order]
+    return curves
+
+
+def write_run_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], path: Path) -> None:
+    """One run's curves as CSV rows ``tag, env_steps, value`` (atomically: a reader sees all or nothing)."""
+    lines = ["tag,env_steps,value"] + [f"{tag},{int(step)},{float(value)!r}" for tag, (steps, values) in curves.items()
+                                       for step, value in zip(steps, values)]
+    checkpoints.atomic_write(path, lambda tmp: Path(tmp).write_text("\n".join(lines) + "\n"))
+
+
+def read_run_curves(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """What :func:`write_run_curves` wrote."""
+    points: dict[str, list[tuple[int, float]]] = {}
+    with open(path) as f:
+        for row in csv.DictReader(f):
+            points.setdefault(row["tag"], []).append((int(row["env_steps"]), float(row["value"])))
+    return {tag: (np.asarray([s for s, _ in pairs]), np.asarray([v for _, v in pairs])) for tag, pairs in points.items()}
+
+
+def full_window_step(run_args: dict) -> float:
+    """The env step (summed over the run's envs, as SB3 counts) from which its ``outcome/`` rate is
+    over a full window of finished episodes.
+
+    Every episode lasts at most ``MAX_EPISODE_STEPS``, so once each of the ``n_envs`` envs has run
+    ``ceil(OUTCOME_WINDOW / n_envs)`` times that many steps, the window is full (a lower bound:
+    episodes ended early only add to it). 41,600 env steps at 8 envs.
+    """
+    n_envs = int(run_args["n_envs"])
+    return float(-(-OUTCOME_WINDOW // n_envs) * MAX_EPISODE_STEPS * n_envs)
+
+
+def finished(run_dir: Path) -> bool:
+    """Whether a run is trained and evaluated on every variant (``--report-only`` reports only those)."""
+    return (run_dir / "summary.json").is_file() and all(
+        (run_dir / f"eval_{variant}" / "summary.json").is_file() for variant in EVAL_VARIANTS)
+
+
+def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> dict:
+    """Train (or continue, or reuse) one run, evaluate it on every variant (or reuse), return its row."""
+    run_dir = args.out / f"{policy}_{obs_mode}_seed{seed}"
+    if not (run_dir / "summary.json").is_file():
+        (run_dir / RUN_CURVES).unlink(missing_ok=True)  # the curves of an earlier finish, if any: stale now
+        # A run cut short continues from its newest complete checkpoint; one cut short before its
+        # first checkpoint has nothing to continue from and starts over in its folder.
+        resume = checkpoints.complete(run_dir / "checkpoints")
+        code = train.train(train.TrainArgs(
+            policy=policy, obs_mode=obs_mode, seed=seed, variant=TRAIN_VARIANT, total_timesteps=args.total_timesteps,
+            n_envs=args.n_envs, checkpoint_every=args.checkpoint_every, out=run_dir, hyperparams=args.hyperparams,
+            demo_episodes=args.demo_episodes, eval_episodes=1, progress=False, resume=resume,
+            overwrite=not resume and (run_dir / "run.json").is_file()))
+        if code != 0:
+            raise SystemExit(code)
+    for variant in EVAL_VARIANTS:
+        if not (run_dir / f"eval_{variant}" / "summary.json").is_file():
+            code = evaluate.evaluate(evaluate.EvalArgs(
+                model=run_dir / "final_model.zip", vecnormalize=run_dir / "final_vecnormalize.pkl", variant=variant,
+                trials=args.trials, n_envs=args.eval_envs, out=run_dir / f"eval_{variant}",
+                figure_episodes=0, video_episodes=0, energy_episodes=0))
+            if code != 0:
+                raise SystemExit(code)
+    trained = json.loads((run_dir / "summary.json").read_text())
+    trained_args = json.loads((run_dir / "args.json").read_text())
+    evaluated = {v: json.loads((run_dir / f"eval_{v}" / "summary.json").read_text()) for v in EVAL_VARIANTS}
+    own = evaluated[TRAIN_VARIANT]
+    steps, lifted = scalars(run_dir, CURVE_TAG)
+    row = {
+        "model": f"{policy}_{obs_mode}", "policy": policy, "obs_mode": obs_mode, "seed": seed,
+        "env_steps": trained["env_steps"], "wall_s": trained["wall_s"], "final_stage": trained["final_stage"],
+        # the simulator's release: another one changes every trajectory's bits (sb3_snn.provenance)
+        "mujoco": trained.get("versions", {}).get("mujoco", "not recorded"),
+        # and the CPU it trained on: the same release on two machines gave two outcomes
+        "cpu": trained.get("machine", {}).get("cpu", "not recorded"),
+        "episodes": own["episodes"],
+        **{f"{v}/{flag}_rate": evaluated[v][f"{flag}_rate"]
+           for v in EVAL_VARIANTS for flag in (*SUCCESS_FLAGS, "held_at_end")},
+        "time_to_80": study_stats.time_to_threshold(steps, lifted, from_step=full_window_step(trained_args)),
+        # one inference both ways, with its rates (energy/r is the SNN's spike rate, energy/r_out the ANN's active rate)
+        **{k: v for k, v in own.items() if k.startswith("energy/")},
+        "run_dir": str(run_dir),
+    }
+    return row
+
+
+def lift_curves(rows: list[dict]) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
+    """model -> each run's training-time lift rate ``(steps, values)`` (``outcome/lifted`` in TensorBoard)."""
+    curves: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+    for r in rows:
+        curves.setdefault(r["model"], []).append(scalars(Path(r["run_dir"]), CURVE_TAG))
+    return curves
+
+
+def write_curves(rows: list[dict], path: Path) -> None:
+    """Every run's training-time curves (``CURVES_TAGS``, as logged at each rollout end) as one CSV:
+    ``model, seed, env_steps`` and a column per tag, so a committed study needs no TensorBoard files."""
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["model", "seed", "env_steps", *(tag.split("/")[-1] for tag in CURVES_TAGS)])
+        for r in rows:
+            by_step: dict[int, dict[str, float]] = {}
+            curves = run_curves(Path(r["run_dir"]))
+            for tag in CURVES_TAGS:
+                for step, value in zip(*curves.get(tag, ((), ()))):
+                    by_step.setdefault(int(step), {})[tag] = float(value)
+            for step, values in sorted(by_step.items()):
+                writer.writerow([r["model"], r["seed"], step, *(f"{values[t]:.6g}" if t in values else ""
+                                                                 for t in CURVES_TAGS)])
+
+
+def read_lift_curves(path: Path) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
+    """:func:`lift_curves` from the CSV :func:`write_curves` wrote (runs in the file's order)."""
+    runs: dict[tuple[str, str], list[tuple[int, float]]] = {}
+    column = CURVE_TAG.split("/")[-1]
+    with open(path) as f:
+        for row in csv.DictReader(f):
+            if row[column] != "":
+                runs.setdefault((row["model"], row["seed"]), []).append((int(row["env_steps"]), float(row[column])))
+    curves: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+    for (model, _), points in runs.items():
+        steps, values = zip(*points)
+        curves.setdefault(model, []).append((np.asarray(steps), np.asarray(values)))
+    return curves
+
+
+def plot_success(rows: list[dict], stats: dict, path: Path) -> None:
+    """Grasp and lift on the training variant: mean over runs with its 95 % bootstrap interval, dots: runs."""
+    models = list(dict.fromkeys(r["model"] for r in rows))
+    table = stats["success"][TRAIN_VARIANT]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    for ax, key, title in zip(axes, ("grasped_rate", "lifted_rate"), ("grasp", "lift")):
+        values = [[float(r[f"{TRAIN_VARIANT}/{key}"]) for r in rows if r["model"] == m] for m in models]
+        means = [np.mean(v) for v in values]
+        ci = [table[key].get(m, {}).get("mean_ci", [mu, mu]) for m, mu in zip(models, means)]
+        yerr = np.array([[mu - c[0] for mu, c in zip(means, ci)], [c[1] - mu for mu, c in zip(means, ci)]])
+        ax.bar(models, means, yerr=yerr, capsize=4,
+               color=["tab:blue" if m.startswith("snn") else "tab:orange" for m in models])
+        for i, v in enumerate(values):
+            ax.plot([i] * len(v), v, "k.", alpha=0.6)
+        ax.set(title=f"{title} on {TRAIN_VARIANT} (mean, 95 % CI; dots: runs)", ylim=(0, 1.05))
+        ax.tick_params(axis="x", rotation=20)
+    axes[0].set_ylabel("success rate")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def plot_reward_curves(rows: list[dict], path: Path) -> None:
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for r in rows:
+        steps, values = scalars(Path(r["run_dir"]), "rollout/ep_rew_mean")
+        if len(steps):
+            ax.plot(steps, values, label=f"{r['model']} seed {r['seed']}")
+    ax.set(xlabel="env steps", ylabel="mean episode return", title="training reward")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def plot_reward_terms(run_dir: Path, path: Path) -> None:
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    curves = run_curves(run_dir)
+    for term in TERMS:
+        steps, values = curves.get(f"reward/{term}", ((), ()))
+        if len(steps):
+            ax.plot(steps, values, label=term)
+    steps, stages = curves.get("curriculum/stage", ((), ()))
+    for i in range(1, len(stages)):
+        if stages[i] != stages[i - 1]:
+            ax.axvline(steps[i], color="gray", ls="--")
+            ax.text(steps[i], ax.get_ylim()[1], f" stage {int(stages[i])}", va="top", fontsize=8)
+    ax.set(xlabel="env steps", ylabel="per-episode sum (weighted)",
+           title=f"reward terms across the curriculum: {run_dir.name}")
+    ax.legend(fontsize=8, ncol=3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def write_energy_table(rows: list[dict], out: Path) -> None:
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from gym_spacearm.scripted import scripted_observations
+    from gym_spacearm.wrappers import flatten_observations
+    from sb3_snn.energy_report import energy_table, to_csv, to_markdown
+
+    first_seed = rows[0]["seed"]
+    raw = scripted_observations(2)
+    policies, batches = {}, {}
+    for r in rows:
+        if r["seed"] != first_seed:
+            continue
+        run_dir = Path(r["run_dir"])
+        model = PPO.load(run_dir / "final_model.zip", device="cpu")
+        obs = flatten_observations(raw, model.observation_space.shape[0])
+        stats = VecNormalize.load(str(run_dir / "final_vecnormalize.pkl"),
+                                  evaluate.make_venv(r["obs_mode"], 1, 0, None))
+        policies[r["model"]], batches[r["model"]] = model.policy, stats.normalize_obs(obs)
+    for mode in ("multimodal", "unimodal"):
+        pair = [name for name in policies if name.endswith(mode)]
+        if not pair:
+            continue
+        table = energy_table({n: policies[n] for n in pair}, {n: batches[n] for n in pair})
+        (out / f"energy_{mode}.md").write_text(to_markdown(table))
+        (out / f"energy_{mode}.csv").write_text(to_csv(table))
+
+
+#: What ``--export`` copies as it is of the study's folder (``runs.csv`` is rewritten to name the
+#: copies) and of each run's.
+STUDY_FILES = ("curves.csv", "stats.json", "stats.md", "learning_curves.png", "success.png",
+               "reward_curves.png", "reward_terms.png", "energy_multimodal.md", "energy_multimodal.csv",
+               "energy_unimodal.md", "energy_unimodal.csv")
+EXPORTED_RUN_FILES = ("args.json", "run.json", "summary.json", "final_model.zip", "final_vecnormalize.pkl",
+                      RUN_CURVES)
+
+
+def export(out: Path, target: Path) -> int:
+    """Copy the reported study in ``out`` into ``target`` (the committed form: no TensorBoard files, no
+    checkpoints); ``runs.csv``'s ``run_dir`` column names the copies. The number of runs copied."""
+    import shutil
+
+    if not (out / "runs.csv").is_file():
+        raise SystemExit(f"--export: no runs.csv in {out}: run the study (or --report-only) first")
+    with open(out / "runs.csv") as f:
+        reader = csv.DictReader(f)
+        fields, rows = reader.fieldnames, list(reader)
+    target.mkdir(parents=True, exist_ok=True)
+    for row in rows:
+        source, copy = Path(row["run_dir"]), target / Path(row["run_dir"]).name
+        copy.mkdir(parents=True, exist_ok=True)
+        for name in EXPORTED_RUN_FILES:
+            shutil.copyfile(source / name, copy / name)
+        for variant in EVAL_VARIANTS:
+            (copy / f"eval_{variant}").mkdir(parents=True, exist_ok=True)
+            for path in (source / f"eval_{variant}").glob("*.*"):
+                if path.is_file():
+                    shutil.copyfile(path, copy / f"eval_{variant}" / path.name)
+        row["run_dir"] = str(copy)
+    for name in STUDY_FILES:
+        if (out / name).is_file():
+            shutil.copyfile(out / name, target / name)
+    with open(target / "runs.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(rows)
+    return len(rows)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    if args.export is not None:
+        print(f"exported {export(args.out, args.export)} runs of {args.out} to {args.export}")
+        return 0
+    args.out.mkdir(parents=True, exist_ok=True)
+    planned = planned_runs(args)
+    held_elsewhere = 0
+    for policy, obs_mode, seed in planned if not args.report_only else ():
+        run_dir = args.out / f"{policy}_{obs_mode}_seed{seed}"
+        if finished(run_dir):
+            continue
+        with checkpoints.held(run_dir) as mine:
+            if not mine:
+                print(f"{policy}_{obs_mode} seed {seed}: being trained by another process, skipped", flush=True)
+                held_elsewhere += 1
+                continue
+            row = run_one(args, policy, obs_mode, seed)
+        print(f"{policy}_{obs_mode} seed {seed}: grasp {row[f'{TRAIN_VARIANT}/grasped_rate']:.0%}, "
+              f"lift {row[f'{TRAIN_VARIANT}/lifted_rate']:.0%} on {TRAIN_VARIANT}", flush=True)
+    # The report: every finished run, whichever process trained it.
+    rows = [run_one(args, *run) for run in planned if finished(args.out / f"{run[0]}_{run[1]}_seed{run[2]}")]
+    if held_elsewhere:
+        print(f"{held_elsewhere} runs are in other processes: the statistics are of the {len(rows)} finished runs "
+              "(the last process to finish reports them all)", flush=True)
+    if not rows:
+        print(f"no finished run in {args.out}: nothing to report")
+        return 0
+    with open(args.out / "runs.csv", "w", newline="") as f:
+        # the SNN's and the ANN's rows name different rates: every column, empty where a row has none
+        writer = csv.DictWriter(f, fieldnames=list(dict.fromkeys(k for r in rows for k in r)), restval="")
+        writer.writeheader()
+        writer.writerows(rows)
+    write_curves(rows, args.out / "curves.csv")
+    stats = study_stats.write(args.out, rows, read_lift_curves(args.out / "curves.csv"), EVAL_VARIANTS,
+                              TRAIN_VARIANT, args.reps)
+    plot_success(rows, stats, args.out / "success.png")
+    plot_reward_curves(rows, args.out / "reward_curves.png")
+    terms_run = next((r for r in rows if r["model"] == "snn_multimodal"), rows[0])
+    plot_reward_terms(Path(terms_run["run_dir"]), args.out / "reward_terms.png")
+    write_energy_table(rows, args.out)
+    print(f"wrote {args.out}/runs.csv, stats.md and figures")
+    return 0
+
+
+def stats_main(argv: list[str] | None = None) -> int:
+    """The command line that recomputes a study's statistics and learning curves from its ``runs.csv``
+    and ``curves.csv`` (``python examples/study_stats.py runs/study``), printing ``stats.md``."""
+    parser = argparse.ArgumentParser(description="Recompute a study's statistics from its runs.csv and curves.csv.")
+    parser.add_argument("study", type=Path, help="a study folder (with runs.csv), e.g. runs/study")
+    parser.add_argument("--reps", type=int, default=study_stats.BOOTSTRAP_REPS, help="bootstrap replications")
+    args = parser.parse_args(argv)
+    if not (args.study / "runs.csv").is_file():
+        parser.error(f"study: no runs.csv in {args.study}")
+    with open(args.study / "runs.csv") as f:
+        rows = list(csv.DictReader(f))
+    curves = (read_lift_curves(args.study / "curves.csv") if (args.study / "curves.csv").is_file()
+              else lift_curves(rows))    # a study written before curves.csv: its TensorBoard files
+    stats = study_stats.write(args.study, rows, curves, EVAL_VARIANTS, TRAIN_VARIANT, args.reps)
+    print(study_stats.to_markdown(stats))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,257 @@
+"""Train a PPO policy (spiking or its ANN twin) on SpaceArmGrasp-v0, with the paper's curriculum.
+
+The defaults are the README's main job: a multimodal SNN on the drifting, tumbling cube, warm-started
+from 200 episodes of the scripted expert and trained with PPO, the three-stage curriculum and the
+expert's demonstrations kept in the loss (:mod:`sb3_snn.demonstrations`), about 20 minutes on two CPU
+cores; then its grasp and lift success and the SNN-versus-ANN energy estimate.
+Checkpoints (model, VecNormalize statistics, curriculum stage) land in ``<out>/checkpoints`` every
+``--checkpoint-every`` steps; ``--resume`` continues from the latest one; Ctrl-C saves before it exits.
+
+    python examples/train.py                                    # the main job
+    python examples/train.py --policy ann --obs-mode unimodal   # another of the four models
+    python examples/train.py --demo-episodes 0                  # PPO and the curriculum alone
+    python -m spacearm_lab.train --help                         # the same command line
+    tensorboard --logdir runs                                   # curves
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import torch as th
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import CallbackList
+from stable_baselines3.common.vec_env import VecNormalize
+
+import gym_spacearm
+from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS
+from gym_spacearm.wrappers import OBS_MODES
+from sb3_snn import checkpoints, demonstrations
+from sb3_snn.callbacks import CurriculumCallback, EnergyCallback, EpisodeOutcomeCallback
+from sb3_snn.neurons import RESET_MECHANISMS
+from sb3_snn.provenance import machine, software_versions
+from spacearm_lab import recipe, run_folder
+from spacearm_lab.evaluation import SUCCESS_FLAGS, evaluate_success
+from spacearm_lab.recipe import HYPERPARAMS, POLICIES, VEC_ENVS
+
+#: The command line that runs :func:`main` from a checkout (what a resume command names).
+SCRIPT = "examples/train.py"
+#: Arguments that do not change what is trained, so a resume may change them.
+NOT_IDENTITY = ("total_timesteps", "out", "checkpoint_every", "resume", "overwrite", "eval_episodes",
+                "hyperparams", "progress", "torch_threads")
+
+
+@dataclass
+class TrainArgs:
+    """Arguments of a training run (each becomes a ``--flag``)."""
+
+    policy: str = field(default="snn", metadata={"help": f"network: one of {list(POLICIES)}"})
+    obs_mode: str = field(default="multimodal", metadata={"help": "observation: multimodal or unimodal"})
+    variant: str = field(default=DEFAULT_VARIANT, metadata={"help": f"task variant, one of {list(VARIANTS)}, or "
+                                                                   "several joined by commas (one drawn per reset)"})
+    curriculum: bool = field(default=True, metadata={"help": "three-stage curriculum (else stage 3 only)"})
+    total_timesteps: int = field(default=1_000_000, metadata={"help": "env steps in all"})
+    n_envs: int = field(default=8, metadata={"help": "environments stepped together (the policy runs on "
+                                                     "their batch)"})
+    vec_env: str = field(default="batched", metadata={"help": f"how the envs run: one of {list(VEC_ENVS)} "
+                                                               "(batched: one batched step for all, fastest; "
+                                                               "dummy: a loop over single envs; "
+                                                               "subproc: one process per env)"})
+    seed: int = field(default=0, metadata={"help": "random seed"})
+    out: Path = field(default=Path("runs/snn_multimodal"), metadata={"help": "output directory"})
+    checkpoint_every: int = field(default=50_000, metadata={"help": "env steps between checkpoints"})
+    resume: bool = field(default=False, metadata={"help": "continue the run in --out from its newest complete "
+                                                          "checkpoint (the same arguments, except the budget)"})
+    overwrite: bool = field(default=False, metadata={"help": "replace the run already in --out"})
+    eval_episodes: int = field(default=100, metadata={"help": "episodes of the final evaluation"})
+    demo_episodes: int = field(default=200, metadata={"help": "scripted-expert episodes to warm-start the policy "
+                                                            "from (behaviour cloning; 0: none)"})
+    demo_epochs: int = field(default=40, metadata={"help": "epochs of the warm start over the demonstrations"})
+    demo_log_std: float = field(default=-1.6, metadata={"help": "the policy's log-std after a warm start (-1.6: "
+                                                                "std 0.2, exploring near the expert)"})
+    demo_weight: float = field(default=1.0, metadata={"help": "keep the demonstrations in the loss: behaviour-"
+                                                              "cloning steps after each PPO update at this "
+                                                              "initial weight (0: warm start only; needs "
+                                                              "--demo-episodes > 0)"})
+    demo_half_life: int = field(default=1_000_000, metadata={"help": "env steps over which the demonstration "
+                                                                     "weight halves"})
+    reset_mechanism: str = field(default="", metadata={"help": "SNN only: the LIF reset, one of "
+                                                               f"{list(RESET_MECHANISMS)} ('zero' exports to NIR "
+                                                               "exactly; default: the hyperparameters' choice, "
+                                                               "else 'subtract')"})
+    hyperparams: Path = field(default=HYPERPARAMS, metadata={"help": "YAML file of PPO hyperparameters"})
+    progress: bool = field(default=True, metadata={"help": "show a progress bar"})
+    torch_threads: int = field(default=1, metadata={"help": "torch CPU threads (batch-1 inference is "
+                                                            "fastest on one)"})
+
+
+def parse_args(argv: list[str] | None = None) -> TrainArgs:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    for f in dataclasses.fields(TrainArgs):
+        flag = "--" + f.name.replace("_", "-")
+        if f.type in ("bool", bool):
+            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=f.default, help=f.metadata["help"])
+        else:
+            kind = {"int": int, "float": float, "Path": Path, "str": str}[str(f.type)]
+            parser.add_argument(flag, type=kind, default=f.default, help=f.metadata["help"] + " (default: %(default)s)")
+    args = TrainArgs(**vars(parser.parse_args(argv)))
+    problems = []
+    if args.policy not in POLICIES:
+        problems.append(f"--policy must be one of {list(POLICIES)}, got {args.policy!r}")
+    if args.obs_mode not in OBS_MODES or args.obs_mode == "dict":
+        problems.append(f"--obs-mode must be one of ['multimodal', 'unimodal'], got {args.obs_mode!r}")
+    if not args.variant or any(v not in VARIANTS for v in args.variant.split(",")):
+        problems.append(f"--variant must be one of {list(VARIANTS)} or several joined by commas, got {args.variant!r}")
+    if args.resume and args.overwrite:
+        problems.append("--resume and --overwrite exclude each other")
+    if args.reset_mechanism and args.reset_mechanism not in RESET_MECHANISMS:
+        problems.append(f"--reset-mechanism must be one of {list(RESET_MECHANISMS)}, got {args.reset_mechanism!r}")
+    if args.reset_mechanism and args.policy != "snn":
+        problems.append("--reset-mechanism applies to --policy snn only")
+    if args.vec_env not in VEC_ENVS:
+        problems.append(f"--vec-env must be one of {list(VEC_ENVS)}, got {args.vec_env!r}")
+    for name in ("demo_episodes", "demo_epochs", "demo_weight"):
+        if not getattr(args, name) >= 0:  # (also refuses nan)
+            problems.append(f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
+    for name in ("total_timesteps", "n_envs", "checkpoint_every", "eval_episodes", "torch_threads", "demo_half_life"):
+        if getattr(args, name) < 1:
+            problems.append(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    if not args.hyperparams.is_file():
+        problems.append(f"--hyperparams: no such file {args.hyperparams}")
+    if problems:
+        parser.error("; ".join(problems))
+    return args
+
+
+def make_venv(args: TrainArgs, stage: int, seed: int):
+    """``args.n_envs`` environments of the run in ``stage``, seeded ``seed, seed + 1, ...`` (:func:`recipe.make_venv`)."""
+    return recipe.make_venv(args.n_envs, args.vec_env, run_env_kwargs(args, stage), seed)
+
+
+def run_env_kwargs(args: TrainArgs, stage: int) -> dict:
+    """The env keyword arguments of the run in ``stage``."""
+    return recipe.env_kwargs(args.obs_mode, args.variant.split(","), stage)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse the command line and train (:func:`train`); the exit code."""
+    return train(parse_args(argv), argv)
+
+
+def train(args: TrainArgs, argv: list[str] | None = None) -> int:
+    """Train, evaluate and summarise one run in ``args.out``; the exit code (0, 2 for a refused
+    folder, 130 when interrupted).
+
+    :param argv: the command line the run was started with (for the resume command it prints)
+    """
+    th.set_num_threads(args.torch_threads)
+    config = recipe.load_hyperparams(args.hyperparams)
+    ppo_kwargs = recipe.ppo_kwargs(config, args.policy, args.reset_mechanism)
+    schedule = recipe.curriculum_schedule(config)
+    identity = run_folder.identity(args, NOT_IDENTITY, config)
+    try:
+        run_id, resumed = run_folder.prepare(args.out, identity, args.resume, args.overwrite)
+    except SystemExit as error:
+        print(error, file=sys.stderr)
+        return 2
+    checkpoint_dir = args.out / run_folder.CHECKPOINTS
+    tb_folder = args.out / run_folder.TENSORBOARD
+    tb_log_name = f"{args.policy}_{args.obs_mode}"
+    stage = recipe.first_stage(args.curriculum)
+
+    # --- environments and model (fresh, or resumed from the newest complete checkpoint)
+    venv = make_venv(args, stage=stage, seed=args.seed)
+    if resumed:
+        venv = VecNormalize.load(str(resumed.vecnormalize), venv)
+        model = PPO.load(resumed.model, env=venv, device="cpu", tensorboard_log=str(tb_folder))
+        run_folder.purge_tensorboard_after(tb_folder, tb_log_name, model.num_timesteps)
+        print(f"resuming from {resumed.model.name} at {model.num_timesteps} steps")
+    else:
+        gamma = ppo_kwargs.get("gamma", 0.99)
+        venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=gamma)
+        model = PPO(POLICIES[args.policy], venv, seed=args.seed, device="cpu", verbose=0,
+                    tensorboard_log=str(tb_folder), **ppo_kwargs)
+    demos = None
+    if args.demo_episodes and (args.demo_weight or not resumed):
+        demos = recipe.collect_demonstrations(run_env_kwargs(args, stage), args.n_envs, args.demo_episodes,
+                                              model.gamma, args.seed, batched=args.vec_env == "batched")
+        if not resumed:
+            venv.obs_rms, venv.ret_rms = demos.stats.obs_rms.copy(), demos.stats.ret_rms.copy()
+            recipe.warm_start(model.policy, demos, args.demo_epochs, args.demo_log_std, args.seed)
+    checkpoints.save_json(dataclasses.asdict(args), args.out / "args.json")
+
+    # --- callbacks: curriculum first (its state is on the model before a checkpoint saves it)
+    callbacks = []
+    curriculum = CurriculumCallback(schedule, verbose=1) if args.curriculum else None
+    if curriculum:
+        callbacks.append(curriculum)
+    if args.demo_weight and demos is not None:
+        callbacks.append(demonstrations.DemonstrationRegularizer(
+            demos, weight=args.demo_weight, half_life=args.demo_half_life, seed=args.seed))
+    energy = EnergyCallback()
+    callbacks.append(EpisodeOutcomeCallback(SUCCESS_FLAGS))  # outcome/<flag>: learning curves whatever the stage
+    manifest_extra = lambda: {"curriculum": getattr(model, "curriculum_state", None)}  # noqa: E731
+    callbacks += [energy, checkpoints.AtomicCheckpointCallback(args.checkpoint_every, checkpoint_dir, run_id,
+                                                               identity, extra=manifest_extra)]
+
+    # --- train; Ctrl-C saves what was learned
+    remaining = args.total_timesteps - model.num_timesteps
+    start = time.perf_counter()
+    interrupted = False
+    try:
+        if remaining > 0:
+            model.learn(remaining, callback=CallbackList(callbacks), progress_bar=args.progress,
+                        reset_num_timesteps=not resumed, tb_log_name=tb_log_name)
+    except KeyboardInterrupt:
+        interrupted = True
+        print("interrupted: saving", file=sys.stderr)
+    wall = time.perf_counter() - start
+    if interrupted:  # a checkpoint at this very step: --resume continues from here
+        checkpoints.save(model, checkpoint_dir, run_id, identity, manifest_extra())
+    checkpoints.save_model(model, args.out / "final_model.zip")
+    checkpoints.atomic_write(args.out / "final_vecnormalize.pkl", venv.save)
+    venv.close()
+    if interrupted:
+        print(f"saved {args.out / 'final_model.zip'} and a checkpoint at {model.num_timesteps} steps; "
+              f"continue with:\n  {run_folder.resume_command(SCRIPT, argv)}")
+        return 130
+
+    # --- evaluate the full task with frozen normalisation statistics
+    eval_venv = VecNormalize.load(str(args.out / "final_vecnormalize.pkl"),
+                                  make_venv(args, stage=recipe.FULL_TASK_STAGE, seed=args.seed + recipe.EVAL_SEED_OFFSET))
+    eval_venv.training, eval_venv.norm_reward = False, False
+    report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], eval_venv,
+                              args.eval_episodes)
+    eval_venv.close()
+
+    summary = {
+        "policy": args.policy, "obs_mode": args.obs_mode, "curriculum": args.curriculum,
+        "env_steps": model.num_timesteps, "wall_s": round(wall, 1),
+        "steps_per_s": round(max(remaining, 0) / wall, 1) if wall > 0 else None,
+        "final_stage": curriculum.stage if curriculum else recipe.FULL_TASK_STAGE,
+        **report.as_dict(), **energy.last,
+        "versions": software_versions(modules=(gym_spacearm,)), "machine": machine(),
+    }
+    checkpoints.save_json(summary, args.out / "summary.json")
+    print(f"\n{args.policy.upper()} {args.obs_mode}, {model.num_timesteps} env steps in {wall / 60:.1f} min"
+          f" (curriculum stage reached: {summary['final_stage']})")
+    print(f"success over {report.episodes} episodes: approach {report.rate('approached'):.0%}, "
+          f"grasp {report.rate('grasped'):.0%}, lift {report.rate('lifted'):.0%}")
+    if "energy/snn_nJ_per_inference" in energy.last:
+        e = energy.last
+        print(f"energy per inference: SNN {e['energy/snn_nJ_per_inference']:.1f} nJ "
+              f"(spike rate {e['snn/spike_rate']:.2f}) vs ANN dense bound "
+              f"{e['energy/ann_nJ_per_inference']:.1f} nJ: saving {e['energy/saving']:.1%}")
+    elif "energy/ann_nJ_per_inference" in energy.last:
+        print(f"energy per inference: ANN {energy.last['energy/ann_nJ_per_inference']:.1f} nJ")
+    print(f"wrote {args.out}/final_model.zip, summary.json; TensorBoard logs in {tb_folder}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
