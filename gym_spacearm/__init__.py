@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import gymnasium
 
-from gym_spacearm.curriculum import DEFAULT_STAGES, REWARD_TERMS, Stage
+from gym_spacearm.curriculum import DEFAULT_STAGES, Stage
 from gym_spacearm.env import MAX_EPISODE_STEPS, SpaceArmGraspEnv
 from gym_spacearm.objects import OBJECT_KINDS, ObjectKind
-from gym_spacearm.rewards import RewardConfig
+from gym_spacearm.rewards import DEFAULT_REWARD_TERMS, REWARD_TERMS, RewardConfig, RewardContext, RewardTerm
 from gym_spacearm.wrappers import OBS_MODES, FlattenModalities, HoldFeatures, apply_obs_mode
 
 __version__ = "0.4.0"
@@ -59,7 +59,8 @@ if ENV_ID not in gymnasium.registry:
                        max_episode_steps=MAX_EPISODE_STEPS)
 
 __all__ = [
-    "DEFAULT_STAGES", "ENV_ID", "FlattenModalities", "HoldFeatures", "MAX_EPISODE_STEPS", "OBJECT_KINDS", "OBS_MODES",
-    "ObjectKind", "REWARD_TERMS", "RewardConfig", "SpaceArmGraspEnv", "Stage", "apply_obs_mode",
+    "DEFAULT_REWARD_TERMS", "DEFAULT_STAGES", "ENV_ID", "FlattenModalities", "HoldFeatures", "MAX_EPISODE_STEPS",
+    "OBJECT_KINDS", "OBS_MODES", "ObjectKind", "REWARD_TERMS", "RewardConfig", "RewardContext", "RewardTerm",
+    "SpaceArmGraspEnv", "Stage", "apply_obs_mode",
     "make_spacearm_env", "make_spacearm_vector_env",
 ]

@@ -4,9 +4,10 @@ Stage 1 (exploration-oriented) pays ``geo``, ``sym`` and ``hover``; stage 2 (ski
 ``t_g``; stage 3 (task execution) adds ``p_l``. Each stage's success criterion is one of the flags the
 environment computes every step: ``approached`` (geometric), ``grasped`` (tactile) and ``lifted``.
 
-The weights multiply the raw terms of :mod:`gym_spacearm.rewards` (whose own alpha/lambda/gamma/delta
-parameters live in :class:`~gym_spacearm.rewards.RewardConfig`), so ``info["reward_<term>"] =
-weight * info["raw_<term>"]`` and the step reward is their sum.
+The weights multiply the raw terms (:class:`gym_spacearm.rewards.RewardTerm`, whose own parameters
+live in :class:`~gym_spacearm.rewards.RewardConfig`), so ``info["reward_<term>"] = weight *
+info["raw_<term>"]`` and the step reward is their sum. A stage may weigh terms a user adds
+(``reward_terms=``): a weight is a term's name and a number.
 
 *When* to advance is the trainer's business, not the environment's: the schedule (thresholds,
 window, floor) is :class:`sb3_snn.curriculum.CurriculumSchedule`, given as data in
@@ -16,33 +17,27 @@ next reset) and ``info["is_success"]`` (the current stage's criterion, latched o
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from numbers import Real
 from types import MappingProxyType
 from typing import Mapping
 
-#: Every reward term the environment reports, in the order of ``info["reward_<term>"]``.
-REWARD_TERMS: tuple[str, ...] = (
-    "geo",          # eq. (2) geometric proximity
-    "sym",          # eq. (3) pose and symmetry regularisation
-    "hover",        # eq. (4) failure-aversion (hover) penalty
-    "t_g",          # eq. (5) tactile-grasp consistency
-    "p_l",          # eq. (6) pose-lift guidance
-    "success",      # 1 on every step the current stage's success criterion holds
-    "action_rate",  # -mean squared change of the action
-    "collision",    # -1 on every step an arm link touches the cabin (wall, locker)
-    "contact_force",  # -(F - F_safe) / F_safe, clipped to [-1, 0]: pad forces above safe_pad_force
-    "workspace",    # -1 on the step the object leaves the workspace (the episode then ends)
-)
+from gym_spacearm.rewards import REWARD_TERMS
 
 #: The success flags, by the stage (1-3) whose criterion each is.
 SUCCESS_KEYS: tuple[str, ...] = ("approached", "grasped", "lifted")
 
 
 def _frozen(weights: dict[str, float]) -> Mapping[str, float]:
-    unknown = set(weights) - set(REWARD_TERMS)
-    if unknown:
-        raise ValueError(f"unknown reward terms {sorted(unknown)}; allowed: {list(REWARD_TERMS)}")
-    return MappingProxyType({term: float(weights.get(term, 0.0)) for term in REWARD_TERMS})
+    """Every default term's weight (0 where not given) and the other terms' as given, read-only."""
+    bad = {k: v for k, v in weights.items() if not isinstance(k, str) or isinstance(v, bool)
+           or not isinstance(v, Real) or not math.isfinite(v)}
+    if bad:
+        raise ValueError(f"reward_weights must map term names to finite numbers, got {bad}")
+    full = {term: float(weights.get(term, 0.0)) for term in REWARD_TERMS}
+    full.update({term: float(w) for term, w in weights.items() if term not in full})
+    return MappingProxyType(full)
 
 
 @dataclass(frozen=True)
@@ -52,7 +47,9 @@ class Stage:
     :param name: a human-readable name.
     :param success_key: the flag (``approached``, ``grasped`` or ``lifted``) that is this stage's
         ``info["is_success"]``.
-    :param reward_weights: weight per reward term (missing terms weigh 0).
+    :param reward_weights: weight per reward term, by the term's name (missing terms weigh 0). A name
+        that is none of the environment's terms (:data:`gym_spacearm.rewards.DEFAULT_REWARD_TERMS`,
+        or its ``reward_terms=``) is refused when the environment is made.
     """
 
     name: str
@@ -63,6 +60,15 @@ class Stage:
         if self.success_key not in SUCCESS_KEYS:
             raise ValueError(f"success_key must be one of {list(SUCCESS_KEYS)}, got {self.success_key!r}")
         object.__setattr__(self, "reward_weights", _frozen(dict(self.reward_weights)))
+
+    def weight(self, term: str) -> float:
+        """The weight of the term named ``term`` in this stage (0 where the stage does not name it)."""
+        return self.reward_weights.get(term, 0.0)
+
+    def with_weights(self, **weights: float) -> Stage:
+        """This stage with the given terms' weights set (added or changed), e.g.
+        ``stage.with_weights(cube_speed=0.2)``."""
+        return Stage(self.name, self.success_key, {**self.reward_weights, **weights})
 
     def __reduce__(self):
         # The read-only weight mapping cannot be pickled or deep-copied (gymnasium.make copies its

@@ -28,7 +28,7 @@ import numpy as np
 from gym_spacearm import rewards as R
 from gym_spacearm.backend import SimulationBackend
 from gym_spacearm.control import CONTROL_MODES, HOME_ARM_QPOS, N_ARM_JOINTS, ControlConfig, finger_servo_targets, joint_targets
-from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, REWARD_TERMS, SUCCESS_KEYS, Stage, check_stage
+from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, SUCCESS_KEYS, Stage, check_stage
 from gym_spacearm.layout import LAYOUTS, MODALITIES, Layout
 from gym_spacearm.measure import Readings, measure
 from gym_spacearm.microgravity import DEFAULT_VARIANT, Conditions, MicrogravityConfig, check_variants
@@ -65,6 +65,7 @@ class TaskSettings:
     microgravity_config: MicrogravityConfig = field(default_factory=MicrogravityConfig)
     reward_config: R.RewardConfig = field(default_factory=R.RewardConfig)
     stages: tuple[Stage, ...] = DEFAULT_STAGES
+    reward_terms: tuple[R.RewardTerm, ...] = R.DEFAULT_REWARD_TERMS
     control_config: ControlConfig = field(default_factory=ControlConfig)
     reset_config: ResetConfig = field(default_factory=ResetConfig)
     frame_skip: int = FRAME_SKIP
@@ -75,7 +76,8 @@ class TaskSettings:
                        microgravity_config: MicrogravityConfig | None = None,
                        reward_config: R.RewardConfig | None = None, stages: tuple[Stage, ...] = DEFAULT_STAGES,
                        control_config: ControlConfig | None = None, reset_config: ResetConfig | None = None,
-                       frame_skip: int = FRAME_SKIP) -> "TaskSettings":
+                       frame_skip: int = FRAME_SKIP,
+                       reward_terms: Sequence[R.RewardTerm] = R.DEFAULT_REWARD_TERMS) -> "TaskSettings":
         """The settings of the env's keyword arguments; a ``ValueError`` names a bad one."""
         if control_mode not in CONTROL_MODES:
             raise ValueError(f"control_mode must be one of {list(CONTROL_MODES)}, got {control_mode!r}")
@@ -89,12 +91,19 @@ class TaskSettings:
         if isinstance(frame_skip, bool) or not isinstance(frame_skip, (int, np.integer)) or frame_skip < 1:
             raise ValueError(f"frame_skip must be an int >= 1, got {frame_skip!r}")
         stages = tuple(stages)
+        reward_terms = R.check_reward_terms(reward_terms)
+        names = [t.name for t in reward_terms]
+        for k, st in enumerate(stages, 1):
+            unknown = sorted(t for t, w in getattr(st, "reward_weights", {}).items() if t not in names and w != 0)
+            if unknown:
+                raise ValueError(f"stages[{k - 1}] ({getattr(st, 'name', st)!r}) weighs reward terms {unknown} that "
+                                 f"are not among reward_terms {names}")
         return cls(control_mode=control_mode, stage=check_stage(stage, stages),
                    object_kind=None if object_kind is None else object_kind_index(object_kind),
                    variants=variants, microgravity_config=microgravity_config or MicrogravityConfig(),
                    reward_config=reward_config or R.RewardConfig(), stages=stages,
                    control_config=control_config or ControlConfig(), reset_config=reset_config or ResetConfig(),
-                   frame_skip=int(frame_skip))
+                   frame_skip=int(frame_skip), reward_terms=reward_terms)
 
     @property
     def action_dim(self) -> int:
@@ -158,8 +167,8 @@ class StepResult:
     :param diverged: the physics diverged in this step: the world is to be truncated and reset; its
         observation is its last good one.
     :param errors: world -> what diverged (a MuJoCo warning or a non-finite state).
-    :param weighted: ``(N, n_terms)`` weighted terms, ``raw`` the unweighted ones (order of
-        :data:`gym_spacearm.curriculum.REWARD_TERMS`).
+    :param weighted: ``(N, n_terms)`` weighted terms, ``raw`` the unweighted ones (in the order of
+        ``terms``).
     :param flags: ``(N, 3)`` approached, grasped, lifted (order of ``SUCCESS_KEYS``).
     """
 
@@ -176,15 +185,17 @@ class StepResult:
     carry: np.ndarray
     peak_gripper_speed: np.ndarray
     peak_pad_force: np.ndarray
+    #: The reward terms' names, in the order of the columns of ``weighted`` and ``raw``.
+    terms: tuple[str, ...] = R.REWARD_TERMS
 
     def info_columns(self) -> dict[str, np.ndarray]:
         """The step's info keys (``reward_<term>``, ``raw_<term>``, the success flags, ``is_success``,
         ``stage``, ``lift``, ``carry``, the peaks), each an ``(N,)`` array; ``physics_error`` is in
         :attr:`errors`. The single env takes row 0, the vector env the columns."""
         columns: dict[str, np.ndarray] = {}
-        for j, term in enumerate(REWARD_TERMS):
+        for j, term in enumerate(self.terms):
             columns[f"reward_{term}"] = self.weighted[:, j]
-        for j, term in enumerate(REWARD_TERMS):
+        for j, term in enumerate(self.terms):
             columns[f"raw_{term}"] = self.raw[:, j]
         for j, key in enumerate(SUCCESS_KEYS):
             columns[key] = self.flags[:, j]
@@ -238,7 +249,8 @@ class GraspEngine:
         # Constants of the task, as arrays (on the backend's device); the object kinds' on the host,
         # where a reset draws.
         dev = self._device_array
-        self._weights = dev(np.array([[s.reward_weights[t] for t in REWARD_TERMS] for s in settings.stages]))
+        self._term_names = tuple(t.name for t in settings.reward_terms)
+        self._weights = dev(np.array([[s.weight(t) for t in self._term_names] for s in settings.stages]))
         self._success_index = dev(np.array([SUCCESS_KEYS.index(s.success_key) for s in settings.stages]))
         self._kind_side = np.array([k.side for k in OBJECT_KINDS])
         self._kind_mass = np.array([k.mass for k in OBJECT_KINDS])
@@ -375,8 +387,8 @@ class GraspEngine:
             f = self._measure()
             flags = xp.concatenate([f[k][:, None] for k in SUCCESS_KEYS], axis=-1)       # (N, 3)
             success = flags[self._rows, self._success_index[self.stage - 1]]
-            raw = R.raw_reward_terms(f, actions, self.previous_action, success, s.reward_config)
-            raw_terms = xp.concatenate([raw[t][:, None] for t in REWARD_TERMS], axis=-1)  # (N, n_terms)
+            context = R.RewardContext(f, actions, self.previous_action, success, s.reward_config)
+            raw_terms = xp.concatenate([self._term_column(term, context) for term in s.reward_terms], axis=-1)
         weighted = raw_terms * self._weights[self.stage - 1]
         live = ~diverged
         if errors:  # a diverged world scores nothing and keeps its last observation and frame
@@ -391,13 +403,22 @@ class GraspEngine:
         self.frame = f
         self._commit_frame(f, live)
         return StepResult(
-            # sequential, in REWARD_TERMS order (``sum`` over the terms, as a reader adds them up)
+            # sequential, in the terms' order (``sum`` over the terms, as a reader adds them up)
             reward=xp.cumsum(weighted, axis=-1)[:, -1], terminated=f["out_of_workspace"] & live, diverged=diverged,
             errors=errors,
             weighted=weighted, raw=raw_terms, flags=flags, is_success=self.success_latched & live,
             stage=xp.copy(self.stage), lift=xp.where(diverged, 0.0, f["lift"]),
             carry=xp.where(diverged, 0.0, f["carry"]),
-            peak_gripper_speed=xp.copy(self.peak_gripper_speed), peak_pad_force=xp.copy(self.peak_pad_force))
+            peak_gripper_speed=xp.copy(self.peak_gripper_speed), peak_pad_force=xp.copy(self.peak_pad_force),
+            terms=self._term_names)
+
+    def _term_column(self, term: R.RewardTerm, context: R.RewardContext) -> Any:
+        """One term's values as an ``(N, 1)`` column; a ``ValueError`` names a term of another shape."""
+        values = term(context)
+        if getattr(values, "shape", None) != (self.num_worlds,):
+            raise ValueError(f"reward term {term.name!r} must return one value per world, shape "
+                             f"({self.num_worlds},), got {getattr(values, 'shape', type(values).__name__)}")
+        return values[:, None]
 
     def apply_controls(self, actions: np.ndarray) -> None:
         """Write the servo targets of ``actions`` ``(N, action_dim)`` (clipped) into every world's

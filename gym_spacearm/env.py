@@ -138,10 +138,11 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     | 57    | attached (the ``"velcro"`` variant)                      | semantic | -     |
 
     ## Rewards
-    Per control step, ``reward = sum_term w_stage[term] * raw_term`` with the stage's weights from
-    :data:`gym_spacearm.curriculum.DEFAULT_STAGES` and the parameters of
-    :class:`gym_spacearm.rewards.RewardConfig`. ``info["reward_<term>"]`` holds each weighted term
-    and ``info["raw_<term>"]`` the unweighted one.
+    Per control step, ``reward = sum_term w_stage[term] * raw_term`` over the terms of
+    ``reward_terms`` (:data:`gym_spacearm.rewards.DEFAULT_REWARD_TERMS`, records a user can add to),
+    with the stage's weights from :data:`gym_spacearm.curriculum.DEFAULT_STAGES` and the parameters
+    of :class:`gym_spacearm.rewards.RewardConfig` (named by meaning; the paper's symbols below).
+    ``info["reward_<term>"]`` holds each weighted term and ``info["raw_<term>"]`` the unweighted one.
 
     | Term          | Formula                                                                   | Stages |
     |---------------|---------------------------------------------------------------------------|--------|
@@ -179,7 +180,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     ``control_mode`` ("ee_delta", "joint"), ``stage`` (1, 2, 3; default 3, the full task),
     ``object_kind`` (a name from ``OBJECT_KINDS`` or None for random), ``variant`` ("velcro",
     "floating", "drifting", or a sequence of them), ``microgravity_config``, ``reward_config``,
-    ``stages``, ``control_config``, ``reset_config``, ``render_mode`` ("human", "rgb_array",
+    ``stages``, ``reward_terms``, ``control_config``, ``reset_config``, ``render_mode`` ("human", "rgb_array",
     "depth_array"), ``width``, ``height``, ``camera_name``. ``obs_mode`` ("multimodal", "unimodal",
     "dict") is applied by ``gymnasium.make``.
 
@@ -223,9 +224,11 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         height: int = 480,
         camera_name: str = "overview",
         frame_skip: int = FRAME_SKIP,
+        reward_terms: Sequence[R.RewardTerm] = R.DEFAULT_REWARD_TERMS,
     ) -> None:
         settings = TaskSettings.from_arguments(control_mode, stage, object_kind, variant, microgravity_config,
-                                               reward_config, stages, control_config, reset_config, frame_skip)
+                                               reward_config, stages, control_config, reset_config, frame_skip,
+                                               reward_terms)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
@@ -234,13 +237,14 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
                 raise ValueError(f"{name} must be an int >= 1, got {value!r}")
         utils.EzPickle.__init__(self, control_mode, stage, object_kind, variant, microgravity_config,
                                 reward_config, stages, control_config, reset_config, render_mode,
-                                width, height, camera_name, frame_skip)
+                                width, height, camera_name, frame_skip, reward_terms)
         self.settings = settings
         self.control_mode = settings.control_mode
         self.stages = settings.stages
         self.variants = settings.variants
         self.microgravity_config = settings.microgravity_config
         self.reward_config = settings.reward_config
+        self.reward_terms = settings.reward_terms
         self.control_config = settings.control_config
         self.reset_config = settings.reset_config
         self._reset_options: dict[str, Any] | None = None   # the options of the reset in progress
@@ -349,11 +353,3 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     def _observation(self) -> dict[str, np.ndarray]:
         """The three modalities of the current frame (copies)."""
         return {m: value[0].copy() for m, value in self.engine.observations.items()}
-
-    def raw_reward_terms(self, f: dict[str, np.ndarray], action: np.ndarray) -> dict[str, float]:
-        """Every reward term of :data:`REWARD_TERMS`, unweighted, for the unbatched frame ``f``
-        (:attr:`last_frame`) and ``action``, against this episode's previous action."""
-        success = f[self.stages[self.stage - 1].success_key]
-        raw = R.raw_reward_terms(f, np.asarray(action, dtype=np.float64), self.engine.previous_action[0], success,
-                                 self.reward_config)
-        return {term: float(value) for term, value in raw.items()}

@@ -5,14 +5,19 @@ a leading batch axis: vectors are ``(..., 3)``, scalars ``(...)``. Positions are
 in newtons. The paper's Y ("up", lift) axis is MuJoCo's world z axis here, and its X-Z plane is
 MuJoCo's x-y plane: :data:`LIFT_AXIS` is the one place that says so.
 
-All weights, kernel widths and thresholds live in :class:`RewardConfig`; the per-stage selection of
-terms (the curriculum's reward channel) lives in :mod:`gym_spacearm.curriculum`. Rewards are per
-control step (50 Hz), not per second.
+All weights, kernel widths and thresholds live in :class:`RewardConfig`, named by meaning (the
+paper's symbol beside each); the per-stage weights of the terms (the curriculum's reward channel)
+live in :mod:`gym_spacearm.curriculum`. Each term the environment pays is a :class:`RewardTerm`
+record (a name, a function of the step's :class:`RewardContext`, its parameters):
+:data:`DEFAULT_REWARD_TERMS` are the paper's and the penalties, and a user adds one by passing
+``reward_terms=`` to the environment. Rewards are per control step (50 Hz), not per second.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -41,37 +46,37 @@ class RewardConfig:
     """
 
     # --- r_geo, eq. (2): proximity of gripper centre and fingertips to the object
-    alpha_1: float = 0.4    # weight of the mean gripper/fingertip distance kernel d_1
-    alpha_2: float = 0.4    # weight of the gripper-centre distance kernel d_2
-    # alpha_3, lambda_3: the in-plane pull. A free object must be met from above (the fingers
-    # straddle it); met at its own height it is knocked away. With 0.2 / 20 (the velcro-era values)
-    # policies settled at the object's height 10 cm beside it (the sym band pays for the height);
-    # 1.0 / 10 makes "above it first" worth more than "level with it" (docs/results.md).
-    alpha_3: float = 1.0    # weight of the in-plane (paper X-Z) distance kernel d_3
-    lambda_1: float = 4.0   # 1/m: wide, a gradient from the start (0.2-0.4 m): 1 - tanh(4 d) is 0.1 at 30 cm, 0.62 at 10 cm
-    lambda_2: float = 10.0  # 1/m
-    lambda_3: float = 10.0  # 1/m: 1 - tanh(10 d_3) is 0.24 at 10 cm, 0.54 at 5 cm, 0.80 at 2 cm
+    geo_mean_weight: float = 0.4    # alpha_1: weight of the mean gripper/fingertip distance kernel d_1
+    geo_centre_weight: float = 0.4  # alpha_2: weight of the gripper-centre distance kernel d_2
+    # The in-plane pull (alpha_3, lambda_3). A free object must be met from above (the fingers
+    # straddle it); met at its own height it is knocked away. 1.0 / 10 makes "above it first" worth
+    # more than "level with it": with 0.2 / 20 policies settled at the object's height 10 cm beside
+    # it, the sym band paying for the height (docs/results.md).
+    geo_plane_weight: float = 1.0   # alpha_3: weight of the in-plane (paper X-Z) distance kernel d_3
+    geo_mean_width: float = 4.0     # lambda_1, 1/m: wide, a gradient from the start (0.2-0.4 m): 0.1 at 30 cm, 0.62 at 10 cm
+    geo_centre_width: float = 10.0  # lambda_2, 1/m
+    geo_plane_width: float = 10.0   # lambda_3, 1/m: 1 - tanh(10 d_3) is 0.24 at 10 cm, 0.54 at 5 cm, 0.80 at 2 cm
     # --- r_sym, eq. (3): fingertips level, gripper centre at the object's height
-    alpha_4: float = 0.5    # weight of the fingertip-level kernel
-    lambda_4: float = 20.0  # 1/m on |y_lf - y_rf|
-    gamma_1: float = 5.0    # 1/m slope of the height band bonus (max gamma_1 * delta_1 = 0.5)
-    delta_1: float = 0.1    # m half-width of the height band around the object
+    sym_level_weight: float = 0.5   # alpha_4: weight of the fingertip-level kernel
+    sym_level_width: float = 20.0   # lambda_4, 1/m on |y_lf - y_rf|
+    sym_band_slope: float = 5.0     # gamma_1, 1/m: slope of the height band bonus (max slope * half-width = 0.5)
+    sym_band_half_width: float = 0.1  # delta_1, m: half-width of the height band around the object
     # --- r_hover, eq. (4): penalty for hovering above/below the object
-    lambda_5: float = 10.0  # 1/m growth rate of the penalty
-    delta_2: float = 0.15   # m height offset at which the penalty reaches -1
-    hover_max_exponent: float = 3.0  # clip of lambda_5 (|dy| - delta_2), keeps the term >= -e^3
+    hover_rate: float = 10.0        # lambda_5, 1/m: growth rate of the penalty
+    hover_offset: float = 0.15      # delta_2, m: height offset at which the penalty reaches -1
+    hover_max_exponent: float = 3.0  # clip of hover_rate (|dy| - hover_offset), keeps the term >= -e^3
     # --- r_t-g, eq. (5): tactile-grasp consistency
-    alpha_5: float = 1.0    # weight of the gap kernel
-    lambda_6: float = 100.0  # 1/m on |gap - (s_obj + epsilon)|
-    lambda_7: float = 0.2   # 1/N on the force imbalance | ||f_lf|| - ||f_rf|| |
-    epsilon: float = 0.01   # m tolerance on the finger gap around the object's side s_obj
-    force_scale: float = 10.0  # N: f . d is divided by this and clipped to [-1, 1] per finger
+    tactile_gap_weight: float = 1.0    # alpha_5: weight of the gap kernel
+    tactile_gap_width: float = 100.0   # lambda_6, 1/m on |gap - (s_obj + margin)|
+    tactile_balance_width: float = 0.2  # lambda_7, 1/N on the force imbalance | ||f_lf|| - ||f_rf|| |
+    tactile_gap_margin: float = 0.01   # epsilon, m: tolerance on the finger gap around the object's side s_obj
+    tactile_force_scale: float = 10.0  # N: f . d is divided by this and clipped to [-1, 1] per finger
     gate_symmetry_on_contact: bool = True  # the balance kernel counts only with both pads in contact
     # --- r_p-l, eq. (6): pose and lift guidance
-    alpha_8: float = 0.5    # weight of the approach-axis alignment with -Y (top-down grasp)
-    alpha_9: float = 1.0    # weight of the lift-progress term
-    gamma_2: float = 2.0    # cap and slope of the lift-progress term (h normalised by lift_height)
-    delta_3: float = 0.0    # offset added to the normalised lift h before the cap
+    pose_weight: float = 0.5           # alpha_8: weight of the approach-axis alignment with -Y (top-down grasp)
+    lift_progress_weight: float = 1.0  # alpha_9: weight of the lift-progress term
+    lift_progress_cap: float = 2.0     # gamma_2: cap and slope of the lift-progress term (h normalised by lift_height)
+    lift_progress_offset: float = 0.0  # delta_3: offset added to the normalised lift h before the cap
     # --- success criteria (the curriculum's success channel); each flag implies the one before
     approach_distance: float = 0.02  # m: gripper centre within this of the object centre
     contact_force: float = 0.5       # N: a pad counts as in contact at and above this force
@@ -86,12 +91,13 @@ class RewardConfig:
     def __post_init__(self) -> None:
         check_fields(
             self,
-            finite=("alpha_1", "alpha_2", "alpha_3", "alpha_4", "gamma_1", "alpha_5", "alpha_8", "alpha_9",
-                    "gamma_2", "delta_3", "grasp_gap_offset", "hover_max_exponent"),
-            positive=("lambda_1", "lambda_2", "lambda_3", "lambda_4", "lambda_5", "lambda_6", "lambda_7",
-                      "force_scale", "approach_distance", "contact_force", "grasp_gap_tolerance", "lift_height",
-                      "safe_pad_force", "workspace_radius"),
-            nonnegative=("delta_1", "delta_2", "epsilon"),
+            finite=("geo_mean_weight", "geo_centre_weight", "geo_plane_weight", "sym_level_weight", "sym_band_slope",
+                    "tactile_gap_weight", "pose_weight", "lift_progress_weight", "lift_progress_cap",
+                    "lift_progress_offset", "grasp_gap_offset", "hover_max_exponent"),
+            positive=("geo_mean_width", "geo_centre_width", "geo_plane_width", "sym_level_width", "hover_rate",
+                      "tactile_gap_width", "tactile_balance_width", "tactile_force_scale", "approach_distance",
+                      "contact_force", "grasp_gap_tolerance", "lift_height", "safe_pad_force", "workspace_radius"),
+            nonnegative=("sym_band_half_width", "hover_offset", "tactile_gap_margin"),
             fraction=("balance_tolerance",),
             flag=("gate_symmetry_on_contact",),
         )
@@ -104,7 +110,8 @@ def tanh_kernel(distance: np.ndarray, width: float) -> np.ndarray:
 
 def r_geo(p_mid: np.ndarray, p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarray,
           cfg: RewardConfig) -> np.ndarray:
-    """Eq. (2): ``sum_i alpha_i (1 - tanh(lambda_i d_i))``.
+    """Eq. (2): ``sum_i alpha_i (1 - tanh(lambda_i d_i))`` (``alpha_i``, ``lambda_i``: the ``geo_*_weight``
+    and ``geo_*_width`` fields of :class:`RewardConfig`).
 
     ``d_1`` is the mean distance of gripper centre and both fingertips to the object, ``d_2`` the
     gripper-centre distance, ``d_3`` the gripper-centre distance in the paper's X-Z plane.
@@ -113,25 +120,27 @@ def r_geo(p_mid: np.ndarray, p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarr
     d = norm(rel)
     d_1 = (d + norm(p_lf - p_obj) + norm(p_rf - p_obj)) / 3.0
     d_3 = namespace(rel).hypot(rel[..., PLANE_AXES[0]], rel[..., PLANE_AXES[1]])
-    return (cfg.alpha_1 * tanh_kernel(d_1, cfg.lambda_1)
-            + cfg.alpha_2 * tanh_kernel(d, cfg.lambda_2)
-            + cfg.alpha_3 * tanh_kernel(d_3, cfg.lambda_3))
+    return (cfg.geo_mean_weight * tanh_kernel(d_1, cfg.geo_mean_width)
+            + cfg.geo_centre_weight * tanh_kernel(d, cfg.geo_centre_width)
+            + cfg.geo_plane_weight * tanh_kernel(d_3, cfg.geo_plane_width))
 
 
 def r_sym(p_mid: np.ndarray, p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarray,
           cfg: RewardConfig) -> np.ndarray:
-    """Eq. (3): ``alpha_4 (1 - tanh(lambda_4 |y_lf - y_rf|)) + gamma_1 max(0, delta_1 - |y_mid - y_obj|)``."""
+    """Eq. (3): ``alpha_4 (1 - tanh(lambda_4 |y_lf - y_rf|)) + gamma_1 max(0, delta_1 - |y_mid - y_obj|)``
+    (``sym_level_weight``, ``sym_level_width``, ``sym_band_slope``, ``sym_band_half_width``)."""
     y, xp = LIFT_AXIS, namespace(p_mid)
-    level = tanh_kernel(xp.abs(p_lf[..., y] - p_rf[..., y]), cfg.lambda_4)
-    band = xp.maximum(0.0, cfg.delta_1 - xp.abs(p_mid[..., y] - p_obj[..., y]))
-    return cfg.alpha_4 * level + cfg.gamma_1 * band
+    level = tanh_kernel(xp.abs(p_lf[..., y] - p_rf[..., y]), cfg.sym_level_width)
+    band = xp.maximum(0.0, cfg.sym_band_half_width - xp.abs(p_mid[..., y] - p_obj[..., y]))
+    return cfg.sym_level_weight * level + cfg.sym_band_slope * band
 
 
 def r_hover(p_mid: np.ndarray, p_obj: np.ndarray, cfg: RewardConfig) -> np.ndarray:
-    """Eq. (4): ``-exp(lambda_5 (|y_mid - y_obj| - delta_2))``, exponent clipped at ``hover_max_exponent``."""
+    """Eq. (4): ``-exp(lambda_5 (|y_mid - y_obj| - delta_2))`` (``hover_rate``, ``hover_offset``), the
+    exponent clipped at ``hover_max_exponent``."""
     xp = namespace(p_mid)
     dy = xp.abs(p_mid[..., LIFT_AXIS] - p_obj[..., LIFT_AXIS])
-    return -xp.exp(xp.minimum(cfg.lambda_5 * (dy - cfg.delta_2), cfg.hover_max_exponent))
+    return -xp.exp(xp.minimum(cfg.hover_rate * (dy - cfg.hover_offset), cfg.hover_max_exponent))
 
 
 def r_tactile_grasp(gap: np.ndarray, side: np.ndarray, f_lf: np.ndarray, f_rf: np.ndarray,
@@ -140,10 +149,11 @@ def r_tactile_grasp(gap: np.ndarray, side: np.ndarray, f_lf: np.ndarray, f_rf: n
     """Eq. (5), ``r_t-g``.
 
     ``alpha_5 exp(-lambda_6 |gap - (s_obj + eps)|) + 1/2 [ (1 - tanh(lambda_7 s))
-    + (f_lf . d_lf + f_rf . d_rf) + (1_lf + 1_rf) ]``
+    + (f_lf . d_lf + f_rf . d_rf) + (1_lf + 1_rf) ]`` (``tactile_gap_weight``, ``tactile_gap_width``,
+    ``tactile_balance_width``, ``tactile_gap_margin``)
 
     The paper's force-direction products are in newtons and unbounded; here each is divided by
-    ``force_scale`` and clipped to [-1, 1], so a firm, well-aimed squeeze is worth 1 per finger. With
+    ``tactile_force_scale`` and clipped to [-1, 1], so a firm, well-aimed squeeze is worth 1 per finger. With
     ``gate_symmetry_on_contact`` the balance kernel counts only while both pads touch (otherwise an
     open gripper far away, with both forces zero, would collect it).
 
@@ -152,18 +162,19 @@ def r_tactile_grasp(gap: np.ndarray, side: np.ndarray, f_lf: np.ndarray, f_rf: n
     :param dir_lf: ``(..., 3)`` unit direction from the left fingertip to the object centre.
     """
     xp = namespace(gap)
-    gap_term = cfg.alpha_5 * xp.exp(-cfg.lambda_6 * xp.abs(gap - (side + cfg.epsilon)))
-    balance = tanh_kernel(xp.abs(norm(f_lf) - norm(f_rf)), cfg.lambda_7)
+    gap_term = cfg.tactile_gap_weight * xp.exp(-cfg.tactile_gap_width * xp.abs(gap - (side + cfg.tactile_gap_margin)))
+    balance = tanh_kernel(xp.abs(norm(f_lf) - norm(f_rf)), cfg.tactile_balance_width)
     if cfg.gate_symmetry_on_contact:
         balance = balance * contact_lf * contact_rf
-    push = (clip((f_lf * dir_lf).sum(-1) / cfg.force_scale, -1.0, 1.0)
-            + clip((f_rf * dir_rf).sum(-1) / cfg.force_scale, -1.0, 1.0))
+    push = (clip((f_lf * dir_lf).sum(-1) / cfg.tactile_force_scale, -1.0, 1.0)
+            + clip((f_rf * dir_rf).sum(-1) / cfg.tactile_force_scale, -1.0, 1.0))
     return gap_term + 0.5 * (balance + push + contact_lf + contact_rf)
 
 
 def r_pose_lift(approach_axis: np.ndarray, carry: np.ndarray, holding: np.ndarray,
                 cfg: RewardConfig) -> np.ndarray:
-    """Eq. (6), ``r_p-l = alpha_8 y_eef . (-y) + alpha_9 min(gamma_2 (h + delta_3), gamma_2)``.
+    """Eq. (6), ``r_p-l = alpha_8 y_eef . (-y) + alpha_9 min(gamma_2 (h + delta_3), gamma_2)``
+    (``pose_weight``, ``lift_progress_weight``, ``lift_progress_cap``, ``lift_progress_offset``).
 
     ``y_eef`` is the gripper's approach axis (palm to fingertips), so the first part is 1 for a
     top-down grasp. ``h`` is the carry: the object's displacement along the lift axis since both
@@ -177,8 +188,8 @@ def r_pose_lift(approach_axis: np.ndarray, carry: np.ndarray, holding: np.ndarra
     """
     pose = -approach_axis[..., LIFT_AXIS]
     h = carry / cfg.lift_height
-    progress = namespace(h).minimum(cfg.gamma_2 * (h + cfg.delta_3), cfg.gamma_2)
-    return cfg.alpha_8 * pose + cfg.alpha_9 * progress * holding
+    progress = namespace(h).minimum(cfg.lift_progress_cap * (h + cfg.lift_progress_offset), cfg.lift_progress_cap)
+    return cfg.pose_weight * pose + cfg.lift_progress_weight * progress * holding
 
 
 def action_rate_penalty(action: np.ndarray, previous_action: np.ndarray) -> np.ndarray:
@@ -234,27 +245,151 @@ def contact_force_penalty(pad_force_max: np.ndarray, cfg: RewardConfig) -> np.nd
     return -clip((pad_force_max - cfg.safe_pad_force) / cfg.safe_pad_force, 0.0, 1.0)
 
 
-def raw_reward_terms(f: dict[str, np.ndarray], action: np.ndarray, previous_action: np.ndarray,
-                     success: np.ndarray, cfg: RewardConfig) -> dict[str, np.ndarray]:
-    """Every term of :data:`gym_spacearm.curriculum.REWARD_TERMS`, unweighted, in that order.
+@dataclass(frozen=True)
+class RewardContext:
+    """What a reward term reads at a step; every array has the batch shape ``(N,)`` in front.
 
-    :param f: a frame of :func:`gym_spacearm.measure.measure` (batch shape ``B``).
-    :param action: ``(B, n)`` the clipped action of this step; ``previous_action`` the last one.
-    :param success: ``(B,)`` the current stage's success flag (the ``success`` bonus).
-    :return: term name -> ``(B,)`` float array.
+    :param frame: the step's frame (:func:`gym_spacearm.measure.measure`: positions in m, forces in N,
+        velocities in m/s, flags), ``(N, ...)`` arrays.
+    :param action: ``(N, n)`` the clipped action of this step.
+    :param previous_action: ``(N, n)`` the episode's previous action.
+    :param success: ``(N,)`` bool, the current stage's success flag.
+    :param config: the reward parameters.
     """
-    p_mid, p_lf, p_rf, p_obj = f["p_mid"], f["p_lf"], f["p_rf"], f["p_obj"]
-    xp = namespace(p_mid)
-    return {
-        "geo": r_geo(p_mid, p_lf, p_rf, p_obj, cfg),
-        "sym": r_sym(p_mid, p_lf, p_rf, p_obj, cfg),
-        "hover": r_hover(p_mid, p_obj, cfg),
-        "t_g": r_tactile_grasp(f["gap"], f["side"], f["f_lf"], f["f_rf"], f["dir_lf"], f["dir_rf"],
-                               f["contact_lf"], f["contact_rf"], cfg),
-        "p_l": r_pose_lift(f["approach_axis"], f["carry"], f["contact_lf"] * f["contact_rf"], cfg),
-        "success": xp.as_float(success),
-        "action_rate": action_rate_penalty(action, previous_action),
-        "collision": -f["collision"],
-        "contact_force": contact_force_penalty(f["pad_force_max"], cfg),
-        "workspace": -xp.as_float(f["out_of_workspace"]),
-    }
+
+    frame: Mapping[str, Any]
+    action: Any
+    previous_action: Any
+    success: Any
+    config: RewardConfig
+
+
+@dataclass(frozen=True)
+class RewardTerm:
+    """One reward term as data: ``func(context, **params)`` gives its unweighted value ``(N,)`` per step.
+
+    The environment reports it as ``info["raw_<name>"]`` and, weighted by the current stage's
+    ``reward_weights[name]`` (:class:`gym_spacearm.curriculum.Stage`; 0 where a stage does not name
+    it), as ``info["reward_<name>"]``; the step's reward is the sum of the weighted terms. A new term
+    is a module-level function (so that environments pickle, for ``SubprocVecEnv``) and a record:
+
+        def cube_speed(context, scale=1.0):
+            return -scale * np.linalg.norm(context.frame["obj_linvel"], axis=-1)   # m/s
+
+        terms = (*DEFAULT_REWARD_TERMS, RewardTerm("cube_speed", cube_speed, {"scale": 1.0}))
+        gym.make("SpaceArmGrasp-v0", reward_terms=terms,
+                 stages=tuple(s.with_weights(cube_speed=0.2) for s in DEFAULT_STAGES))
+
+    :param name: the term's name (an identifier: it becomes ``info`` keys and ``reward/<name>`` in logs).
+    :param func: ``func(context: RewardContext, **params) -> (N,)`` float array.
+    :param params: the term's own parameters, named by meaning (the built-in terms read theirs from
+        ``context.config``, a :class:`RewardConfig`).
+    :param description: one line for tables and logs.
+    """
+
+    name: str
+    func: Callable[..., Any]
+    params: Mapping[str, Any] = field(default_factory=dict)
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name.isidentifier():
+            raise ValueError(f"RewardTerm.name must be an identifier (it names info keys), got {self.name!r}")
+        if not callable(self.func):
+            raise ValueError(f"RewardTerm.func of {self.name!r} must be callable, got {self.func!r}")
+        if not isinstance(self.params, Mapping) or not all(isinstance(k, str) for k in self.params):
+            raise ValueError(f"RewardTerm.params of {self.name!r} must be a mapping of names to values, "
+                             f"got {self.params!r}")
+        object.__setattr__(self, "params", dict(self.params))
+
+    def __call__(self, context: RewardContext) -> Any:
+        return self.func(context, **self.params)
+
+
+def geo_term(c: RewardContext) -> Any:
+    """Eq. (2), :func:`r_geo`."""
+    f = c.frame
+    return r_geo(f["p_mid"], f["p_lf"], f["p_rf"], f["p_obj"], c.config)
+
+
+def sym_term(c: RewardContext) -> Any:
+    """Eq. (3), :func:`r_sym`."""
+    f = c.frame
+    return r_sym(f["p_mid"], f["p_lf"], f["p_rf"], f["p_obj"], c.config)
+
+
+def hover_term(c: RewardContext) -> Any:
+    """Eq. (4), :func:`r_hover`."""
+    return r_hover(c.frame["p_mid"], c.frame["p_obj"], c.config)
+
+
+def tactile_grasp_term(c: RewardContext) -> Any:
+    """Eq. (5), :func:`r_tactile_grasp`."""
+    f = c.frame
+    return r_tactile_grasp(f["gap"], f["side"], f["f_lf"], f["f_rf"], f["dir_lf"], f["dir_rf"],
+                           f["contact_lf"], f["contact_rf"], c.config)
+
+
+def pose_lift_term(c: RewardContext) -> Any:
+    """Eq. (6), :func:`r_pose_lift`, the lift paid while both pads touch."""
+    f = c.frame
+    return r_pose_lift(f["approach_axis"], f["carry"], f["contact_lf"] * f["contact_rf"], c.config)
+
+
+def success_term(c: RewardContext) -> Any:
+    """1 on every step the current stage's success criterion holds."""
+    return namespace(c.success).as_float(c.success)
+
+
+def action_rate_term(c: RewardContext) -> Any:
+    """:func:`action_rate_penalty` of this step's action against the previous one."""
+    return action_rate_penalty(c.action, c.previous_action)
+
+
+def collision_term(c: RewardContext) -> Any:
+    """-1 on every step an arm link touches the cabin."""
+    return -c.frame["collision"]
+
+
+def contact_force_term(c: RewardContext) -> Any:
+    """:func:`contact_force_penalty` of the larger pad force."""
+    return contact_force_penalty(c.frame["pad_force_max"], c.config)
+
+
+def workspace_term(c: RewardContext) -> Any:
+    """-1 on the step the object leaves the workspace."""
+    out = c.frame["out_of_workspace"]
+    return -namespace(out).as_float(out)
+
+
+#: The environment's reward terms, in the order of ``info["reward_<term>"]`` and of the step's sum.
+DEFAULT_REWARD_TERMS: tuple[RewardTerm, ...] = (
+    RewardTerm("geo", geo_term, description="eq. (2) geometric proximity"),
+    RewardTerm("sym", sym_term, description="eq. (3) pose and symmetry regularisation"),
+    RewardTerm("hover", hover_term, description="eq. (4) failure-aversion (hover) penalty"),
+    RewardTerm("t_g", tactile_grasp_term, description="eq. (5) tactile-grasp consistency"),
+    RewardTerm("p_l", pose_lift_term, description="eq. (6) pose-lift guidance"),
+    RewardTerm("success", success_term, description="1 on every step the current stage's success criterion holds"),
+    RewardTerm("action_rate", action_rate_term, description="-mean squared change of the action"),
+    RewardTerm("collision", collision_term, description="-1 on every step an arm link touches the cabin"),
+    RewardTerm("contact_force", contact_force_term,
+               description="-(F - F_safe) / F_safe, clipped to [-1, 0]: pad forces above safe_pad_force"),
+    RewardTerm("workspace", workspace_term, description="-1 on the step the object leaves the workspace"),
+)
+#: The names of :data:`DEFAULT_REWARD_TERMS`, in order.
+REWARD_TERMS: tuple[str, ...] = tuple(term.name for term in DEFAULT_REWARD_TERMS)
+
+
+def check_reward_terms(terms: Any) -> tuple[RewardTerm, ...]:
+    """``terms`` as a tuple of :class:`RewardTerm` with distinct names, else a ``ValueError`` naming the problem."""
+    if isinstance(terms, (str, RewardTerm)) or not isinstance(terms, Sequence):
+        raise ValueError(f"reward_terms must be a sequence of RewardTerm, got {terms!r}")
+    terms = tuple(terms)
+    bad = [t for t in terms if not isinstance(t, RewardTerm)]
+    if bad or not terms:
+        raise ValueError(f"reward_terms must be a non-empty sequence of RewardTerm, got {bad or terms!r}")
+    names = [t.name for t in terms]
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise ValueError(f"reward_terms must have distinct names, got {repeated} more than once")
+    return terms

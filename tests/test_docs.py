@@ -25,9 +25,9 @@ import pytest
 import gym_spacearm
 import sb3_snn
 import spacearm_lab
-from gym_spacearm.curriculum import DEFAULT_STAGES, REWARD_TERMS
+from gym_spacearm.curriculum import DEFAULT_STAGES
 from gym_spacearm.env import ControlConfig, ResetConfig
-from gym_spacearm.rewards import RewardConfig
+from gym_spacearm.rewards import REWARD_TERMS, RewardConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -84,7 +84,7 @@ def test_result_figures_have_one_copy_and_the_site_shows_it(site):
     ("gym_spacearm.backend", ["gym_spacearm.backend.BatchBackend", "gym_spacearm.backend.DataBackend"]),
     ("gym_spacearm.layout", ["gym_spacearm.layout.Layout", "gym_spacearm.layout.GEOMETRY"]),
     ("gym_spacearm.rewards", ["gym_spacearm.rewards.RewardConfig", "gym_spacearm.rewards.r_geo",
-                              "gym_spacearm.rewards.RewardConfig.lambda_1"]),
+                              "gym_spacearm.rewards.RewardConfig.geo_mean_width"]),
     ("gym_spacearm.curriculum", ["gym_spacearm.curriculum.Stage", "gym_spacearm.curriculum.DEFAULT_STAGES"]),
     ("sb3_snn.curriculum", ["sb3_snn.curriculum.CurriculumSchedule"]),
     ("sb3_snn.policy", ["sb3_snn.policy.SNNPolicy", "sb3_snn.policy.ANNPolicy",

@@ -327,7 +327,7 @@ def test_bad_microgravity_config_names_the_field(kwargs, argument):
 
 @pytest.mark.parametrize("make,message", [
     (lambda: R.RewardConfig(lift_height=float("nan")), "RewardConfig.lift_height must be a finite number > 0"),
-    (lambda: R.RewardConfig(alpha_1=float("nan")), "RewardConfig.alpha_1 must be a finite number"),
+    (lambda: R.RewardConfig(geo_mean_weight=float("nan")), "RewardConfig.geo_mean_weight must be a finite number"),
     (lambda: R.RewardConfig(workspace_radius=-1), "RewardConfig.workspace_radius must be a finite number > 0"),
     (lambda: R.RewardConfig(balance_tolerance=1.5), r"RewardConfig.balance_tolerance must be a number in \(0, 1\]"),
     (lambda: R.RewardConfig(gate_symmetry_on_contact="yes"), "gate_symmetry_on_contact must be True or False"),

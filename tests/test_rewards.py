@@ -23,34 +23,34 @@ def test_r_geo_matches_equation_2():
     p_lf = p_obj + [0.0, 0.0, 0.1]            # 0.1
     p_rf = p_obj + [0.0, 0.2, 0.0]            # 0.2
     d1 = (0.13 + 0.1 + 0.2) / 3
-    expected = (CFG.alpha_1 * (1 - math.tanh(CFG.lambda_1 * d1))
-                + CFG.alpha_2 * (1 - math.tanh(CFG.lambda_2 * 0.13))
-                + CFG.alpha_3 * (1 - math.tanh(CFG.lambda_3 * 0.05)))
+    expected = (CFG.geo_mean_weight * (1 - math.tanh(CFG.geo_mean_width * d1))
+                + CFG.geo_centre_weight * (1 - math.tanh(CFG.geo_centre_width * 0.13))
+                + CFG.geo_plane_weight * (1 - math.tanh(CFG.geo_plane_width * 0.05)))
     assert R.r_geo(p_mid, p_lf, p_rf, p_obj, CFG) == pytest.approx(expected, rel=1e-12)
 
 
 def test_r_geo_is_maximal_at_the_object():
     p = np.array([0.5, 0.0, 0.14])
-    assert R.r_geo(p, p, p, p, CFG) == pytest.approx(CFG.alpha_1 + CFG.alpha_2 + CFG.alpha_3)
+    assert R.r_geo(p, p, p, p, CFG) == pytest.approx(CFG.geo_mean_weight + CFG.geo_centre_weight + CFG.geo_plane_weight)
 
 
 def test_r_sym_matches_equation_3():
     p_obj = np.array([0.5, 0.0, 0.14])
     p_lf = np.array([0.5, -0.03, 0.16])
     p_rf = np.array([0.5, 0.03, 0.17])         # |y_lf - y_rf| = 0.01 (paper Y = world z)
-    p_mid = np.array([0.5, 0.0, 0.165])        # |y_mid - y_obj| = 0.025 < delta_1
-    expected = (CFG.alpha_4 * (1 - math.tanh(CFG.lambda_4 * 0.01))
-                + CFG.gamma_1 * (CFG.delta_1 - 0.025))
+    p_mid = np.array([0.5, 0.0, 0.165])        # |y_mid - y_obj| = 0.025 < sym_band_half_width
+    expected = (CFG.sym_level_weight * (1 - math.tanh(CFG.sym_level_width * 0.01))
+                + CFG.sym_band_slope * (CFG.sym_band_half_width - 0.025))
     assert R.r_sym(p_mid, p_lf, p_rf, p_obj, CFG) == pytest.approx(expected, rel=1e-9)
     far = p_mid + [0, 0, 0.5]
     assert R.r_sym(far, p_lf, p_rf, p_obj, CFG) == pytest.approx(
-        CFG.alpha_4 * (1 - math.tanh(CFG.lambda_4 * 0.01)), rel=1e-9)
+        CFG.sym_level_weight * (1 - math.tanh(CFG.sym_level_width * 0.01)), rel=1e-9)
 
 
 def test_r_hover_matches_equation_4_and_is_clipped():
     p_obj = np.array([0.5, 0.0, 0.14])
     above = p_obj + [0.1, 0.0, 0.2]
-    assert R.r_hover(above, p_obj, CFG) == pytest.approx(-math.exp(CFG.lambda_5 * (0.2 - CFG.delta_2)))
+    assert R.r_hover(above, p_obj, CFG) == pytest.approx(-math.exp(CFG.hover_rate * (0.2 - CFG.hover_offset)))
     way_above = p_obj + [0.0, 0.0, 5.0]
     assert R.r_hover(way_above, p_obj, CFG) == pytest.approx(-math.exp(CFG.hover_max_exponent))
 
@@ -59,9 +59,9 @@ def test_r_tactile_grasp_matches_equation_5():
     side, gap = 0.05, 0.052
     f_lf, f_rf = np.array([0.0, 8.0, 0.0]), np.array([0.0, -6.0, 0.0])
     d_lf, d_rf = np.array([0.0, 1.0, 0.0]), np.array([0.0, -1.0, 0.0])
-    expected = (CFG.alpha_5 * math.exp(-CFG.lambda_6 * abs(gap - (side + CFG.epsilon)))
-                + 0.5 * ((1 - math.tanh(CFG.lambda_7 * 2.0))
-                         + (8.0 / CFG.force_scale + 6.0 / CFG.force_scale) + (1 + 1)))
+    expected = (CFG.tactile_gap_weight * math.exp(-CFG.tactile_gap_width * abs(gap - (side + CFG.tactile_gap_margin)))
+                + 0.5 * ((1 - math.tanh(CFG.tactile_balance_width * 2.0))
+                         + (8.0 / CFG.tactile_force_scale + 6.0 / CFG.tactile_force_scale) + (1 + 1)))
     got = R.r_tactile_grasp(gap, side, f_lf, f_rf, d_lf, d_rf, 1.0, 1.0, CFG)
     assert got == pytest.approx(expected, rel=1e-12)
 
@@ -69,7 +69,7 @@ def test_r_tactile_grasp_matches_equation_5():
 def test_r_tactile_grasp_clips_force_products_and_gates_balance():
     f = np.array([0.0, 100.0, 0.0])
     d = np.array([0.0, 1.0, 0.0])
-    gap_term = CFG.alpha_5 * math.exp(-CFG.lambda_6 * CFG.epsilon)
+    gap_term = CFG.tactile_gap_weight * math.exp(-CFG.tactile_gap_width * CFG.tactile_gap_margin)
     # Huge aligned forces: each product saturates at 1.
     assert R.r_tactile_grasp(0.05, 0.05, f, -f, d, -d, 1.0, 1.0, CFG) == pytest.approx(
         gap_term + 0.5 * (1.0 + 2.0 + 2.0))
@@ -85,11 +85,12 @@ def test_r_pose_lift_matches_equation_6():
     down = np.array([0.0, 0.0, -1.0])
     lift = 0.04
     h = lift / CFG.lift_height
-    expected = CFG.alpha_8 * 1.0 + CFG.alpha_9 * min(CFG.gamma_2 * (h + CFG.delta_3), CFG.gamma_2)
+    cap = CFG.lift_progress_cap
+    expected = CFG.pose_weight * 1.0 + CFG.lift_progress_weight * min(cap * (h + CFG.lift_progress_offset), cap)
     assert R.r_pose_lift(down, lift, 1.0, CFG) == pytest.approx(expected)
-    # Capped at gamma_2 beyond the lift target; no lift reward without a grasp.
-    assert R.r_pose_lift(down, 0.5, 1.0, CFG) == pytest.approx(CFG.alpha_8 + CFG.alpha_9 * CFG.gamma_2)
-    assert R.r_pose_lift(down, 0.5, 0.0, CFG) == pytest.approx(CFG.alpha_8)
+    # Capped at lift_progress_cap beyond the lift target; no lift reward without a grasp.
+    assert R.r_pose_lift(down, 0.5, 1.0, CFG) == pytest.approx(CFG.pose_weight + CFG.lift_progress_weight * cap)
+    assert R.r_pose_lift(down, 0.5, 0.0, CFG) == pytest.approx(CFG.pose_weight)
     sideways = np.array([1.0, 0.0, 0.0])
     assert R.r_pose_lift(sideways, 0.0, 0.0, CFG) == pytest.approx(0.0)
 

@@ -10,9 +10,9 @@ from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
 import gym_spacearm  # noqa: F401
 import sb3_snn  # noqa: F401
-from gym_spacearm.curriculum import REWARD_TERMS
 from gym_spacearm.env import MAX_EPISODE_STEPS
 from gym_spacearm.ik import damped_least_squares
+from gym_spacearm.rewards import REWARD_TERMS
 from gym_spacearm.vector import SpaceArmGraspVectorEnv
 from sb3_snn.vec_env import VectorEnvAdapter
 

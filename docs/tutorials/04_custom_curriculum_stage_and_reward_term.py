@@ -3,9 +3,10 @@
 The curriculum is data: a tuple of ``Stage`` (a name, the success flag that ends it, a weight per
 reward term), passed to the environment as ``stages=``. Here an extra stage comes first, "reach",
 which pays only the proximity term ``geo`` (the symmetry and hover shaping start with the paper's
-stage 1, now stage 2), so the curriculum has four. A new reward term, ``cube_speed`` (minus the cube's speed: do not knock it
-away), is added by a wrapper that reports it in ``info`` the way the environment reports its own
-terms, so ``CurriculumCallback`` logs it as ``reward/cube_speed`` with the others. The reward
+stage 1, now stage 2), so the curriculum has four. A new reward term, ``cube_speed`` (minus the
+cube's speed: do not knock it away), is a ``RewardTerm`` record given to the environment as
+``reward_terms=``, weighted per stage like the others: the environment reports it in ``info`` as
+it reports its own terms, so ``CurriculumCallback`` logs it as ``reward/cube_speed``. The reward
 parameters are a ``RewardConfig``: here a wider proximity kernel for the gripper centre.
 
     python docs/tutorials/04_custom_curriculum_stage_and_reward_term.py               # 40,000 env steps
@@ -34,44 +35,32 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
 import sb3_snn  # noqa: F401  (registers "SNNPolicy")
-from gym_spacearm.curriculum import DEFAULT_STAGES, REWARD_TERMS, Stage
-from gym_spacearm.rewards import RewardConfig
+from gym_spacearm.curriculum import DEFAULT_STAGES, Stage
+from gym_spacearm.rewards import DEFAULT_REWARD_TERMS, RewardConfig, RewardContext, RewardTerm
 from sb3_snn.callbacks import CurriculumCallback
 from sb3_snn.curriculum import CurriculumSchedule
 
-# --- 1. The stages: "reach" first, then the paper's three (every term a stage leaves out weighs 0).
-PENALTIES = {term: DEFAULT_STAGES[0].reward_weights[term] for term in ("success", "action_rate", "collision", "workspace")}
+
+# --- 1. A new reward term: a function of the step's context (arrays with the worlds in front) and a record.
+def cube_speed(context: RewardContext, scale: float = 1.0) -> np.ndarray:
+    """``-scale * ||v_cube||`` (v in m/s): do not knock the cube away; ``(N,)``."""
+    return -scale * np.linalg.norm(context.frame["obj_linvel"], axis=-1)
+
+
+CUBE_SPEED = RewardTerm("cube_speed", cube_speed, params={"scale": 1.0}, description="minus the cube's speed (m/s)")
+REWARD_TERMS = (*DEFAULT_REWARD_TERMS, CUBE_SPEED)
+
+# --- 2. The stages: "reach" first, then the paper's three (every term a stage leaves out weighs 0);
+#     cube_speed is paid once grasping starts.
+PENALTIES = {term: DEFAULT_STAGES[0].weight(term) for term in ("success", "action_rate", "collision", "workspace")}
 REACH = Stage("reach", success_key="approached", reward_weights={"geo": 1.0, **PENALTIES})
-STAGES: tuple[Stage, ...] = (REACH, *DEFAULT_STAGES)
+CUBE_SPEED_WEIGHTS = (0.0, 0.0, 0.5, 1.0)                 # per stage, 1-4
+STAGES: tuple[Stage, ...] = tuple(stage.with_weights(cube_speed=w)
+                                  for stage, w in zip((REACH, *DEFAULT_STAGES), CUBE_SPEED_WEIGHTS, strict=True))
 
-# --- 2. The reward parameters: the gripper-centre proximity kernel of geo half as steep as the default.
+# --- 3. The reward parameters: the gripper-centre proximity kernel of geo half as steep as the default.
 DEFAULTS = RewardConfig()
-REWARD_CONFIG = dataclasses.replace(DEFAULTS, lambda_2=DEFAULTS.lambda_2 / 2)
-
-
-# --- 3. A new term. The weight per stage lives with the term (the env's stages know only its own).
-class CubeSpeedPenalty(gym.Wrapper):
-    """Add ``cube_speed = -||v_cube||`` (m/s), weighted per stage, to the reward and to ``info``.
-
-    :param env: a flat-observation SpaceArmGrasp-v0 (``obs_mode`` "multimodal" or "unimodal").
-    :param weights: the term's weight in each stage (1-based); a stage not listed weighs 0.
-    """
-
-    def __init__(self, env: gym.Env, weights: dict[int, float]) -> None:
-        super().__init__(env)
-        names = list(env.get_wrapper_attr("feature_names"))       # e.g. "geometry/obj_linvel_0"
-        self.velocity = [names.index(f"geometry/obj_linvel_{axis}") for axis in range(3)]
-        self.weights = weights
-
-    def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        raw = -float(np.linalg.norm(obs[self.velocity]))
-        weighted = self.weights.get(info["stage"], 0.0) * raw
-        info["raw_cube_speed"], info["reward_cube_speed"] = raw, weighted   # read by CurriculumCallback
-        return obs, reward + weighted, terminated, truncated, info
-
-
-CUBE_SPEED_WEIGHTS = {3: 0.5, 4: 1.0}                     # only once grasping starts
+REWARD_CONFIG = dataclasses.replace(DEFAULTS, geo_centre_width=DEFAULTS.geo_centre_width / 2)
 
 
 def parse_args() -> argparse.Namespace:
@@ -81,7 +70,8 @@ def parse_args() -> argparse.Namespace:
                         help="env steps of training (default: $SPACEARM_TUTORIAL_TIMESTEPS or 40000)")
     parser.add_argument("--fixed-schedule", action="store_true",
                         help="start stages 2, 3, 4 at 1/4, 1/2, 3/4 of the budget instead of on success")
-    parser.add_argument("--episode-steps", type=int, default=200, help="episode length (the env's is 200)")
+    parser.add_argument("--episode-steps", type=int, default=200,
+                        help="episode length (the environment's own is 400; shorter here, for a short run)")
     parser.add_argument("--out", type=Path, default=Path("runs/tutorial_04"))
     parser.add_argument("--seed", type=int, default=0)
     return parser.parse_args()
@@ -91,16 +81,16 @@ def main() -> None:
     args = parse_args()
     th.set_num_threads(1)                                 # small batches: one thread is fastest
     args.out.mkdir(parents=True, exist_ok=True)
-    print("| stage | name | success | " + " | ".join(REWARD_TERMS) + " | cube_speed |")
-    print("|---" * (len(REWARD_TERMS) + 4) + "|")
+    names = [term.name for term in REWARD_TERMS]
+    print("| stage | name | success | " + " | ".join(names) + " |")
+    print("|---" * (len(names) + 3) + "|")
     for k, stage in enumerate(STAGES, start=1):
-        weights = " | ".join(f"{stage.reward_weights[t]:g}" for t in REWARD_TERMS)
-        print(f"| {k} | {stage.name} | {stage.success_key} | {weights} | {CUBE_SPEED_WEIGHTS.get(k, 0.0):g} |")
+        weights = " | ".join(f"{stage.weight(t):g}" for t in names)
+        print(f"| {k} | {stage.name} | {stage.success_key} | {weights} |")
 
     def make_env() -> gym.Env:
-        env = gym.make("SpaceArmGrasp-v0", obs_mode="multimodal", stages=STAGES, stage=1,
-                       reward_config=REWARD_CONFIG, max_episode_steps=args.episode_steps)
-        return CubeSpeedPenalty(env, CUBE_SPEED_WEIGHTS)
+        return gym.make("SpaceArmGrasp-v0", obs_mode="multimodal", stages=STAGES, stage=1, reward_terms=REWARD_TERMS,
+                        reward_config=REWARD_CONFIG, max_episode_steps=args.episode_steps)
 
     venv = VecNormalize(make_vec_env(make_env, n_envs=1, seed=args.seed), gamma=0.98)
 
