@@ -62,11 +62,22 @@ markdown_extensions:
   - pymdownx.snippets:
       base_path: ["."]
       check_paths: true
+  # Math: \( ... \) inline, \[ ... \] or $$ ... $$ displayed, typeset in the browser by the KaTeX
+  # shipped in docs/assets/katex (extra_javascript below): nothing is fetched when a page is viewed.
+  - pymdownx.arithmatex:
+      generic: true
   - pymdownx.superfences:
       custom_fences:
         - name: mermaid
           class: mermaid
           format: !!python/name:pymdownx.superfences.fence_code_format
+
+extra_javascript:
+  - assets/katex/katex.min.js
+  - assets/katex/contrib/auto-render.min.js
+  - assets/katex/render-math.js
+extra_css:
+  - assets/katex/katex.min.css
 
 hooks:
   - docs/scripts/markdown_pipes.py

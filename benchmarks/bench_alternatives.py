@@ -51,7 +51,7 @@ def physics_rates(worlds: int, steps: int, seed: int = 0) -> dict[str, float]:
         d.qpos[:], d.ctrl[:] = d0.qpos, d0.ctrl
     start = time.perf_counter()
     for step_noise in noise:
-        for d, n in zip(datas, step_noise):
+        for d, n in zip(datas, step_noise, strict=True):
             d.ctrl[:7] += n
             mujoco.mj_step(m, d, nstep=env.frame_skip)
     rates["Python loop of mj_step"] = worlds * steps / (time.perf_counter() - start)

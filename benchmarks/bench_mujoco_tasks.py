@@ -195,7 +195,7 @@ def summary(out: Path) -> str:
             if results:
                 means_by_policy[policy] = results
         reference = np.mean([r["mean_return"] for r in means_by_policy.get("MlpPolicy", [])] or [np.nan])
-        ratio = lambda mean: "-" if np.isnan(reference) else f"{mean / reference:.2f}"  # noqa: E731
+        ratio = lambda mean, ref=reference: "-" if np.isnan(ref) else f"{mean / ref:.2f}"  # noqa: E731
         for policy, results in means_by_policy.items():
             means = [r["mean_return"] for r in results]
             rate = f"{np.mean([r['activity'] for r in results]):.3f}" if "activity" in results[0] else "-"
@@ -249,36 +249,48 @@ def main(argv: list[str] | None = None) -> int:
                              "unfinished runs are not trained")
     args = parser.parse_args(argv)
     tasks, policies = args.tasks.split(","), args.policies.split(",")
-    known = set(yaml.safe_load(HYPERPARAMS.read_text()))
-    for task in tasks:
-        if task not in known:
-            parser.error(f"--tasks must be among {sorted(known)} (the tasks of {HYPERPARAMS.name}), got {task!r}")
-    for policy in policies:
-        if policy not in POLICIES:
-            parser.error(f"--policies must be among {list(POLICIES)}, got {policy!r}")
-    for name in ("total_timesteps", "checkpoint_every", "eval_episodes", "torch_threads"):
-        if getattr(args, name) < 1:
-            parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    problem = _argument_problem(args, tasks, policies)
+    if problem:
+        parser.error(problem)
     if args.export is not None:
         written = export(args.out, args.export)
         print(f"exported {len(written)} finished runs to {args.export}")
         return 0
     if not args.summary:
         th.set_num_threads(args.torch_threads)
-        for task in tasks:
-            for seed in args.seeds:
-                for policy in policies:
-                    folder = args.out / task / f"{policy}_seed{seed}"
-                    if not args.reevaluate:
-                        run(task, policy, seed, args.total_timesteps, args.out, args.checkpoint_every,
-                            args.eval_episodes)
-                    elif (folder / "result.json").is_file():      # an unfinished run is left as it is
-                        reevaluate(folder, args.eval_episodes)
+        _run_all(args, tasks, policies)
     if args.out.is_dir():
         table = summary(args.out)
         (args.out / "summary.md").write_text(table + "\n")
         print(table)
     return 0
+
+
+def _argument_problem(args: argparse.Namespace, tasks: list[str], policies: list[str]) -> str | None:
+    """The first thing wrong with the command line, or ``None``."""
+    known = set(yaml.safe_load(HYPERPARAMS.read_text()))
+    for task in tasks:
+        if task not in known:
+            return f"--tasks must be among {sorted(known)} (the tasks of {HYPERPARAMS.name}), got {task!r}"
+    for policy in policies:
+        if policy not in POLICIES:
+            return f"--policies must be among {list(POLICIES)}, got {policy!r}"
+    for name in ("total_timesteps", "checkpoint_every", "eval_episodes", "torch_threads"):
+        if getattr(args, name) < 1:
+            return f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}"
+    return None
+
+
+def _run_all(args: argparse.Namespace, tasks: list[str], policies: list[str]) -> None:
+    """Train (or with ``--reevaluate``, evaluate again) every run of the queue, task by task, seed by seed."""
+    for task in tasks:
+        for seed in args.seeds:
+            for policy in policies:
+                folder = args.out / task / f"{policy}_seed{seed}"
+                if not args.reevaluate:
+                    run(task, policy, seed, args.total_timesteps, args.out, args.checkpoint_every, args.eval_episodes)
+                elif (folder / "result.json").is_file():      # an unfinished run is left as it is
+                    reevaluate(folder, args.eval_episodes)
 
 
 if __name__ == "__main__":

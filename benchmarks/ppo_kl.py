@@ -187,7 +187,7 @@ def group_probe(model: PPO, data, groups: dict[str, list[th.nn.Parameter]], scal
                     p += factor * (adam_step(model.policy.optimizer, p, lr) if kind == "adam" else -lr * th.sign(p.grad))
             row[f"kl_{kind}"] = approx_kl(model, data)
             with th.no_grad():
-                for p, s in zip(params, saved):
+                for p, s in zip(params, saved, strict=True):
                     p.copy_(s)
         out[name] = row
     model.policy.optimizer.zero_grad()
@@ -220,10 +220,10 @@ def probe_model(run_dir: Path, policy_name: str, args: argparse.Namespace) -> di
         base = [n.slope for n in neurons(model.policy)]
         result["slopes"] = {}
         for factor in SLOPE_FACTORS:
-            for n, s in zip(neurons(model.policy), base):
+            for n, s in zip(neurons(model.policy), base, strict=True):
                 n.slope = s * factor
             result["slopes"][factor] = group_probe(model, data, {"hidden1": groups["hidden1"]})["hidden1"]
-        for n, s in zip(neurons(model.policy), base):
+        for n, s in zip(neurons(model.policy), base, strict=True):
             n.slope = s
         weights = model.policy.action_net.integrator.readout_weights(model.policy.num_steps, th.float32)
         total = float(weights[1]) if weights is not None else 1.0

@@ -43,7 +43,7 @@ def main() -> None:
             break
     plt.imsave(args.out / "scene.png", frames["start"])
     fig, axes = plt.subplots(1, 4, figsize=(16, 3.4))
-    for ax, (name, frame) in zip(axes, frames.items()):
+    for ax, (name, frame) in zip(axes, frames.items(), strict=True):
         ax.imshow(frame)
         ax.set_title(name)
         ax.axis("off")

@@ -2,7 +2,7 @@
 
 :class:`~gym_spacearm.engine.GraspEngine` never calls MuJoCo itself. It reads and writes
 ``(N, ...)`` arrays through a backend and asks it to step, reset, recompute constants or run the
-forward pass for some worlds. Two CPU backends implement it:
+forward pass for some worlds. These backends implement it:
 
 * :class:`BatchBackend`: N worlds on one ``mujoco.batch.Batch`` (mujoco >= 4.0), stepped on
   ``num_threads`` threads with the GIL released; bit-identical to a loop of ``mj_step`` at any
@@ -11,7 +11,8 @@ forward pass for some worlds. Two CPU backends implement it:
   views of them), so that :class:`~gym_spacearm.env.SpaceArmGraspEnv` keeps Gymnasium's live
   ``env.unwrapped.model`` / ``env.unwrapped.data`` for rendering and for users' own MuJoCo calls.
 
-A GPU backend (MuJoCo Warp, issue 17) implements the same methods over device arrays.
+* :class:`~gym_spacearm.warp_backend.WarpBackend`: N worlds on MuJoCo Warp (the optional ``gpu``
+  extra), the same methods over device arrays (torch tensors with ``arrays="torch"``).
 
 Fields: *state* fields (``qpos``, ``qvel``, ``ctrl``, ``xfrc_applied``) are writable and are the
 world's state at its next call; *output* fields (``site_xpos``, ``xmat``, ``cvel``, ``cdof``,
@@ -29,8 +30,8 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-#: The MjData fields the engine reads (outputs) and writes (state).
-STATE_FIELDS: tuple[str, ...] = ("qpos", "qvel", "ctrl", "xfrc_applied")
+#: The MjData fields the engine reads (outputs); the state fields it writes are ``qpos``, ``qvel``,
+#: ``ctrl`` and ``xfrc_applied``.
 OUTPUT_FIELDS: tuple[str, ...] = ("xpos", "xmat", "xipos", "site_xpos", "site_xmat", "cvel", "cdof", "subtree_com",
                                   "sensordata")
 
@@ -43,7 +44,7 @@ class SimulationBackend(Protocol):
     num_worlds: int
 
     def state(self, name: str) -> np.ndarray:
-        """A live, writable ``(N, ...)`` view of state field ``name`` (one of :data:`STATE_FIELDS`)."""
+        """A live, writable ``(N, ...)`` view of state field ``name`` (``qpos``, ``qvel``, ``ctrl``, ``xfrc_applied``)."""
 
     def output(self, name: str) -> np.ndarray:
         """A live, read-only ``(N, ...)`` view of output field ``name`` (one of :data:`OUTPUT_FIELDS`)."""

@@ -357,7 +357,7 @@ class GraspEngine:
         put(self._ctrl, ids, ctrl)
         # The episode state.
         put(self.stage, ids, self.pending_stage[ids])
-        for i, c in zip(ids.tolist(), conditions):
+        for i, c in zip(ids.tolist(), conditions, strict=True):
             self.conditions[i] = c
         put(self.side, ids, side)
         self.object_start[ids] = self._xpos[ids, body]

@@ -19,21 +19,15 @@ from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from gym_spacearm import rewards as R
 from gym_spacearm.backend import DataBackend
-from gym_spacearm.control import (  # noqa: F401  (the control law's names, re-exported)
-    CONTROL_MODES,
-    FINGER_RANGE,
-    HOME_ARM_QPOS,
-    N_ARM_JOINTS,
+from gym_spacearm.control import (
     ControlConfig,
-    joint_targets,
-    separation_speed_limit,
 )
 from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, Stage
 from gym_spacearm.engine import FRAME_SKIP, GraspEngine, ModelIndex, TaskSettings
-from gym_spacearm.layout import FEATURE_NAMES, GEOMETRY, LAYOUTS, MODALITIES, SEMANTIC, TACTILE, modality_space  # noqa: F401
+from gym_spacearm.layout import FEATURE_NAMES, TACTILE, modality_space
 from gym_spacearm.microgravity import DEFAULT_VARIANT, Conditions, MicrogravityConfig
 from gym_spacearm.objects import OBJECT_KINDS
-from gym_spacearm.start import PAD_TOP, ResetConfig  # noqa: F401
+from gym_spacearm.start import ResetConfig
 from gym_spacearm.tactile import TACTILE_FEATURE_NAMES
 
 #: The scene, shipped inside the package.
@@ -44,11 +38,7 @@ MODEL_PATH = Path(__file__).parent / "assets" / "spacearm_grasp.xml"
 #: examples/microgravity_report.py); 8 s leave a policy room to recover from a slip or a drift.
 MAX_EPISODE_STEPS = 400
 
-#: Each modality's entries ``(name, size, low, high)``, spaces and slot names (from :mod:`gym_spacearm.layout`).
-GEOMETRY_LAYOUT, TACTILE_LAYOUT, SEMANTIC_LAYOUT = GEOMETRY.entries, TACTILE.entries, SEMANTIC.entries
-GEOMETRY_SPACE, TACTILE_SPACE, SEMANTIC_SPACE = GEOMETRY.space, TACTILE.space, SEMANTIC.space
-GEOMETRY_NAMES, TACTILE_NAMES, SEMANTIC_NAMES = GEOMETRY.names, TACTILE.names, SEMANTIC.names
-assert len(TACTILE_NAMES) == len(TACTILE_FEATURE_NAMES)
+assert len(TACTILE.names) == len(TACTILE_FEATURE_NAMES)
 
 
 def _close_renderer_at_exit(ref: weakref.ref) -> None:

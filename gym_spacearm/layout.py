@@ -71,7 +71,7 @@ class Layout:
         xp = namespace(*values)
         arrays = [xp.asarray(v, like) if like is not None else np.asarray(v) for v in values]
         return xp.concatenate([piece if piece.ndim == rank else piece.reshape(batch + (size,))
-                               for piece, (_, size, _, _) in zip(arrays, self.entries)], axis=-1)
+                               for piece, (_, size, _, _) in zip(arrays, self.entries, strict=True)], axis=-1)
 
     def reordered(self, order: tuple[str, ...]) -> "Layout":
         """The same entries in ``order`` (a permutation of the entry names)."""

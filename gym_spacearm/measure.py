@@ -48,13 +48,6 @@ class Readings:
     pad_forces: np.ndarray
     cabin_force: np.ndarray
 
-    @classmethod
-    def empty(cls, batch: tuple[int, ...] = ()) -> "Readings":
-        """Uninitialised readings of batch shape ``batch``, to be filled in place."""
-        shapes = {"tips": (3, 3), "grip_xmat": (9,), "obj_pos": (3,), "obj_xmat": (9,), "obj_vel": (6,),
-                  "grip_vel": (6,), "arm_qpos": (7,), "pad_forces": (2, 3), "cabin_force": ()}
-        return cls(**{name: np.empty(batch + shape) for name, shape in shapes.items()})
-
 
 def measure(r: Readings, object_start: np.ndarray, hold_origin: np.ndarray, side: np.ndarray,
             arm_low: np.ndarray, arm_scale: np.ndarray, cfg: R.RewardConfig,

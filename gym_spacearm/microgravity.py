@@ -136,9 +136,7 @@ def draw_conditions(rng: np.random.Generator, variants: tuple[str, ...], kind: i
             raise ValueError(f"options['variant'] must be one of {list(VARIANTS)}, got {variant!r}")
     if "object_kind" in options:
         kind = object_kind_index(options["object_kind"])
-    for name, bounds in BOUNDS.items():
-        if name in options:
-            draws[name] = check_number(f"options[{name!r}]", options[name], bounds=bounds)
+    draws.update(_fixed_draws(options))
     if variant != "drifting":
         for name in ("drift_speed", "tumble_rate"):
             if options.get(name):
@@ -150,6 +148,12 @@ def draw_conditions(rng: np.random.Generator, variants: tuple[str, ...], kind: i
     return Conditions(variant=variant, kind=drawn_kind if kind is None else int(kind), **draws)
 
 
+def _fixed_draws(options: Mapping[str, Any]) -> dict[str, float]:
+    """The quantities of :data:`BOUNDS` that ``options`` fixes, checked against their bounds."""
+    return {name: check_number(f"options[{name!r}]", options[name], bounds=bounds)
+            for name, bounds in BOUNDS.items() if name in options}
+
+
 def initial_velocity(rng: np.random.Generator, c: Conditions) -> np.ndarray:
     """The object's ``(6,)`` initial free-joint velocity ``[linear m/s, angular rad/s]`` (world frame).
 
@@ -159,8 +163,3 @@ def initial_velocity(rng: np.random.Generator, c: Conditions) -> np.ndarray:
     directions = rng.normal(size=(2, 3))
     directions /= np.maximum(np.linalg.norm(directions, axis=1, keepdims=True), 1e-12)
     return np.concatenate([directions[0] * c.drift_speed, directions[1] * c.tumble_rate])
-
-
-def velcro_hold_force(mass: float, cfg: MicrogravityConfig) -> float:
-    """Pull-off force (N) of the velcro mount for an object of ``mass`` (kg)."""
-    return mass * cfg.velcro_hold_acceleration

@@ -108,7 +108,7 @@ class HoldFeatures(gym.ObservationWrapper):
         self.values = {name: float(value) for name, value in values.items()}
         self._index = np.array([names.index(name) for name in self.values])
         low, high = self.observation_space.low[self._index], self.observation_space.high[self._index]
-        for (name, value), lo, hi in zip(self.values.items(), low, high):
+        for (name, value), lo, hi in zip(self.values.items(), low, high, strict=True):
             if not lo <= value <= hi:
                 raise ValueError(f"values[{name!r}] must lie in the feature's bounds [{lo:g}, {hi:g}], got {value}")
         self._held = np.array(list(self.values.values()), dtype=self.observation_space.dtype)

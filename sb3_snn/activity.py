@@ -105,46 +105,52 @@ class LayerActivity:
         """Record the layer input of one call (copied: the caller may reuse its buffer)."""
         self._pending_inputs.append(inputs.detach().clone())
 
+    def _relu_counts(self, pending: list[th.Tensor]) -> th.Tensor:
+        """Per neuron, how many of the pending calls' samples were active (``> 0``); counts the calls."""
+        self._calls += len(pending)
+        parts = pending if all(a.dim() == 2 for a in pending) else [a.reshape(-1, self.n_neurons) for a in pending]
+        flat = th.cat(parts)
+        self._samples += flat.shape[0]
+        self._events += flat.shape[0]
+        return flat.gt(0).sum(0)
+
+    def _sequence_counts(self, pending: list[th.Tensor]) -> th.Tensor:
+        """Per neuron, the spikes (``lif``) or active samples (a readout) of the pending ``(T, B, N)``
+        sequences, grouped by consecutive calls with the same number of time steps."""
+        counts = None
+        groups: list[list[th.Tensor]] = []
+        for a in pending:
+            if groups and groups[-1][0].shape[0] == a.shape[0]:
+                groups[-1].append(a)
+            else:
+                groups.append([a])
+        for group in groups:
+            if not all(a.dim() == 3 for a in group):
+                group = [a.reshape(a.shape[0], -1, self.n_neurons) for a in group]
+            seq = th.cat(group, dim=1)
+            self._calls += len(group)
+            self._samples += seq.shape[1]
+            if self.kind == "lif":
+                self._steps = seq.shape[0]
+                self._events += seq.shape[0] * seq.shape[1]
+                per_sample = seq.sum(0)  # s_i^(b): spikes per sample, (B, N)
+                if self.keep_per_sample:
+                    self._per_sample_counts.append(per_sample.cpu())
+                group_counts = per_sample.sum(0)
+            else:
+                self._events += seq.shape[1]
+                # V(t) = sum_k beta^(t-k) I(k) from rest is zero at every step iff every I(k) is
+                group_counts = seq.ne(0).any(0).sum(0)
+            counts = group_counts if counts is None else counts + group_counts
+        return counts
+
     def flush(self) -> None:
         """Reduce the pending tensors into the counts."""
         if self._pending:
             pending, self._pending, self._pending_elements = self._pending, [], 0
             with th.no_grad():
                 pending = _readout_currents(pending)
-                self._calls += len(pending) if self.kind == "relu" else 0
-                if self.kind == "relu":
-                    parts = pending if all(a.dim() == 2 for a in pending) else [a.reshape(-1, self.n_neurons) for a in pending]
-                    flat = th.cat(parts)
-                    counts = flat.gt(0).sum(0)
-                    self._samples += flat.shape[0]
-                    self._events += flat.shape[0]
-                else:
-                    counts = None
-                    # group consecutive calls with the same number of time steps
-                    groups: list[list[th.Tensor]] = []
-                    for a in pending:
-                        if groups and groups[-1][0].shape[0] == a.shape[0]:
-                            groups[-1].append(a)
-                        else:
-                            groups.append([a])
-                    for group in groups:
-                        if not all(a.dim() == 3 for a in group):
-                            group = [a.reshape(a.shape[0], -1, self.n_neurons) for a in group]
-                        seq = th.cat(group, dim=1)
-                        self._calls += len(group)
-                        self._samples += seq.shape[1]
-                        if self.kind == "lif":
-                            self._steps = seq.shape[0]
-                            self._events += seq.shape[0] * seq.shape[1]
-                            per_sample = seq.sum(0)  # s_i^(b): spikes per sample, (B, N)
-                            if self.keep_per_sample:
-                                self._per_sample_counts.append(per_sample.cpu())
-                            group_counts = per_sample.sum(0)
-                        else:
-                            self._events += seq.shape[1]
-                            # V(t) = sum_k beta^(t-k) I(k) from rest is zero at every step iff every I(k) is
-                            group_counts = seq.ne(0).any(0).sum(0)
-                        counts = group_counts if counts is None else counts + group_counts
+                counts = self._relu_counts(pending) if self.kind == "relu" else self._sequence_counts(pending)
                 counts = counts.to(th.float64)
                 self._active_count = counts if self._active_count is None else self._active_count.add_(counts)
         if self._pending_inputs:

@@ -94,7 +94,7 @@ class CurriculumCallback(BaseCallback):
     def _on_step(self) -> bool:
         infos: list[dict[str, Any]] = self.locals["infos"]
         dones = self.locals["dones"]
-        for i, (info, done) in enumerate(zip(infos, dones)):
+        for i, (info, done) in enumerate(zip(infos, dones, strict=True)):
             terms = self._episode_terms[i]
             for key, value in info.items():
                 if key.startswith("reward_"):

@@ -240,7 +240,7 @@ def export_actor(model_or_policy: Any, vec_normalize: Any = None, dt: float = DE
     }
     if norm is not None:
         metadata["input_low"], metadata["input_high"] = norm.input_bounds()
-    graph = nir.NIRGraph(nodes=nodes, edges=list(zip(chain[:-1], chain[1:])), metadata=metadata)
+    graph = nir.NIRGraph(nodes=nodes, edges=list(zip(chain[:-1], chain[1:], strict=True)), metadata=metadata)
     try:
         graph.check_types()
     except (ValueError, NotImplementedError) as error:  # pragma: no cover (the chain above is well typed)

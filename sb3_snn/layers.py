@@ -97,7 +97,7 @@ class SpikingEncoder(nn.Module):
         self.num_steps = num_steps
         sizes = [in_features, *hidden_sizes]
         self.layers = nn.ModuleList(
-            SpikingLayer(n_in, n_out, neuron_class, neuron_kwargs) for n_in, n_out in zip(sizes[:-1], sizes[1:])
+            SpikingLayer(n_in, n_out, neuron_class, neuron_kwargs) for n_in, n_out in zip(sizes[:-1], sizes[1:], strict=True)
         )
         self.out_features = sizes[-1]
 
@@ -179,7 +179,7 @@ class ReLUEncoder(nn.Module):
     def __init__(self, in_features: int, hidden_sizes: Sequence[int]):
         super().__init__()
         sizes = [in_features, *hidden_sizes]
-        self.layers = nn.ModuleList(ReLULayer(n_in, n_out) for n_in, n_out in zip(sizes[:-1], sizes[1:]))
+        self.layers = nn.ModuleList(ReLULayer(n_in, n_out) for n_in, n_out in zip(sizes[:-1], sizes[1:], strict=True))
         self.out_features = sizes[-1]
 
     def forward(self, x: th.Tensor) -> th.Tensor:

@@ -189,63 +189,89 @@ class _LIFSequence(th.autograd.Function):
         nones = (None,) * 5
         if d_spk is None and d_v is None:
             return (None, None, None, None) + nones
-        if d_spk is not None:
-            g = ctx.surrogate.scale_grad(d_spk, v, ctx.slope)
-            if d_v is not None:
-                g.add_(d_v)
-        else:
-            g = d_v.clone()
+        g = _output_grad(ctx, d_spk, d_v, v)
         zero_reset = ctx.zero_reset
         need_cur, need_beta, need_thr, need_mem0 = ctx.needs_input_grad[:4]
         # threshold enters v = mem - thr directly (spike and output paths)
         d_thr = -_reduce_to(g, thr.shape) if need_thr else None
 
-        num_steps = g.shape[0]
         if ctx.constant and not zero_reset and not (need_beta or need_thr or need_mem0):
             # only sum_t dL/dmem[t] = sum_t g[t] (1 + beta + ... + beta^t) is needed
             if not need_cur:
                 return (None, None, None, None) + nones
-            powers = th.arange(num_steps, dtype=g.dtype, device=g.device).reshape(num_steps, *([1] * beta.dim()))
-            weights = (beta**powers).cumsum(0)  # weights[t] = sum_{j <= t} beta^j
-            weights = weights.reshape(num_steps, *([1] * (g.dim() - 1 - beta.dim())), *beta.shape)
-            return ((g * weights).sum(0), None, None, None) + nones
-        gs = g.unbind(0)
-        for t in range(num_steps - 2, -1, -1):
-            if zero_reset:
-                carried = th.addcmul(gs[t + 1], gs[t + 1], s[t], value=-1.0)  # (1 - s[t]) * dmem[t+1]
-                gs[t].addcmul_(carried, beta)
-            else:
-                gs[t].addcmul_(gs[t + 1], beta)
-        d_mem = g  # dL/dmem[t]
+            return (_constant_current_grad(g, beta), None, None, None) + nones
+        d_mem = _through_time(g, s, beta, zero_reset)  # dL/dmem[t]
 
         d_cur = None
         if need_cur:
             d_cur = d_mem.sum(0) if ctx.constant else d_mem
 
         s0 = heaviside(mem0 - thr) if mem0 is not None else None
-        d_beta = None
-        if need_beta:
-            if num_steps > 1:
-                prev = v[:-1] + thr  # mem[t-1] for t >= 1
-                if zero_reset:
-                    prev.addcmul_(prev, s[:-1], value=-1.0)
-                d_beta = _reduce_to(d_mem[1:] * prev, beta.shape)
-            else:
-                d_beta = th.zeros_like(beta)
-            if mem0 is not None:
-                m0 = th.addcmul(mem0, mem0, s0, value=-1.0) if zero_reset else mem0
-                d_beta = d_beta + _reduce_to(d_mem[0] * m0, beta.shape)
+        d_beta = _beta_grad(d_mem, s, v, thr, beta, mem0, s0, zero_reset) if need_beta else None
         if need_thr and not zero_reset:
-            # reset path of "subtract": mem[t] -= thr * s[t-1]
-            if num_steps > 1:
-                d_thr = d_thr - _reduce_to(d_mem[1:] * s[:-1], thr.shape)
-            if mem0 is not None:
-                d_thr = d_thr - _reduce_to(d_mem[0] * s0, thr.shape)
+            d_thr = _subtract_reset_thr_grad(d_thr, d_mem, s, thr, mem0, s0)
         d_mem0 = None
         if mem0 is not None and need_mem0:
             carried = th.addcmul(d_mem[0], d_mem[0], s0, value=-1.0) if zero_reset else d_mem[0]
             d_mem0 = _reduce_to(carried * beta, mem0.shape)
         return (d_cur, d_beta, d_thr, d_mem0) + nones
+
+
+def _output_grad(ctx, d_spk: th.Tensor | None, d_v: th.Tensor | None, v: th.Tensor) -> th.Tensor:
+    """``g[t] = dL/ds[t] * sg'(v[t]) + dL/dv[t]``, ``(T, *state)`` (either incoming gradient may be absent)."""
+    if d_spk is None:
+        return d_v.clone()
+    g = ctx.surrogate.scale_grad(d_spk, v, ctx.slope)
+    if d_v is not None:
+        g.add_(d_v)
+    return g
+
+
+def _constant_current_grad(g: th.Tensor, beta: th.Tensor) -> th.Tensor:
+    """``dL/dcur`` of a constant current with the subtract reset: ``sum_t g[t] (1 + beta + ... + beta^t)``."""
+    num_steps = g.shape[0]
+    powers = th.arange(num_steps, dtype=g.dtype, device=g.device).reshape(num_steps, *([1] * beta.dim()))
+    weights = (beta**powers).cumsum(0)  # weights[t] = sum_{j <= t} beta^j
+    weights = weights.reshape(num_steps, *([1] * (g.dim() - 1 - beta.dim())), *beta.shape)
+    return (g * weights).sum(0)
+
+
+def _through_time(g: th.Tensor, s: th.Tensor, beta: th.Tensor, zero_reset: bool) -> th.Tensor:
+    """``dL/dmem[t] = g[t] + beta (1 - z s[t]) dL/dmem[t+1]``, in place in ``g``, which it returns."""
+    gs = g.unbind(0)
+    for t in range(g.shape[0] - 2, -1, -1):
+        if zero_reset:
+            carried = th.addcmul(gs[t + 1], gs[t + 1], s[t], value=-1.0)  # (1 - s[t]) * dmem[t+1]
+            gs[t].addcmul_(carried, beta)
+        else:
+            gs[t].addcmul_(gs[t + 1], beta)
+    return g
+
+
+def _beta_grad(d_mem: th.Tensor, s: th.Tensor, v: th.Tensor, thr: th.Tensor, beta: th.Tensor,
+               mem0: th.Tensor | None, s0: th.Tensor | None, zero_reset: bool) -> th.Tensor:
+    """``dL/dbeta``: each step's decay multiplies the previous membrane (after its reset)."""
+    if d_mem.shape[0] > 1:
+        prev = v[:-1] + thr  # mem[t-1] for t >= 1
+        if zero_reset:
+            prev.addcmul_(prev, s[:-1], value=-1.0)
+        d_beta = _reduce_to(d_mem[1:] * prev, beta.shape)
+    else:
+        d_beta = th.zeros_like(beta)
+    if mem0 is not None:
+        m0 = th.addcmul(mem0, mem0, s0, value=-1.0) if zero_reset else mem0
+        d_beta = d_beta + _reduce_to(d_mem[0] * m0, beta.shape)
+    return d_beta
+
+
+def _subtract_reset_thr_grad(d_thr: th.Tensor, d_mem: th.Tensor, s: th.Tensor, thr: th.Tensor,
+                             mem0: th.Tensor | None, s0: th.Tensor | None) -> th.Tensor:
+    """``d_thr`` with the threshold's gradient through the subtract reset (``mem[t] -= thr * s[t-1]``) added."""
+    if d_mem.shape[0] > 1:
+        d_thr = d_thr - _reduce_to(d_mem[1:] * s[:-1], thr.shape)
+    if mem0 is not None:
+        d_thr = d_thr - _reduce_to(d_mem[0] * s0, thr.shape)
+    return d_thr
 
 
 class LIF(nn.Module):

@@ -321,7 +321,7 @@ class SNNPolicy(ActorCriticPolicy):
         layers = _recorded_actor_layers(recorder, self)
         rates = [layer.rate for layer in layers]
         figures = {"snn/spike_rate": float(np.mean(rates))}
-        figures.update({f"snn/spike_rate/{layer.name}": rate for layer, rate in zip(layers, rates)})
+        figures.update({f"snn/spike_rate/{layer.name}": rate for layer, rate in zip(layers, rates, strict=True)})
         figures["snn/dead_fraction"] = float(np.mean([layer.dead_fraction for layer in layers]))
         figures["snn/saturated_fraction"] = float(np.mean([layer.saturated_fraction for layer in layers]))
         figures["snn/out_active_rate"] = recorder.activity_of(self.action_net).rate
@@ -420,7 +420,7 @@ class ANNPolicy(ActorCriticPolicy):
         layers = _recorded_actor_layers(recorder, self)
         rates = [layer.rate for layer in layers]
         figures = {"ann/active_rate": float(np.mean(rates))}
-        figures.update({f"ann/active_rate/{layer.name}": rate for layer, rate in zip(layers, rates)})
+        figures.update({f"ann/active_rate/{layer.name}": rate for layer, rate in zip(layers, rates, strict=True)})
         figures["ann/dead_fraction"] = float(np.mean([layer.dead_fraction for layer in layers]))
         return figures
 

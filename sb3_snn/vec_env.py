@@ -95,7 +95,7 @@ class VectorEnvAdapter(VecEnv):
         columns = [infos[k].tolist() if isinstance(infos[k], np.ndarray) else list(infos[k]) for k in full]
         out: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         for i in wanted:
-            out[i] = dict(zip(full, (column[i] for column in columns)))
+            out[i] = dict(zip(full, (column[i] for column in columns), strict=True))
         chosen = set(wanted)
         for key in partial:
             values, mask = infos[key], infos["_" + key]

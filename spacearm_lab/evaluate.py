@@ -89,32 +89,39 @@ def parse_args(argv: list[str] | None = None) -> EvalArgs:
         parser.add_argument("--" + f.name.replace("_", "-"), type=kind, default=f.default,
                             help=f.metadata["help"] + " (default: %(default)s)")
     args = EvalArgs(**vars(parser.parse_args(argv)))
+    problem = _argument_problem(args)
+    if problem:
+        parser.error(problem)
+    return args
+
+
+def _argument_problem(args: EvalArgs) -> str | None:
+    """The first thing wrong with ``args`` (resolving the defaults of ``out`` and ``vecnormalize``), or ``None``."""
     if args.model.is_dir():
         inside = args.model / "final_model.zip"
-        parser.error(f"model: {args.model} is a folder; give the model file in it, e.g. {inside}"
-                     + ("" if inside.is_file() else " (a training run's final model; a checkpoint is "
-                                                    "checkpoints/model_<n>_steps.zip)"))
+        return (f"model: {args.model} is a folder; give the model file in it, e.g. {inside}"
+                + ("" if inside.is_file() else " (a training run's final model; a checkpoint is "
+                                               "checkpoints/model_<n>_steps.zip)"))
     if not args.model.is_file():
-        parser.error(f"model: no such file {args.model}")
+        return f"model: no such file {args.model}"
     if args.out is None:
         args.out = args.model.parent / f"eval_{args.variant.replace(',', '+')}"
     if args.vecnormalize is None and (args.model.parent / "final_vecnormalize.pkl").is_file():
         args.vecnormalize = args.model.parent / "final_vecnormalize.pkl"
     if args.vecnormalize is not None and not args.vecnormalize.is_file():
-        parser.error(f"--vecnormalize: no such file {args.vecnormalize}")
+        return f"--vecnormalize: no such file {args.vecnormalize}"
     if any(v not in VARIANTS for v in args.variant.split(",")):
-        parser.error(f"--variant must be one of {list(VARIANTS)} or several joined by commas, got {args.variant!r}")
-    for name in ("trials", "n_envs"):
-        if getattr(args, name) < 1:
-            parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
-    for name in ("figure_episodes", "video_episodes", "energy_episodes"):
-        if getattr(args, name) < 0:
-            parser.error(f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
+        return f"--variant must be one of {list(VARIANTS)} or several joined by commas, got {args.variant!r}"
+    bad = [f"--{name.replace('_', '-')} must be >= {low}, got {getattr(args, name)}"
+           for names, low in ((("trials", "n_envs"), 1), (("figure_episodes", "video_episodes", "energy_episodes"), 0))
+           for name in names if getattr(args, name) < low]
+    if bad:
+        return bad[0]
     try:
         parse_held_features(args.hold_feature)
     except ValueError as error:
-        parser.error(f"--hold-feature: {error}")
-    return args
+        return f"--hold-feature: {error}"
+    return None
 
 
 def make_env(obs_mode: str, held: dict[str, float] | None = None, **env_kwargs) -> gym.Env:
@@ -161,6 +168,35 @@ def record_episodes(model, obs_mode: str, args: EvalArgs, episodes: int, render:
         traces.append({k: np.asarray(v) if k != "flags" else v for k, v in trace.items()})
     venv.close()
     return traces, frames
+
+
+def write_energy_table(model, obs_mode: str, args: EvalArgs) -> list:
+    """The energy table (``energy.md``, ``energy.csv``) of the model on ``args.energy_episodes`` scripted
+    episodes' observations, normalised as the model saw them in training; its rows."""
+    n_inputs = model.observation_space.shape[0]
+    obs = flatten_observations(scripted_observations(args.energy_episodes), n_inputs)
+    if args.vecnormalize is not None:
+        obs = VecNormalize.load(str(args.vecnormalize), make_venv(obs_mode, 1, 0, None)).normalize_obs(obs)
+    table = energy_table({args.model.parent.name or "model": model.policy}, obs)
+    (args.out / "energy.md").write_text(to_markdown(table))
+    (args.out / "energy.csv").write_text(to_csv(table))
+    return table
+
+
+def write_figure_and_video(model, obs_mode: str, args: EvalArgs, held: dict[str, float]) -> None:
+    """``trajectory.png`` (``args.figure_episodes``) and ``episode.gif`` (``args.video_episodes``)."""
+    episodes = max(args.figure_episodes, args.video_episodes)
+    traces, frames = record_episodes(model, obs_mode, args, episodes, render=args.video_episodes > 0, held=held)
+    env = gym.make("SpaceArmGrasp-v0")
+    dt, lift_height = env.unwrapped.dt, env.unwrapped.reward_config.lift_height
+    env.close()
+    if args.figure_episodes:
+        plot_trajectories(traces[: args.figure_episodes], dt, lift_height, args.out / "trajectory.png")
+    if args.video_episodes:
+        import imageio
+
+        steps = sum(len(tr["lift"]) for tr in traces[: args.video_episodes])
+        imageio.mimsave(args.out / "episode.gif", frames[:steps][::2], duration=2 * dt * 1000, loop=0)
 
 
 def plot_trajectories(traces, dt: float, lift_height: float, path: Path) -> None:
@@ -239,31 +275,11 @@ def evaluate(args: EvalArgs) -> int:
     summary["versions"], summary["machine"] = software_versions(modules=(gym_spacearm,)), machine()
 
     # --- the energy table on shared scripted observations
-    table = []
-    if args.energy_episodes:
-        raw = scripted_observations(args.energy_episodes)
-        obs = flatten_observations(raw, n_inputs)
-        if args.vecnormalize is not None:
-            obs = VecNormalize.load(str(args.vecnormalize), make_venv(obs_mode, 1, 0, None)).normalize_obs(obs)
-        table = energy_table({args.model.parent.name or "model": model.policy}, obs)
-        (args.out / "energy.md").write_text(to_markdown(table))
-        (args.out / "energy.csv").write_text(to_csv(table))
+    table = write_energy_table(model, obs_mode, args) if args.energy_episodes else []
+    if table:
         summary["energy_nJ_per_inference"] = table[0].energy_nj_per_inference
-
-    # --- figures and video
     if args.figure_episodes or args.video_episodes:
-        episodes = max(args.figure_episodes, args.video_episodes)
-        traces, frames = record_episodes(model, obs_mode, args, episodes, render=args.video_episodes > 0, held=held)
-        env = gym.make("SpaceArmGrasp-v0")
-        dt, lift_height = env.unwrapped.dt, env.unwrapped.reward_config.lift_height
-        env.close()
-        if args.figure_episodes:
-            plot_trajectories(traces[: args.figure_episodes], dt, lift_height, args.out / "trajectory.png")
-        if args.video_episodes:
-            import imageio
-
-            steps = sum(len(tr["lift"]) for tr in traces[: args.video_episodes])
-            imageio.mimsave(args.out / "episode.gif", frames[:steps][::2], duration=2 * dt * 1000, loop=0)
+        write_figure_and_video(model, obs_mode, args, held)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
 
     print(f"{args.model}: {obs_mode}, variant {args.variant}, {args.trials} trials x {args.n_envs} envs"

@@ -69,10 +69,10 @@ def evaluate_success(predict: Callable[[np.ndarray], np.ndarray], venv, n_episod
     obs = venv.reset()
     while report.episodes < n_episodes:
         obs, rewards, dones, infos = venv.step(predict(obs))
-        returns += getattr(venv, "get_original_reward", lambda: rewards)()
+        returns += venv.get_original_reward() if hasattr(venv, "get_original_reward") else rewards
         dones = np.asarray(dones, dtype=bool)
         achieved = latch.step({k: np.array([bool(info.get(k)) for info in infos]) for k in SUCCESS_FLAGS}, dones)
-        for i, (done, info) in enumerate(zip(dones, infos)):
+        for i, (done, info) in enumerate(zip(dones, infos, strict=True)):
             if done and report.episodes < n_episodes:
                 report.episodes += 1
                 for k in SUCCESS_FLAGS:

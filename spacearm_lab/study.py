@@ -176,7 +176,7 @@ def tensorboard_curves(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]
 def write_run_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], path: Path) -> None:
     """One run's curves as CSV rows ``tag, env_steps, value`` (atomically: a reader sees all or nothing)."""
     lines = ["tag,env_steps,value"] + [f"{tag},{int(step)},{float(value)!r}" for tag, (steps, values) in curves.items()
-                                       for step, value in zip(steps, values)]
+                                       for step, value in zip(steps, values, strict=True)]
     checkpoints.atomic_write(path, lambda tmp: Path(tmp).write_text("\n".join(lines) + "\n"))
 
 
@@ -271,7 +271,7 @@ def write_curves(rows: list[dict], path: Path) -> None:
             by_step: dict[int, dict[str, float]] = {}
             curves = run_curves(Path(r["run_dir"]))
             for tag in CURVES_TAGS:
-                for step, value in zip(*curves.get(tag, ((), ()))):
+                for step, value in zip(*curves.get(tag, ((), ())), strict=True):
                     by_step.setdefault(int(step), {})[tag] = float(value)
             for step, values in sorted(by_step.items()):
                 writer.writerow([r["model"], r["seed"], step, *(f"{values[t]:.6g}" if t in values else ""
@@ -288,7 +288,7 @@ def read_lift_curves(path: Path) -> dict[str, list[tuple[np.ndarray, np.ndarray]
                 runs.setdefault((row["model"], row["seed"]), []).append((int(row["env_steps"]), float(row[column])))
     curves: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
     for (model, _), points in runs.items():
-        steps, values = zip(*points)
+        steps, values = zip(*points, strict=True)
         curves.setdefault(model, []).append((np.asarray(steps), np.asarray(values)))
     return curves
 
@@ -298,11 +298,12 @@ def plot_success(rows: list[dict], stats: dict, path: Path) -> None:
     models = list(dict.fromkeys(r["model"] for r in rows))
     table = stats["success"][TRAIN_VARIANT]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
-    for ax, key, title in zip(axes, ("grasped_rate", "lifted_rate"), ("grasp", "lift")):
+    for ax, key, title in zip(axes, ("grasped_rate", "lifted_rate"), ("grasp", "lift"), strict=True):
         values = [[float(r[f"{TRAIN_VARIANT}/{key}"]) for r in rows if r["model"] == m] for m in models]
         means = [np.mean(v) for v in values]
-        ci = [table[key].get(m, {}).get("mean_ci", [mu, mu]) for m, mu in zip(models, means)]
-        yerr = np.array([[mu - c[0] for mu, c in zip(means, ci)], [c[1] - mu for mu, c in zip(means, ci)]])
+        ci = [table[key].get(m, {}).get("mean_ci", [mu, mu]) for m, mu in zip(models, means, strict=True)]
+        yerr = np.array([[mu - c[0] for mu, c in zip(means, ci, strict=True)],
+                         [c[1] - mu for mu, c in zip(means, ci, strict=True)]])
         ax.bar(models, means, yerr=yerr, capsize=4,
                color=["tab:blue" if m.startswith("snn") else "tab:orange" for m in models])
         for i, v in enumerate(values):

@@ -100,6 +100,14 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
             kind = {"int": int, "float": float, "Path": Path, "str": str}[str(f.type)]
             parser.add_argument(flag, type=kind, default=f.default, help=f.metadata["help"] + " (default: %(default)s)")
     args = TrainArgs(**vars(parser.parse_args(argv)))
+    problems = argument_problems(args)
+    if problems:
+        parser.error("; ".join(problems))
+    return args
+
+
+def argument_problems(args: TrainArgs) -> list[str]:
+    """What is wrong with ``args``, one sentence per argument (empty: nothing)."""
     problems = []
     if args.policy not in POLICIES:
         problems.append(f"--policy must be one of {list(POLICIES)}, got {args.policy!r}")
@@ -115,17 +123,16 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
         problems.append("--reset-mechanism applies to --policy snn only")
     if args.vec_env not in VEC_ENVS:
         problems.append(f"--vec-env must be one of {list(VEC_ENVS)}, got {args.vec_env!r}")
-    for name in ("demo_episodes", "demo_epochs", "demo_weight"):
-        if not getattr(args, name) >= 0:  # (also refuses nan)
-            problems.append(f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
-    for name in ("total_timesteps", "n_envs", "checkpoint_every", "eval_episodes", "torch_threads", "demo_half_life"):
-        if getattr(args, name) < 1:
-            problems.append(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    problems += [f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}"
+                 for name in ("demo_episodes", "demo_epochs", "demo_weight")
+                 if not getattr(args, name) >= 0]  # (also refuses nan)
+    problems += [f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}"
+                 for name in ("total_timesteps", "n_envs", "checkpoint_every", "eval_episodes", "torch_threads",
+                              "demo_half_life")
+                 if getattr(args, name) < 1]
     if not args.hyperparams.is_file():
         problems.append(f"--hyperparams: no such file {args.hyperparams}")
-    if problems:
-        parser.error("; ".join(problems))
-    return args
+    return problems
 
 
 def make_venv(args: TrainArgs, stage: int, seed: int):
@@ -149,6 +156,10 @@ def train(args: TrainArgs, argv: list[str] | None = None) -> int:
 
     :param argv: the command line the run was started with (for the resume command it prints)
     """
+    problems = argument_problems(args)
+    if problems:
+        print("; ".join(problems), file=sys.stderr)
+        return 2
     th.set_num_threads(args.torch_threads)
     config = recipe.load_hyperparams(args.hyperparams)
     ppo_kwargs = recipe.ppo_kwargs(config, args.policy, args.reset_mechanism)
@@ -186,18 +197,18 @@ def train(args: TrainArgs, argv: list[str] | None = None) -> int:
     checkpoints.save_json(dataclasses.asdict(args), args.out / "args.json")
 
     # --- callbacks: curriculum first (its state is on the model before a checkpoint saves it)
-    callbacks = []
     curriculum = CurriculumCallback(schedule, verbose=1) if args.curriculum else None
-    if curriculum:
-        callbacks.append(curriculum)
-    if args.demo_weight and demos is not None:
-        callbacks.append(demonstrations.DemonstrationRegularizer(
-            demos, weight=args.demo_weight, half_life=args.demo_half_life, seed=args.seed))
     energy = EnergyCallback()
-    callbacks.append(EpisodeOutcomeCallback(SUCCESS_FLAGS))  # outcome/<flag>: learning curves whatever the stage
     manifest_extra = lambda: {"curriculum": getattr(model, "curriculum_state", None)}  # noqa: E731
-    callbacks += [energy, checkpoints.AtomicCheckpointCallback(args.checkpoint_every, checkpoint_dir, run_id,
-                                                               identity, extra=manifest_extra)]
+    callbacks = [
+        *([curriculum] if curriculum else []),
+        *([demonstrations.DemonstrationRegularizer(demos, weight=args.demo_weight, half_life=args.demo_half_life,
+                                                   seed=args.seed)] if args.demo_weight and demos is not None else []),
+        EpisodeOutcomeCallback(SUCCESS_FLAGS),  # outcome/<flag>: learning curves whatever the stage
+        energy,
+        checkpoints.AtomicCheckpointCallback(args.checkpoint_every, checkpoint_dir, run_id, identity,
+                                             extra=manifest_extra),
+    ]
 
     # --- train; Ctrl-C saves what was learned
     remaining = args.total_timesteps - model.num_timesteps
@@ -221,14 +232,7 @@ def train(args: TrainArgs, argv: list[str] | None = None) -> int:
               f"continue with:\n  {run_folder.resume_command(SCRIPT, argv)}")
         return 130
 
-    # --- evaluate the full task with frozen normalisation statistics
-    eval_venv = VecNormalize.load(str(args.out / "final_vecnormalize.pkl"),
-                                  make_venv(args, stage=recipe.FULL_TASK_STAGE, seed=args.seed + recipe.EVAL_SEED_OFFSET))
-    eval_venv.training, eval_venv.norm_reward = False, False
-    report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], eval_venv,
-                              args.eval_episodes)
-    eval_venv.close()
-
+    report = final_evaluation(model, args)
     summary = {
         "policy": args.policy, "obs_mode": args.obs_mode, "curriculum": args.curriculum,
         "env_steps": model.num_timesteps, "wall_s": round(wall, 1),
@@ -238,19 +242,35 @@ def train(args: TrainArgs, argv: list[str] | None = None) -> int:
         "versions": software_versions(modules=(gym_spacearm,)), "machine": machine(),
     }
     checkpoints.save_json(summary, args.out / "summary.json")
-    print(f"\n{args.policy.upper()} {args.obs_mode}, {model.num_timesteps} env steps in {wall / 60:.1f} min"
+    print_summary(args, summary, report, energy.last, wall, tb_folder)
+    return 0
+
+
+def final_evaluation(model: PPO, args: TrainArgs):
+    """``args.eval_episodes`` deterministic episodes of the full task, on seeds training never saw,
+    with the run's frozen normalisation statistics (:func:`spacearm_lab.evaluation.evaluate_success`)."""
+    eval_venv = VecNormalize.load(str(args.out / "final_vecnormalize.pkl"),
+                                  make_venv(args, stage=recipe.FULL_TASK_STAGE, seed=args.seed + recipe.EVAL_SEED_OFFSET))
+    eval_venv.training, eval_venv.norm_reward = False, False
+    report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], eval_venv, args.eval_episodes)
+    eval_venv.close()
+    return report
+
+
+def print_summary(args: TrainArgs, summary: dict, report, figures: dict, wall: float, tb_folder: Path) -> None:
+    """The run's closing lines: budget and time, success rates, one inference's energy, the files written."""
+    print(f"\n{args.policy.upper()} {args.obs_mode}, {summary['env_steps']} env steps in {wall / 60:.1f} min"
           f" (curriculum stage reached: {summary['final_stage']})")
     print(f"success over {report.episodes} episodes: approach {report.rate('approached'):.0%}, "
           f"grasp {report.rate('grasped'):.0%}, lift {report.rate('lifted'):.0%}")
-    if "energy/snn_nJ_per_inference" in energy.last:
-        e = energy.last
+    if "energy/snn_nJ_per_inference" in figures:
+        e = figures
         print(f"energy per inference: SNN {e['energy/snn_nJ_per_inference']:.1f} nJ "
               f"(spike rate {e['snn/spike_rate']:.2f}) vs ANN dense bound "
               f"{e['energy/ann_nJ_per_inference']:.1f} nJ: saving {e['energy/saving']:.1%}")
-    elif "energy/ann_nJ_per_inference" in energy.last:
-        print(f"energy per inference: ANN {energy.last['energy/ann_nJ_per_inference']:.1f} nJ")
+    elif "energy/ann_nJ_per_inference" in figures:
+        print(f"energy per inference: ANN {figures['energy/ann_nJ_per_inference']:.1f} nJ")
     print(f"wrote {args.out}/final_model.zip, summary.json; TensorBoard logs in {tb_folder}")
-    return 0
 
 
 if __name__ == "__main__":

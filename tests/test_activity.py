@@ -28,7 +28,7 @@ def test_recorder_changes_no_result(policy_name):
         with ActivityRecorder().attach(policy) as recorder:
             th.manual_seed(1)
             recorded = policy(obs)
-    assert all(th.equal(a, b) for a, b in zip(plain, recorded))
+    assert all(th.equal(a, b) for a, b in zip(plain, recorded, strict=True))
     assert recorder[ACTOR_LIF].samples == 32  # the shared encoder ran once for actor and critic
 
 

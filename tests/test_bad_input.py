@@ -14,8 +14,9 @@ import gym_spacearm  # noqa: F401
 import sb3_snn  # noqa: F401
 from gym_spacearm import SpaceArmGraspEnv
 from gym_spacearm import rewards as R
-from gym_spacearm.env import ControlConfig, ResetConfig
+from gym_spacearm.control import ControlConfig
 from gym_spacearm.microgravity import MicrogravityConfig
+from gym_spacearm.start import ResetConfig
 from gym_spacearm.vector import SpaceArmGraspVectorEnv
 
 PAGE = Path(__file__).resolve().parents[1] / "docs" / "bad-input.md"

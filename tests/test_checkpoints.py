@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import gymnasium as gym
 import pytest
 from stable_baselines3 import PPO
@@ -31,7 +33,7 @@ def test_an_atomic_write_has_the_permissions_of_a_plain_one(tmp_path):
 
     plain = tmp_path / "plain"
     plain.write_bytes(b"x")
-    written = checkpoints.atomic_write(tmp_path / "atomic", lambda tmp: open(tmp, "wb").write(b"x"))
+    written = checkpoints.atomic_write(tmp_path / "atomic", lambda tmp: Path(tmp).write_bytes(b"x"))
     assert os.stat(written).st_mode == os.stat(plain).st_mode
 
 
@@ -86,9 +88,8 @@ def test_a_held_folder_is_refused_to_others_and_freed_when_its_process_dies(tmp_
     import sys
     import time
 
-    with checkpoints.held(tmp_path / "run") as first:
-        with checkpoints.held(tmp_path / "run") as second:
-            assert first and not second
+    with checkpoints.held(tmp_path / "run") as first, checkpoints.held(tmp_path / "run") as second:
+        assert first and not second
     with checkpoints.held(tmp_path / "run") as again:
         assert again
     holder = subprocess.Popen([sys.executable, "-c", (

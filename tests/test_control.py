@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gym_spacearm.control import ControlConfig, separation_speed_limit
 from gym_spacearm.diagnostics import place_object
-from gym_spacearm.env import ControlConfig, separation_speed_limit
 
 CC = ControlConfig()
 

@@ -25,9 +25,10 @@ import pytest
 import gym_spacearm
 import sb3_snn
 import spacearm_lab
+from gym_spacearm.control import ControlConfig
 from gym_spacearm.curriculum import DEFAULT_STAGES
-from gym_spacearm.env import ControlConfig, ResetConfig
 from gym_spacearm.rewards import REWARD_TERMS, RewardConfig
+from gym_spacearm.start import ResetConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -58,6 +59,23 @@ def site(tmp_path_factory) -> Path:
 def test_mkdocs_build_strict_succeeds(site):
     assert (site / "index.html").is_file()
     assert (site / "getting-started" / "index.html").is_file()
+
+
+def test_math_is_typeset_by_the_katex_shipped_with_the_site(site):
+    """Equations are arithmatex markup, typeset by docs/assets/katex: no page loads a script or a
+    stylesheet from elsewhere, and every file the pages name is in the site."""
+    page = (site / "environment" / "index.html").read_text()
+    assert page.count('class="arithmatex"') >= 10
+    assert r"\sum_{i=1}^{3} \alpha_i" in html.unescape(page)
+    for built in site.rglob("index.html"):
+        text = built.read_text()
+        for url in re.findall(r'<(?:script|link)[^>]*(?:src|href)="([^"]+)"', text):
+            assert not re.match(r"(https?:)?//", url), f"{built.relative_to(site)} loads {url} at view time"
+        for name in ("katex.min.js", "contrib/auto-render.min.js", "render-math.js", "katex.min.css"):
+            assert f"assets/katex/{name}" in text, f"{built.relative_to(site)} lacks assets/katex/{name}"
+    for name in ("katex.min.js", "contrib/auto-render.min.js", "render-math.js", "katex.min.css",
+                 "fonts/KaTeX_Main-Regular.woff2", "LICENSE"):
+        assert (site / "assets" / "katex" / name).is_file(), name
 
 
 def test_result_figures_have_one_copy_and_the_site_shows_it(site):

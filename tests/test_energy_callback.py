@@ -80,7 +80,7 @@ def test_energy_callback_leaves_training_unchanged(tmp_path):
     a.learn(64)
     b = _ppo("SNNPolicy", tmp_path / "b")
     b.learn(64, callback=EnergyCallback())
-    for pa, pb in zip(a.policy.parameters(), b.policy.parameters()):
+    for pa, pb in zip(a.policy.parameters(), b.policy.parameters(), strict=True):
         assert th.equal(pa, pb)
 
 

@@ -14,9 +14,12 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from gym_spacearm import REWARD_TERMS, SpaceArmGraspEnv, apply_obs_mode
 from gym_spacearm import rewards as R
-from gym_spacearm.env import GEOMETRY_NAMES, MAX_EPISODE_STEPS, SEMANTIC_NAMES, TACTILE_NAMES, ControlConfig, ResetConfig
+from gym_spacearm.control import ControlConfig
+from gym_spacearm.env import MAX_EPISODE_STEPS
+from gym_spacearm.layout import GEOMETRY, SEMANTIC, TACTILE
 from gym_spacearm.microgravity import VARIANTS, MicrogravityConfig
 from gym_spacearm.objects import OBJECT_KIND_NAMES
+from gym_spacearm.start import ResetConfig
 
 OBS_SIZES = {"multimodal": 58, "unimodal": 39}
 
@@ -47,8 +50,10 @@ def test_registered_with_time_limit(make_env):
     for step in range(MAX_EPISODE_STEPS):
         *_, terminated, truncated, _ = env.step(np.zeros(7, dtype=np.float32))
         if terminated or truncated:
+            assert truncated and step == MAX_EPISODE_STEPS - 1
             break
-    assert truncated and step == MAX_EPISODE_STEPS - 1
+    else:
+        pytest.fail(f"no truncation in {MAX_EPISODE_STEPS} steps")
 
 
 def test_make_without_import_in_a_fresh_process():
@@ -243,13 +248,13 @@ def test_docstring_tables_match_the_code():
     doc = SpaceArmGraspEnv.__doc__
     obs_rows = _doc_table(doc, "Observation Space")
     last = int(obs_rows[-1][0].split("-")[-1])
-    assert last + 1 == len(GEOMETRY_NAMES) + len(TACTILE_NAMES) + len(SEMANTIC_NAMES) == 58
+    assert last + 1 == len(GEOMETRY.names) + len(TACTILE.names) + len(SEMANTIC.names) == 58
     by_modality = {}
     for row in obs_rows:
         lo, _, hi = row[0].partition("-")
         by_modality[row[2]] = by_modality.get(row[2], 0) + int(hi or lo) - int(lo) + 1
-    assert by_modality == {"geometry": len(GEOMETRY_NAMES), "tactile": len(TACTILE_NAMES),
-                           "semantic": len(SEMANTIC_NAMES)}
+    assert by_modality == {"geometry": len(GEOMETRY.names), "tactile": len(TACTILE.names),
+                           "semantic": len(SEMANTIC.names)}
     assert "58-dim" in doc and "geometry only (39)" in doc
     reward_terms = [row[0].strip("`") for row in _doc_table(doc, "Rewards")]
     assert reward_terms == list(REWARD_TERMS)
@@ -268,7 +273,7 @@ def test_drifting_variant_starts_within_its_ranges(make_env):
     env = make_env(obs_mode="dict", variant="drifting")
     for seed in range(10):
         obs, info = env.reset(seed=seed)
-        geometry = dict(zip(GEOMETRY_NAMES, obs["geometry"]))
+        geometry = dict(zip(GEOMETRY.names, obs["geometry"], strict=True))
         speed = np.linalg.norm([geometry[f"obj_linvel_{i}"] for i in range(3)])
         spin = np.linalg.norm([geometry[f"obj_angvel_{i}"] for i in range(3)])
         assert cfg.drift_speed[0] <= info["drift_speed"] <= cfg.drift_speed[1]
@@ -286,7 +291,7 @@ def test_reset_options_fix_the_episode_and_leave_the_other_draws_alone(make_env)
     assert (info["variant"], info["object_kind"]) == ("drifting", "tool_box")
     assert (info["drift_speed"], info["tumble_rate"], info["mass_scale"], info["friction_scale"]) == (0.03, 0.4, 1.5, 0.8)
     base = env.unwrapped
-    assert base.object_mass == pytest.approx(0.6) and obs["semantic"][SEMANTIC_NAMES.index("mass")] == pytest.approx(0.6)
+    assert base.object_mass == pytest.approx(0.6) and obs["semantic"][SEMANTIC.names.index("mass")] == pytest.approx(0.6)
     assert base.model.geom_friction[base.index.obj_geom, 0] == pytest.approx(0.8)
     # The arm's start does not depend on what the options fixed.
     _, again = env.reset(seed=5)

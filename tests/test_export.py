@@ -94,7 +94,7 @@ def test_the_committed_model_exports_exactly(nir_model):
     x = ObservationNormalization.from_vec_normalize(stats)(obs)
     torch_spikes = _policy_spikes(model.policy, x)
     assert len(ref_spikes) == len(torch_spikes) == len(model.policy.hidden_sizes)
-    for name, expected in zip(sorted(ref_spikes), torch_spikes):
+    for name, expected in zip(sorted(ref_spikes), torch_spikes, strict=True):
         assert np.array_equal(ref_spikes[name], expected), name
     assert 0.01 < float(torch_spikes[0].mean()) < 0.5  # a live network, not a silent one
     expected_actions = policy_actions(model, obs, stats)
@@ -146,7 +146,7 @@ def test_the_graph_energy_equals_the_policy_estimate(nir_model):
     got = NIRActor(export_actor(model, stats)).energy(th.as_tensor(obs))
     assert got.rates["spike_rates"] == pytest.approx(expected.rates["spike_rates"], rel=1e-12)
     assert got.rates["out_active_rate"] == pytest.approx(expected.rates["out_active_rate"], rel=1e-12)
-    for a, b in zip(got.layers, expected.layers):
+    for a, b in zip(got.layers, expected.layers, strict=True):
         assert a.macs == pytest.approx(b.macs, rel=1e-12) and a.acs == pytest.approx(b.acs, rel=1e-12)
     assert got.energy_j == pytest.approx(expected.energy_j, rel=1e-12)
 

@@ -64,7 +64,7 @@ def test_lif_state_is_explicit_and_not_shared():
     b(th.randn(4, 8))  # another instance, other input
     a(th.randn(4, 8))  # the same instance, other input
     again = a(x)
-    assert all(th.equal(u, v) for u, v in zip(first, again))
+    assert all(th.equal(u, v) for u, v in zip(first, again, strict=True))
     # continuing from a given state equals running the longer sequence
     seq = th.randn(6, 4, 8)
     spk_all, mem_all = a.forward_sequence(seq)
@@ -164,7 +164,7 @@ def test_fused_time_loop_matches_step_by_step(reset_mechanism, spike_grad, learn
     assert th.allclose(mem_a, mem_b)
     assert 0 < spk_a.mean() < 1
     assert len(grads_a) == len(grads_b) == 1 + with_mem + 2 * learn
-    for grad_a, grad_b in zip(grads_a, grads_b):
+    for grad_a, grad_b in zip(grads_a, grads_b, strict=True):
         assert th.allclose(grad_a, grad_b, atol=1e-12)
 
 

@@ -168,7 +168,7 @@ def test_readout_equals_explicit_nlif_membrane():
         assert th.allclose(out, explicit)
         grads = th.autograd.grad(out.sum(), [spikes, head.fc.weight, head.fc.bias])
         expected = th.autograd.grad(explicit.sum(), [spikes, head.fc.weight, head.fc.bias])
-        assert all(th.allclose(a, b) for a, b in zip(grads, expected))
+        assert all(th.allclose(a, b) for a, b in zip(grads, expected, strict=True))
 
 
 def test_options_shared_separate_and_ann_critic():

@@ -122,7 +122,7 @@ def test_the_microgravity_study_commits_every_reported_run_with_its_evidence():
     keys = [(r["model"].split("_")[0], r["model"].split("_")[1], int(r["seed"])) for r in rows]
     assert keys == [run for run in planned if run in keys], "rows out of the plan's order or not in it"
     assert f"{len(rows)} of the {len(planned)} planned runs" in (STUDY_MICROGRAVITY / "README.md").read_text()
-    for row, (policy, obs_mode, seed) in zip(rows, keys):
+    for row, (policy, obs_mode, seed) in zip(rows, keys, strict=True):
         run = ROOT / row["run_dir"]
         assert run.parent == STUDY_MICROGRAVITY, row["run_dir"]
         for name in study.EXPORTED_RUN_FILES:

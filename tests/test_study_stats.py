@@ -19,7 +19,7 @@ def test_interval_estimates_bracket_the_mean_and_iqm_of_the_runs():
     assert out["iqm"] == pytest.approx(np.mean(sorted(runs)[2:8]))   # 25 % trimmed from each end
     for key in ("mean", "iqm"):
         low, high = out[f"{key}_ci"]
-        assert low < out[key] < high and 0.2 <= low and high <= 1.0
+        assert low < out[key] < high and low >= 0.2 and high <= 1.0
 
 
 def test_intervals_depend_on_the_scores_alone_and_leave_the_callers_random_state_alone():

@@ -16,7 +16,7 @@ def test_features_from_known_forces():
     f_lf = np.array([0.0, 3.0, 4.0])      # |f| = 5, cos = 3/5 towards the centre
     f_rf = np.array([0.0, -2.0, 0.0])     # |f| = 2, cos = 1
     feats = tactile_features(f_lf, f_rf, p_lf, p_rf, com, contact_threshold=2.5)
-    named = dict(zip(TACTILE_FEATURE_NAMES, feats))
+    named = dict(zip(TACTILE_FEATURE_NAMES, feats, strict=True))
     assert feats.shape == (13,)
     assert [named[f"f_lf_{a}"] for a in "xyz"] == [0.0, 3.0, 4.0]
     assert [named[f"f_rf_{a}"] for a in "xyz"] == [0.0, -2.0, 0.0]

@@ -76,7 +76,7 @@ def test_one_update_moves_the_policy_as_sb3_ppo_train(target_kl):
     _fill_sb3_buffer(sb3, model)
     figures = model.train()
     sb3.train()
-    for (name, ours), theirs in zip(model.policy.state_dict().items(), sb3.policy.state_dict().values()):
+    for (name, ours), theirs in zip(model.policy.state_dict().items(), sb3.policy.state_dict().values(), strict=True):
         np.testing.assert_allclose(ours.numpy(), theirs.numpy(), rtol=1e-4, atol=1e-6, err_msg=name)
     assert figures["train/epochs_run"] == (2 if target_kl else 3)   # the 2nd epoch stops at its first minibatch
     assert figures["train/epochs_run"] == sb3._n_updates
@@ -105,7 +105,7 @@ def test_spacearm_curriculum_outcomes_energy_and_a_resumed_run(tmp_path):
 
     restored = TorchPPO.load(tmp_path / "ck" / "checkpoint.pt", env)
     assert restored.num_timesteps == 768 and restored.stage == 3 and restored.stage_history == model.stage_history
-    for a, b in zip(model.policy.state_dict().values(), restored.policy.state_dict().values()):
+    for a, b in zip(model.policy.state_dict().values(), restored.policy.state_dict().values(), strict=True):
         assert th.equal(a, b)
     assert th.equal(restored.obs_norm.mean, model.obs_norm.mean) and restored.ret_norm.count == model.ret_norm.count
     assert list(restored.outcomes.outcomes["lifted"]) == list(model.outcomes.outcomes["lifted"])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import subprocess
 import sys
@@ -267,7 +268,7 @@ def test_training_survives_twenty_kills_without_losing_or_repeating_steps(tmp_pa
             assert proc.returncode in (-signal.SIGKILL, -signal.SIGINT, 1), (proc.returncode, stderr)
     final = checkpoints.complete(out / "checkpoints")
     assert len(final) > 20 and {"SIGINT", "SIGKILL"} <= set(signals)
-    gaps = [b.steps - a.steps for a, b in zip(final, final[1:])]
+    gaps = [b.steps - a.steps for a, b in itertools.pairwise(final)]
     assert max(gaps) <= interval + 2, gaps
     model = PPO.load(final[-1].model, device="cpu")
     assert model.num_timesteps == final[-1].steps

@@ -97,7 +97,7 @@ def plot_scalars(scalars: dict[str, tuple[list[int], list[float]]], path: Path, 
                                       "reward/workspace"], None),
     ]
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.2))
-    for ax, (title, tags, scale) in zip(axes.flat, panels):
+    for ax, (title, tags, scale) in zip(axes.flat, panels, strict=True):
         for tag in tags:
             if tag in scalars:
                 steps, values = scalars[tag]

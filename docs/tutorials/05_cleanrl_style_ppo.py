@@ -4,7 +4,7 @@ One file, top to bottom: vectorised environments (``gymnasium.vector.SyncVectorE
 actor is a layer of LIF neurons from ``sb3_snn.neurons`` read out by non-spiking integrators, a
 rollout, generalized advantage estimation and the clipped surrogate objective. The neurons are
 ordinary ``torch.nn.Module``s with surrogate gradients, so the loss backpropagates through the
-spikes. Truncated episodes (the 200-step time limit) bootstrap from the value of their final
+spikes. Truncated episodes (the 400-step time limit) bootstrap from the value of their final
 observation; terminated ones (the cube left the workspace) do not.
 
     python docs/tutorials/05_cleanrl_style_ppo.py                     # 50,000 env steps, stage 1

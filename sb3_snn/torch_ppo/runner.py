@@ -199,7 +199,7 @@ class TorchPPO:
         """Feed the rollout's finished episodes to the curriculum and the outcome windows (on the host)."""
         done = events["done"].cpu().numpy()
         host = {k: v.cpu().numpy() for k, v in events.items() if k != "done"}
-        for t, i in zip(*np.nonzero(done)):
+        for t, i in zip(*np.nonzero(done), strict=True):
             for key in self.outcome_keys:
                 if f"outcome/{key}" in host:
                     self.outcomes.add(key, host[f"outcome/{key}"][t, i])
