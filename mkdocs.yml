@@ -137,7 +137,6 @@ nav:
           - gym_spacearm: api/gym_spacearm.md
           - env: api/gym_spacearm.env.md
           - vector: api/gym_spacearm.vector.md
-          - torch_vector: api/gym_spacearm.torch_vector.md
           - engine: api/gym_spacearm.engine.md
           - backend: api/gym_spacearm.backend.md
           - warp_backend: api/gym_spacearm.warp_backend.md

@@ -3,9 +3,9 @@
 ``import gym_spacearm`` registers the environment; ``gymnasium.make("gym_spacearm:SpaceArmGrasp-v0")``
 works without the import. ``gymnasium.make_vec("SpaceArmGrasp-v0", num_envs=N)`` gives
 :class:`gym_spacearm.vector.SpaceArmGraspVectorEnv` (N worlds, one batched step, numpy); with
-``device="cuda"`` (and ``backend="warp"``, the default there) it gives
-:class:`gym_spacearm.torch_vector.SpaceArmGraspTorchVectorEnv` (torch tensors on the device); pass
-``vectorization_mode="sync"`` or ``"async"`` for Gymnasium's own vector envs of the single env.
+``device="cuda"`` (and ``backend="warp"``, the default there) the same class on torch tensors on
+the device; pass ``vectorization_mode="sync"`` or ``"async"`` for Gymnasium's own vector envs of
+the single env.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from gym_spacearm.objects import OBJECT_KINDS, ObjectKind
 from gym_spacearm.rewards import DEFAULT_REWARD_TERMS, REWARD_TERMS, RewardConfig, RewardContext, RewardTerm
 from gym_spacearm.wrappers import OBS_MODES, FlattenModalities, HoldFeatures, apply_obs_mode
 
-__version__ = "0.4.0"
+__version__ = "0.5.0"
 
 ENV_ID = "SpaceArmGrasp-v0"
 
@@ -36,21 +36,16 @@ def make_spacearm_env(obs_mode: str = "multimodal", **kwargs) -> gymnasium.Env:
     return apply_obs_mode(SpaceArmGraspEnv(**kwargs), obs_mode)
 
 
-def make_spacearm_vector_env(num_envs: int, device: str | None = None, **kwargs) -> gymnasium.vector.VectorEnv:
-    """Vector entry point of ``SpaceArmGrasp-v0`` (``gymnasium.make_vec``).
+def make_spacearm_vector_env(num_envs: int, **kwargs) -> gymnasium.vector.VectorEnv:
+    """Vector entry point of ``SpaceArmGrasp-v0`` (``gymnasium.make_vec``):
+    :class:`~gym_spacearm.vector.SpaceArmGraspVectorEnv`.
 
-    :param device: ``None``: :class:`~gym_spacearm.vector.SpaceArmGraspVectorEnv` (numpy arrays); a
-        torch device (``"cuda"``, ``"cpu"``): :class:`~gym_spacearm.torch_vector.SpaceArmGraspTorchVectorEnv`
-        (torch tensors there; ``backend="warp"`` by default, ``"batch"`` for the C engine on the CPU).
-    :param kwargs: the vector env's arguments (``obs_mode``, ``backend``, ``variant``, ...).
+    :param kwargs: the vector env's arguments (``obs_mode``, ``backend``, ``device``, ``variant``, ...;
+        ``device=None``, the default, for numpy arrays, a torch device for tensors there).
     """
-    if device is None:
-        from gym_spacearm.vector import SpaceArmGraspVectorEnv
+    from gym_spacearm.vector import SpaceArmGraspVectorEnv
 
-        return SpaceArmGraspVectorEnv(num_envs, **kwargs)
-    from gym_spacearm.torch_vector import SpaceArmGraspTorchVectorEnv
-
-    return SpaceArmGraspTorchVectorEnv(num_envs, device=device, **kwargs)
+    return SpaceArmGraspVectorEnv(num_envs, **kwargs)
 
 
 if ENV_ID not in gymnasium.registry:

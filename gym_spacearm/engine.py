@@ -248,7 +248,7 @@ class GraspEngine:
         self._gainprm = backend.model_field("actuator_gainprm")
         # Constants of the task, as arrays (on the backend's device); the object kinds' on the host,
         # where a reset draws.
-        dev = self._device_array
+        dev = self.device_array
         self._term_names = tuple(t.name for t in settings.reward_terms)
         self._weights = dev(np.array([[s.weight(t) for t in self._term_names] for s in settings.stages]))
         self._success_index = dev(np.array([SUCCESS_KEYS.index(s.success_key) for s in settings.stages]))
@@ -282,7 +282,7 @@ class GraspEngine:
         self._target_velocity = dev(np.zeros((n, 3)))
 
     # ------------------------------------------------------------------ arrays
-    def _device_array(self, values: np.ndarray):
+    def device_array(self, values: np.ndarray):
         """A host array as one of the engine's (itself for numpy; a tensor on the backend's device)."""
         return values if self.xp is NUMPY else self.xp.asarray(values, self._qpos)
 
@@ -374,7 +374,7 @@ class GraspEngine:
         self.frame = frame
         live = np.zeros(self.num_worlds, dtype=bool)
         live[ids] = True
-        self._commit_frame(frame, self._device_array(live))
+        self._commit_frame(frame, self.device_array(live))
 
     # ------------------------------------------------------------------ step
     def step(self, actions: np.ndarray) -> StepResult:

@@ -175,9 +175,14 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     "dict") is applied by ``gymnasium.make``.
 
     ## Version History
+    * v0, package 0.5.0: one vector env class for numpy arrays and torch tensors
+      (``gymnasium.make_vec(..., device=...)``), with Gymnasium's info contract for both; reward
+      terms as records (``reward_terms=``); :class:`~gym_spacearm.rewards.RewardConfig`'s fields
+      named by meaning. Same task, spaces and numbers: the recorded trajectories of the single,
+      vector and tensor envs are bit-identical to 0.4.0's (``tests/test_trajectory_digests.py``).
     * v0, package 0.4.0: the engine's arithmetic written once for numpy and torch
-      (:mod:`gym_spacearm.ops`), and the tensor env (``gymnasium.make_vec(..., device=...)``,
-      :mod:`gym_spacearm.torch_vector`). Same task, spaces and numbers: the numpy engine's
+      (:mod:`gym_spacearm.ops`), and the tensor env (``gymnasium.make_vec(..., device=...)``).
+      Same task, spaces and numbers: the numpy engine's
       trajectories (float64 states, observations, rewards, infos) are bit-identical to 0.3.0's.
     * v0, package 0.3.0: one batched step engine (:class:`gym_spacearm.engine.GraspEngine`); the
       single env is its N = 1. Same task and spaces; observations are bit-identical to 0.2.0's over

@@ -1,18 +1,30 @@
-"""``SpaceArmGraspVectorEnv``: N worlds of ``SpaceArmGrasp-v0`` in one batched step engine.
+"""``SpaceArmGraspVectorEnv``: N worlds of ``SpaceArmGrasp-v0`` in one batched step engine, on numpy
+arrays or on torch tensors on a device.
 
-The worlds live on one ``mujoco.batch.Batch`` (:class:`gym_spacearm.backend.BatchBackend`), stepped
-on ``num_threads`` threads, and everything else (the IK, the read-out, the frame, rewards, success
-flags, observations, resets) runs once on ``(N, ...)`` arrays in
-:class:`gym_spacearm.engine.GraspEngine`, the same engine the single env runs with N = 1. World
-``i`` seeded ``s`` gives bit-identical observations, rewards and infos to
-``gymnasium.make("SpaceArmGrasp-v0")`` seeded ``s`` (``tests/test_engine.py``).
+The worlds live on one simulator of N worlds (:mod:`gym_spacearm.backend`): ``mujoco.batch``
+(``backend="batch"``, stepped on ``num_threads`` threads) or MuJoCo Warp (``backend="warp"``, the
+optional ``gpu`` extra). Everything else (the IK, the read-out, the frame, rewards, success flags,
+observations, resets) runs once on ``(N, ...)`` arrays in :class:`gym_spacearm.engine.GraspEngine`,
+the same engine the single env runs with N = 1. World ``i`` seeded ``s`` gives bit-identical
+observations, rewards and infos to ``gymnasium.make("SpaceArmGrasp-v0")`` seeded ``s``
+(``tests/test_engine.py``).
 
-    envs = gymnasium.make_vec("SpaceArmGrasp-v0", num_envs=16)   # this class (vector entry point)
+    envs = gymnasium.make_vec("SpaceArmGrasp-v0", num_envs=16)   # numpy arrays
     obs, infos = envs.reset(seed=0)                              # world i is seeded 0 + i
     obs, rewards, terminations, truncations, infos = envs.step(envs.action_space.sample())
+    envs = gymnasium.make_vec("SpaceArmGrasp-v0", num_envs=4096, device="cuda")   # torch tensors (Warp)
 
-Autoreset is ``SAME_STEP``: a world that ends is reset within the step; its last observation and
-info are in ``infos["final_obs"]`` and ``infos["final_info"]`` (masked by ``infos["_final_obs"]``).
+The array kind is the only difference: with ``device`` the actions, observations, rewards, flags
+and info columns are torch tensors on it, and the engine's arithmetic runs as torch ops where the
+physics' state lives (nothing is copied per step; a reset draws each world's start on the host from
+its own generator, as the numpy env does, and writes it in). The info contract is Gymnasium's for
+both: each key an ``(N,)`` column with its ``_key`` mask (a column's mask is of its kind: tensors
+for tensor columns; the names ``object_kind``, ``variant`` and ``physics_error`` are numpy object
+arrays). Autoreset is ``SAME_STEP``: a world that ends is reset within the step; its last
+observation and info are in ``infos["final_obs"]`` and ``infos["final_info"]`` (masked by
+``infos["_final_obs"]`` and ``infos["_final_info"]``): ``final_obs`` is an object array of
+observations for numpy, an ``(N, ...)`` tensor for torch (its rows of the worlds that did not end
+hold their current observation).
 
 Per world, :attr:`SpaceArmGraspVectorEnv.worlds` gives a :class:`World` view (stage, conditions,
 last frame, ...) that reads the engine's state when asked: it is always current.
@@ -29,7 +41,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from gym_spacearm.backend import BatchBackend
+from gym_spacearm.backend import BatchBackend, TorchViews
 from gym_spacearm.engine import GraspEngine, StepResult, TaskSettings
 from gym_spacearm.env import MAX_EPISODE_STEPS, MODEL_PATH
 from gym_spacearm.layout import FEATURE_NAMES, LAYOUTS, modality_space
@@ -149,11 +161,14 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         ``(N, ...)`` arrays per modality).
     :param max_episode_steps: steps after which a world is truncated (as ``TimeLimit`` does).
     :param num_threads: threads that step the worlds' physics (default: the machine's cores).
-    :param backend: ``"batch"`` (``mujoco.batch``, the default) or ``"warp"`` (experimental: MuJoCo
-        Warp on its CPU device, float32 physics, the optional ``gpu`` extra;
-        :class:`gym_spacearm.warp_backend.WarpBackend`). ``num_threads`` applies to ``"batch"``.
+    :param backend: ``"batch"`` (``mujoco.batch``, the default without a device) or ``"warp"`` (MuJoCo
+        Warp, float32 physics, the optional ``gpu`` extra; :class:`gym_spacearm.warp_backend.WarpBackend`;
+        the default with a device). ``num_threads`` applies to ``"batch"``. On the CPU, Warp is about
+        30 times slower than ``"batch"``: it is there to check the GPU path (docs/environment.md).
+    :param device: ``None`` for numpy arrays, or a torch device (``"cuda"``, ``"cuda:1"``, ``"cpu"``)
+        for torch tensors there (``backend="batch"`` needs ``"cpu"``).
     :param copy: return new observation arrays each step (True, as Gymnasium's ``SyncVectorEnv``);
-        False returns the engine's buffers, overwritten by the next step.
+        False returns the engine's buffers, overwritten by the next step (numpy).
     :param env_kwargs: arguments of :class:`~gym_spacearm.env.SpaceArmGraspEnv` (``stage``,
         ``object_kind``, ``variant``, ``reward_config``, ...), the same for every world. Rendering is
         not offered here: render one world with the single environment (or :meth:`world_data`).
@@ -162,8 +177,9 @@ class SpaceArmGraspVectorEnv(VectorEnv):
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
 
     def __init__(self, num_envs: int, obs_mode: str = "multimodal", max_episode_steps: int = MAX_EPISODE_STEPS,
-                 num_threads: int | None = None, copy: bool = True, backend: str = "batch",
-                 **env_kwargs: Any) -> None:
+                 num_threads: int | None = None, copy: bool = True, backend: str | None = None,
+                 device: str | None = None, **env_kwargs: Any) -> None:
+        backend = backend if backend is not None else ("batch" if device is None else "warp")
         settings, model = vector_task(type(self).__name__, num_envs, max_episode_steps, backend, env_kwargs)
         self.obs_mode = check_obs_mode(obs_mode)
         self.num_envs = int(num_envs)
@@ -171,16 +187,13 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         self.copy = bool(copy)
         self.settings = settings
         self.stages, self.reward_config = settings.stages, settings.reward_config
-        #: The step engine of the N worlds.
-        if backend == "batch":
-            simulator = BatchBackend(model, self.num_envs, num_threads)
-        else:
-            from gym_spacearm.warp_backend import WarpBackend
-
-            simulator = WarpBackend(model, self.num_envs)
+        #: The torch device of the arrays (``None``: numpy arrays).
+        self.device = _torch_device(device, backend)
         self.backend = backend
-        self.engine = GraspEngine(simulator, settings)
-        self.num_threads = getattr(simulator, "num_threads", None)
+        #: The step engine of the N worlds.
+        self.engine = GraspEngine(_simulator(model, self.num_envs, backend, self.device, num_threads), settings)
+        self.xp = self.engine.xp
+        self.num_threads = getattr(self.engine.backend, "num_threads", None)
         #: One view per world, reading the engine when asked.
         self.worlds = tuple(World(self.engine, i) for i in range(self.num_envs))
         self._modalities = OBS_MODES[self.obs_mode]
@@ -195,12 +208,15 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         self.render_mode = None
         self.spec = None
         self._rngs: list[np.random.Generator] = [seeding.np_random()[0] for _ in range(self.num_envs)]
-        self._elapsed = np.zeros(self.num_envs, dtype=int)
-        self._all = np.ones(self.num_envs, dtype=bool)
         self._every = np.arange(self.num_envs)
+        self._elapsed = self.engine.device_array(np.zeros(self.num_envs, dtype=np.int64))
+        self._all = self.engine.device_array(np.ones(self.num_envs, dtype=bool))
+        self._all_host = np.ones(self.num_envs, dtype=bool)
         self._needs_reset = True
         flat = sum(len(LAYOUTS[m]) for m in self._modalities or ())
         self._flat = np.zeros((self.num_envs, flat), dtype=np.float32)
+        #: The float dtype of the physics state the actions are given to the engine in.
+        self._action_dtype = self.engine.backend.state("qpos").dtype
 
     # ------------------------------------------------------------------ curriculum
     def set_stage(self, stage: int, indices: Sequence[int] | None = None) -> None:
@@ -218,7 +234,7 @@ class SpaceArmGraspVectorEnv(VectorEnv):
     @property
     def stage(self) -> np.ndarray:
         """``(N,)`` the stage of each world's current episode."""
-        return self.engine.stage.copy()
+        return self.xp.copy(self.engine.stage)
 
     @property
     def last_frame(self) -> dict[str, Any]:
@@ -242,17 +258,18 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         self.engine.reset(self._every, self._rngs, options)
         self._elapsed[:] = 0
         self._needs_reset = False
-        return self._observations(), self._reset_info(self._all)
+        return self._observations(), self._reset_info(self._all, self._all_host)
 
-    def _reset_info(self, done: np.ndarray) -> dict[str, Any]:
-        """The reset info keys (as the single env's), for the worlds ``done`` (masked by ``_key``)."""
+    def _reset_info(self, done: Any, done_host: np.ndarray) -> dict[str, Any]:
+        """The reset info keys (as the single env's), for the worlds ``done`` (masked by ``_key``;
+        ``done_host`` is ``done`` as a numpy array, the mask of the host's object columns)."""
         kinds = np.full(self.num_envs, None, dtype=object)
         variants = np.full(self.num_envs, None, dtype=object)
-        for i in np.flatnonzero(done).tolist():
+        for i in np.flatnonzero(done_host).tolist():
             c = self.engine.conditions[i]
             kinds[i], variants[i] = OBJECT_KINDS[c.kind].name, c.variant
-        return {"stage": self.engine.stage.copy(), "_stage": done, "object_kind": kinds, "_object_kind": done,
-                "variant": variants, "_variant": done}
+        return {"stage": self.xp.copy(self.engine.stage), "_stage": done, "object_kind": kinds,
+                "_object_kind": done_host, "variant": variants, "_variant": done_host}
 
     # ------------------------------------------------------------------ step
     def step(self, actions: np.ndarray):
@@ -265,23 +282,35 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         infos = self._infos(result)
         done = terminated | truncated
         observations = self._observations()
-        if done.any():
-            ids = np.flatnonzero(done)
-            final_obs = np.full(self.num_envs, None, dtype=object)
-            for i in ids.tolist():
-                final_obs[i] = (observations[i].copy() if self._modalities is not None
-                                else {m: v[i].copy() for m, v in observations.items()})
+        done_host = done if self.device is None else done.cpu().numpy()   # (one sync per step on a device)
+        if done_host.any():
+            ids = np.flatnonzero(done_host)
+            final_obs = self._final_observations(observations, ids)
             final_info = {key: value for key, value in infos.items() if not key.startswith("_")}
-            final_info.update({"_" + key: done for key in list(final_info)})
+            # each mask of its column's kind (a numpy column's, numpy)
+            final_info.update({"_" + key: done_host if isinstance(value, np.ndarray) else done
+                               for key, value in list(final_info.items())})
             self.engine.reset(ids, [self._rngs[i] for i in ids])
-            self._elapsed[ids] = 0
-            reset_info = self._reset_info(done)
-            infos.update(stage=np.where(done, reset_info["stage"], infos["stage"]),
-                         object_kind=reset_info["object_kind"], _object_kind=done,
-                         variant=reset_info["variant"], _variant=done,
+            self._elapsed[done] = 0
+            reset_info = self._reset_info(done, done_host)
+            infos.update(stage=self.xp.where(done, reset_info["stage"], infos["stage"]),
+                         object_kind=reset_info["object_kind"], _object_kind=done_host,
+                         variant=reset_info["variant"], _variant=done_host,
                          final_obs=final_obs, _final_obs=done, final_info=final_info, _final_info=done)
             observations = self._observations()
-        return observations, result.reward, terminated, truncated, infos
+        reward = result.reward if self.device is None else result.reward.to(self.xp.torch.float32)
+        return observations, reward, terminated, truncated, infos
+
+    def _final_observations(self, observations: Any, ids: np.ndarray) -> Any:
+        """The finished worlds' last observations: an object array of them (numpy), or the batch (torch)."""
+        if self.device is not None:
+            return ({m: v.clone() for m, v in observations.items()} if self._modalities is None
+                    else observations.clone())
+        final_obs = np.full(self.num_envs, None, dtype=object)
+        for i in ids.tolist():
+            final_obs[i] = (observations[i].copy() if self._modalities is not None
+                            else {m: v[i].copy() for m, v in observations.items()})
+        return final_obs
 
     def _infos(self, result: StepResult) -> dict[str, Any]:
         """The step's info, as the single env's keys, each an ``(N,)`` array with its ``_key`` mask."""
@@ -292,18 +321,24 @@ class SpaceArmGraspVectorEnv(VectorEnv):
             messages = np.full(self.num_envs, "", dtype=object)
             for i, message in result.errors.items():
                 messages[i] = message
-            infos.update(physics_error=messages, _physics_error=result.diverged)
+            infos.update(physics_error=messages, _physics_error=self.xp.to_numpy(result.diverged))
         return infos
 
     def _check_actions(self, actions) -> np.ndarray:
-        return checked_actions(np.asarray(actions, dtype=np.float64), self.action_space.shape)
+        if self.device is None:
+            return checked_actions(np.asarray(actions, dtype=np.float64), self.action_space.shape)
+        torch = self.xp.torch
+        return checked_actions(torch.as_tensor(actions, device=self.device).to(self._action_dtype),
+                               self.action_space.shape)
 
     # ------------------------------------------------------------------ observe
     def _observations(self) -> Any:
         """The observation batch in ``obs_mode``: new arrays when :attr:`copy`, else the buffers."""
         modality = self.engine.observations
         if self._modalities is None:
-            return {m: v.copy() for m, v in modality.items()} if self.copy else dict(modality)
+            return {m: self.xp.copy(v) for m, v in modality.items()} if self.copy else dict(modality)
+        if self.device is not None:
+            return self.xp.torch.cat([modality[m] for m in self._modalities], dim=1)
         np.concatenate([modality[m] for m in self._modalities], axis=1, out=self._flat)
         return self._flat.copy() if self.copy else self._flat
 
@@ -339,3 +374,30 @@ class SpaceArmGraspVectorEnv(VectorEnv):
             offered = [n for n in dir(World) if not n.startswith("_")]
             raise AttributeError(f"a world offers {offered}, not {name!r}")
         return getattr(world, name)
+
+
+def _torch_device(device: Any, backend: str) -> Any:
+    """``device`` as a ``torch.device`` (``None`` stays ``None``: numpy arrays), checked against ``backend``."""
+    if device is None:
+        return None
+    import torch
+
+    try:
+        device = torch.device(device)
+    except (RuntimeError, TypeError) as error:
+        raise ValueError(f"device must be a torch device ('cuda', 'cpu', ...) or None, got {device!r}: {error}") from None
+    if backend == "batch" and device.type != "cpu":
+        raise ValueError(f"device must be 'cpu' for backend='batch' (the C engine runs on the CPU), got {str(device)!r}")
+    return device
+
+
+def _simulator(model: mujoco.MjModel, num_worlds: int, backend: str, device: Any, num_threads: int | None) -> Any:
+    """The N-world simulator of ``backend``, its arrays numpy (``device`` ``None``) or torch tensors on ``device``."""
+    if backend == "batch":
+        simulator = BatchBackend(model, num_worlds, num_threads)
+        return simulator if device is None else TorchViews(simulator)
+    from gym_spacearm.warp_backend import WarpBackend
+
+    if device is None:
+        return WarpBackend(model, num_worlds)
+    return WarpBackend(model, num_worlds, device=str(device), arrays="torch")

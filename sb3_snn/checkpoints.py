@@ -18,10 +18,15 @@ temporary files, and refuses (``CheckpointMismatch``) one that belongs to anothe
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
+import socket
 import tempfile
+import time
+import warnings
+import zipfile
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -47,10 +52,14 @@ class CheckpointMismatch(ValueError):
 def atomic_write(path: Path, write: Callable[[str], None]) -> Path:
     """Call ``write(tmp_path)`` for a temporary file beside ``path``, then move it onto ``path``.
 
-    A failure or a kill before the move leaves ``path`` as it was (and at worst a ``.tmp`` file).
+    A failure or a kill before the move leaves ``path`` as it was (and at worst a ``.tmp`` file, which
+    :func:`remove_temporary_files` removes). An ``OSError`` (a full disk, say) names ``path``.
     """
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=TEMPORARY_SUFFIX, dir=path.parent)
+    except OSError as error:
+        raise OSError(error.errno, f"{error.strerror} (writing {path})") from error
     os.close(fd)
     try:
         write(tmp)
@@ -58,10 +67,30 @@ def atomic_write(path: Path, write: Callable[[str], None]) -> Path:
             os.fsync(f.fileno())
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private (0600); a saved file is not
         os.replace(tmp, path)
+    except OSError as error:
+        if error.errno is None or str(path) in str(error):
+            raise
+        raise OSError(error.errno, f"{error.strerror or error} (writing {path})") from error
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
     return path
+
+
+#: The suffix of :func:`atomic_write`'s temporary files.
+TEMPORARY_SUFFIX = ".tmp"
+
+
+def remove_temporary_files(folder: Path) -> list[Path]:
+    """Remove the temporary files that a killed :func:`atomic_write` left in ``folder``; the ones removed.
+
+    Call it only while holding the folder (:func:`held`): another writer's file in progress would go too.
+    """
+    folder = Path(folder)
+    stale = sorted(folder.glob(f".*{TEMPORARY_SUFFIX}")) if folder.is_dir() else []
+    for path in stale:
+        path.unlink(missing_ok=True)
+    return stale
 
 
 def _umask() -> int:
@@ -79,6 +108,14 @@ def save_json(data: Mapping[str, Any], path: Path) -> Path:
     """``data`` as indented JSON at ``path``, atomically."""
     text = json.dumps(data, indent=2, default=str)
     return atomic_write(Path(path), lambda tmp: Path(tmp).write_text(text))
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 @dataclass(frozen=True)
@@ -107,8 +144,9 @@ def save(model: Any, folder: Path, run_id: str, identity: Mapping[str, Any],
     vec_normalize = model.get_vec_normalize_env()
     if vec_normalize is not None:
         stats_path = atomic_write(folder / f"{PREFIX}_vecnormalize_{steps}_steps.pkl", vec_normalize.save)
+    files = [model_path] + ([stats_path] if stats_path else [])
     manifest = {"run_id": run_id, "steps": steps, "identity": dict(identity), **(extra or {}),
-                "files": [model_path.name] + ([stats_path.name] if stats_path else [])}
+                "files": [f.name for f in files], "sha256": {f.name: _sha256(f) for f in files}}
     save_json(manifest, folder / f"{PREFIX}_{steps}_steps.json")
     return Checkpoint(steps, model_path, stats_path, manifest)
 
@@ -124,7 +162,11 @@ def complete(folder: Path) -> list[Checkpoint]:
             manifest = json.loads(path.read_text())
         except (OSError, json.JSONDecodeError):
             continue
-        files = [Path(folder) / name for name in manifest.get("files", [])]
+        names = manifest.get("files", [])
+        if not isinstance(names, list) or not all(isinstance(n, str) and n == Path(n).name and n not in ("", ".", "..")
+                                                  for n in names):
+            continue   # a manifest may name only files beside it
+        files = [Path(folder) / name for name in names]
         if not files or not all(f.is_file() and f.stat().st_size > 0 for f in files):
             continue
         stats = next((f for f in files if f.suffix == ".pkl"), None)
@@ -132,13 +174,37 @@ def complete(folder: Path) -> list[Checkpoint]:
     return sorted(found, key=lambda c: c.steps)
 
 
+def corruption(checkpoint: Checkpoint) -> str | None:
+    """What is wrong with a complete checkpoint's files (a digest that differs from its manifest's, a
+    zip that does not read), or ``None``."""
+    digests = checkpoint.manifest.get("sha256", {})
+    for path in (checkpoint.model, checkpoint.vecnormalize):
+        if path is None:
+            continue
+        if path.name in digests:
+            if _sha256(path) != digests[path.name]:
+                return f"{path} is not the file its manifest was written for (truncated or changed)"
+        elif path.suffix == ".zip":
+            try:
+                with zipfile.ZipFile(path) as archive:
+                    if archive.testzip() is not None:
+                        return f"{path} is a damaged zip"
+            except (zipfile.BadZipFile, OSError) as error:
+                return f"{path} does not read as a zip ({error})"
+    return None
+
+
 def latest(folder: Path, run_id: str | None = None, identity: Mapping[str, Any] | None = None) -> Checkpoint | None:
-    """The newest complete checkpoint in ``folder`` (``None`` if there is none).
+    """The newest complete and intact checkpoint in ``folder`` (``None`` if there is none). A damaged
+    one (:func:`corruption`) is reported by path in a warning and skipped for the one before.
 
     :raises CheckpointMismatch: if it belongs to another ``run_id`` or its identity differs from
         ``identity`` (the message lists the arguments that differ).
     """
     checkpoints = complete(folder)
+    while checkpoints and (problem := corruption(checkpoints[-1])) is not None:
+        warnings.warn(f"skipping a damaged checkpoint: {problem}", stacklevel=2)
+        checkpoints.pop()
     if not checkpoints:
         return None
     newest = checkpoints[-1]
@@ -154,7 +220,12 @@ def latest(folder: Path, run_id: str | None = None, identity: Mapping[str, Any] 
 
 def prune(folder: Path, keep: int) -> None:
     """Delete all but the newest ``keep`` complete checkpoints in ``folder`` (manifest first, so a
-    kill midway leaves a partial checkpoint that :func:`complete` skips, never a broken one it lists)."""
+    kill midway leaves a partial checkpoint that :func:`complete` skips, never a broken one it lists).
+
+    :param keep: an int >= 1
+    """
+    if isinstance(keep, bool) or not isinstance(keep, int) or keep < 1:
+        raise ValueError(f"keep must be an int >= 1, got {keep!r}")
     for old in complete(folder)[:-keep]:
         manifest = Path(folder) / f"{PREFIX}_{old.steps}_steps.json"
         manifest.unlink()
@@ -163,7 +234,10 @@ def prune(folder: Path, keep: int) -> None:
                 path.unlink()
 
 
+#: The lock file of a held folder; while held it names its holder (JSON: pid, host, started).
 LOCK_NAME = ".lock"
+#: The folders this process holds: :func:`held` is re-entrant within a process.
+_HELD: set[Path] = set()
 
 
 @contextmanager
@@ -171,9 +245,11 @@ def held(folder: Path) -> Iterator[bool]:
     """Hold a run's folder for this process while the ``with`` block runs; yields whether it got it.
 
     An advisory lock on ``<folder>/.lock`` (``flock``): another process that asks for the same folder
-    gets ``False`` and should leave the run to the holder; the operating system releases the lock
-    when its process ends, however it ends, so a killed run is taken up by the next one that asks.
-    Where ``fcntl`` does not exist (Windows) every call gets ``True``: run one process per folder there.
+    gets ``False`` and should leave the run to the holder (:func:`holder` names it); the operating
+    system releases the lock when its process ends, however it ends, so a killed run's folder is
+    taken over by the next one that asks. A process that holds the folder already gets ``True``
+    again (the study holds a run's folder, then trains in it). Where ``fcntl`` does not exist
+    (Windows) every call gets ``True``: run one process per folder there.
 
     .. code-block:: python
 
@@ -183,19 +259,41 @@ def held(folder: Path) -> Iterator[bool]:
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    with open(folder / LOCK_NAME, "w") as lock:
-        if fcntl is None:
-            yield True
-            return
+    key = folder.resolve()
+    if key in _HELD or fcntl is None:
+        yield True
+        return
+    with open(folder / LOCK_NAME, "a+") as lock:   # (not "w": that would erase the holder's name)
         try:
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             yield False
             return
+        _HELD.add(key)
+        lock.seek(0)
+        lock.truncate()
+        lock.write(json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
+                               "started": time.strftime("%Y-%m-%d %H:%M:%S %Z")}))
+        lock.flush()
         try:
             yield True
         finally:
+            _HELD.discard(key)
+            lock.seek(0)
+            lock.truncate()
+            lock.flush()
             fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def holder(folder: Path) -> str:
+    """Who holds ``folder`` (``"pid 123 on host h since 2026-12-20 15:00:00 UTC"``), from its lock file."""
+    try:
+        info = json.loads((Path(folder) / LOCK_NAME).read_text() or "{}")
+    except (OSError, json.JSONDecodeError):
+        info = {}
+    if not info:
+        return "another process"
+    return f"pid {info.get('pid')} on host {info.get('host')} since {info.get('started')}"
 
 
 def identity_differences(saved: Mapping[str, Any], wanted: Mapping[str, Any]) -> str:
@@ -206,7 +304,13 @@ def identity_differences(saved: Mapping[str, Any], wanted: Mapping[str, Any]) ->
 
 
 class AtomicCheckpointCallback(BaseCallback):
-    """Every ``every`` env steps (summed over envs), :func:`save` a checkpoint.
+    """Every ``every`` env steps (summed over envs), :func:`save` a checkpoint, and one at the end.
+
+    A checkpoint is written at a rollout's start, so the steps it counts are the steps the policy was
+    trained on (a checkpoint in the middle of a rollout would count steps whose update never ran); put
+    this callback first in a ``CallbackList``, so that it saves before the others act on the new
+    rollout. :attr:`trained_steps` is the step count of the last completed update (what an interrupted
+    run should save under).
 
     :param extra: called at each save; returns more manifest entries (e.g. the curriculum state).
     :param keep: keep only the newest ``keep`` complete checkpoints (None: keep all).
@@ -222,18 +326,34 @@ class AtomicCheckpointCallback(BaseCallback):
         self.every, self.folder, self.run_id, self.identity = every, Path(folder), run_id, dict(identity)
         self.extra, self.keep = extra, keep
         self._next = 0
+        self._saved = -1
+        #: The step count of the last completed update (the start of the rollout in progress).
+        self.trained_steps = 0
 
     def _on_training_start(self) -> None:
         self._next = (self.num_timesteps // self.every + 1) * self.every
+        self.trained_steps = self._saved = self.num_timesteps
+
+    def _on_rollout_start(self) -> None:
+        self.trained_steps = self.num_timesteps
+        if self.num_timesteps >= self._next:
+            self._save()
+
+    def _on_training_end(self) -> None:
+        self.trained_steps = self.num_timesteps
+        if self.num_timesteps > self._saved:
+            self._save()
+
+    def _save(self) -> None:
+        saved = save(self.model, self.folder, self.run_id, self.identity, self.extra() if self.extra else None)
+        self._saved = self.num_timesteps
+        if self.keep is not None:
+            prune(self.folder, self.keep)
+        self._next = (self.num_timesteps // self.every + 1) * self.every
+        if self.verbose:
+            print(f"checkpoint {saved.model.name}")
 
     def _on_step(self) -> bool:
-        if self.num_timesteps >= self._next:
-            saved = save(self.model, self.folder, self.run_id, self.identity, self.extra() if self.extra else None)
-            if self.keep is not None:
-                prune(self.folder, self.keep)
-            self._next = (self.num_timesteps // self.every + 1) * self.every
-            if self.verbose:
-                print(f"checkpoint {saved.model.name}")
         return True
 
 

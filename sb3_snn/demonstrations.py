@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -28,21 +29,49 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 
+from sb3_snn.checkpoints import atomic_write
+
 
 @dataclass
 class Demonstrations:
     """Expert transitions: ``obs`` ``(n, obs_dim)`` normalised (``raw_obs`` as observed),
     ``actions`` ``(n, act_dim)`` in [-1, 1], ``returns`` ``(n,)`` discounted returns of the
     normalised rewards, the ``VecNormalize`` whose statistics normalised them, the episodes run and
-    how many of them ended with ``info[success_key]`` true."""
+    how many of them ended with ``info[success_key]`` true. Read back with :meth:`load`, ``obs`` and
+    ``stats`` are ``None`` (what a resumed run's regularizer reads is ``raw_obs`` and ``actions``; it
+    normalises with the run's own statistics)."""
 
-    obs: np.ndarray
+    obs: np.ndarray | None
     raw_obs: np.ndarray
     actions: np.ndarray
     returns: np.ndarray
-    stats: VecNormalize
+    stats: VecNormalize | None
     episodes: int
     successes: int
+
+    def save(self, path: str | Path) -> Path:
+        """The raw observations, actions, returns and counts as a compressed ``.npz`` (no pickles: reading
+        it runs no code), atomically."""
+
+        def write(tmp: str) -> None:
+            with open(tmp, "wb") as f:
+                np.savez_compressed(f, raw_obs=self.raw_obs, actions=self.actions, returns=self.returns,
+                                    episodes=self.episodes, successes=self.successes)
+
+        return atomic_write(Path(path), write)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Demonstrations:
+        """Demonstrations written by :meth:`save` (``obs`` and ``stats`` ``None``).
+
+        :raises ValueError: naming ``path`` when it is not such a file
+        """
+        try:
+            with np.load(Path(path), allow_pickle=False) as data:
+                return cls(None, data["raw_obs"], data["actions"], data["returns"], None,
+                           int(data["episodes"]), int(data["successes"]))
+        except (OSError, KeyError, ValueError) as error:
+            raise ValueError(f"{path}: not demonstrations written by Demonstrations.save ({error})") from None
 
 
 def collect(make_env: Callable[[], gym.Env] | None, make_expert: Callable[[Any], Callable[[], np.ndarray]],

@@ -17,8 +17,10 @@ callbacks of :mod:`sb3_snn.callbacks` work unchanged::
 ``worlds`` (:class:`gym_spacearm.vector.World` views) or, for Gymnasium's own vector envs, its
 ``envs`` (as they reach the sub-environments of a ``DummyVecEnv``).
 
-``TensorVecEnvAdapter`` does the same for a vector env whose arrays are torch tensors (e.g.
-``gymnasium.make_vec("SpaceArmGrasp-v0", num_envs=N, device="cuda")``), copying them to the host.
+A vector env whose arrays are torch tensors (``gymnasium.make_vec("SpaceArmGrasp-v0", num_envs=N,
+device="cuda")``: its ``device`` attribute is a torch device) is adapted the same way, its arrays
+crossing to the host at this boundary each step (SB3's buffers are numpy): the compatible path, not
+the fast one (:class:`sb3_snn.torch_ppo.TorchPPO` keeps them on the device).
 """
 
 from __future__ import annotations
@@ -31,12 +33,20 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 
+def to_host(value: Any) -> Any:
+    """A torch tensor (or a dict of them) as numpy; anything else as it is."""
+    if isinstance(value, dict):
+        return {k: to_host(v) for k, v in value.items()}
+    return value.detach().cpu().numpy() if hasattr(value, "detach") and hasattr(value, "cpu") else value
+
+
 class VectorEnvAdapter(VecEnv):
     """Expose ``vector_env`` through SB3's ``VecEnv`` interface.
 
     :param vector_env: a Gymnasium ``VectorEnv`` whose ``metadata["autoreset_mode"]`` is
-        ``AutoresetMode.SAME_STEP``. ``step`` writes the rewards and dones into preallocated arrays
-        (overwritten by the next step, as SB3's own ``VecEnv`` buffers are).
+        ``AutoresetMode.SAME_STEP``, on numpy arrays or on torch tensors (on its ``device``). ``step``
+        writes the rewards and dones into preallocated arrays (overwritten by the next step, as SB3's
+        own ``VecEnv`` buffers are).
     """
 
     def __init__(self, vector_env: VectorEnv) -> None:
@@ -44,6 +54,8 @@ class VectorEnvAdapter(VecEnv):
         if mode != AutoresetMode.SAME_STEP:
             raise ValueError(f"vector_env must autoreset in the same step (AutoresetMode.SAME_STEP), got {mode!r}")
         self.vector_env = vector_env
+        #: The torch device of the vector env's arrays (``None``: numpy arrays).
+        self.device = getattr(vector_env, "device", None)
         super().__init__(vector_env.num_envs, vector_env.single_observation_space,
                          vector_env.single_action_space)
         self._actions: np.ndarray | None = None
@@ -57,13 +69,18 @@ class VectorEnvAdapter(VecEnv):
         self.reset_infos = self._per_env(infos)
         self._reset_seeds()
         self._reset_options()
-        return obs
+        return to_host(obs)
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = np.asarray(actions)
+        if self.device is not None:
+            import torch
+
+            self._actions = torch.as_tensor(self._actions, device=self.device)
 
     def step_wait(self):
         obs, rewards, terminated, truncated, infos = self.vector_env.step(self._actions)
+        obs, rewards, terminated, truncated = (to_host(x) for x in (obs, rewards, terminated, truncated))
         np.logical_or(terminated, truncated, out=self._dones)
         np.copyto(self._rewards, rewards, casting="same_kind")
         per_env = self._per_env(infos)
@@ -74,7 +91,7 @@ class VectorEnvAdapter(VecEnv):
                 # The step's info is the final one; what only the reset wrote (its draws) is the reset info.
                 self.reset_infos[i] = {k: v for k, v in per_env[i].items() if k not in final[i]}
                 per_env[i] = final[i]
-                per_env[i]["terminal_observation"] = infos["final_obs"][i]
+                per_env[i]["terminal_observation"] = to_host(_row(infos["final_obs"], i))
         for i, value in enumerate((truncated & ~terminated).tolist()):
             per_env[i]["TimeLimit.truncated"] = value
         return obs, self._rewards, self._dones, per_env
@@ -86,9 +103,10 @@ class VectorEnvAdapter(VecEnv):
         the dicts; masked keys are filled where their mask is set.
         """
         wanted = range(self.num_envs) if rows is None else [int(r) for r in rows]
+        infos = {k: to_host(v) if k != "final_info" else v for k, v in infos.items() if k != "final_obs"}
         full, partial = [], []
         for key in infos:
-            if key.startswith("_") or key in ("final_obs", "final_info"):
+            if key.startswith("_") or key == "final_info":
                 continue
             mask = infos.get("_" + key)
             (full if mask is None or mask.all() else partial).append(key)
@@ -143,76 +161,6 @@ class VectorEnvAdapter(VecEnv):
                 for target in self._targets(indices)]
 
 
-class TensorVecEnvAdapter(VecEnv):
-    """A vector env on torch tensors (:class:`sb3_snn.torch_ppo.TorchVecEnv`: same-step autoreset,
-    ``info["final_obs"]`` one tensor, ``info[key]`` ``(N,)`` tensors) as an SB3 ``VecEnv``, for users
-    who train with SB3's own algorithms: the arrays cross to the host at this boundary each step
-    (SB3's buffers are numpy), so it is the compatible path, not the fast one
-    (:class:`sb3_snn.torch_ppo.TorchPPO` keeps them on the device).
-
-    ``env_method("set_stage", k)`` reaches the env's ``set_stage`` (the curriculum protocol);
-    other per-env attributes are not offered.
-
-    :param tensor_env: e.g. ``gymnasium.make_vec("SpaceArmGrasp-v0", num_envs=N, device="cuda")``
-    """
-
-    def __init__(self, tensor_env: Any) -> None:
-        if tensor_env.metadata.get("autoreset_mode") != AutoresetMode.SAME_STEP:
-            raise ValueError("tensor_env must autoreset in the same step (AutoresetMode.SAME_STEP)")
-        self.tensor_env = tensor_env
-        super().__init__(tensor_env.num_envs, tensor_env.single_observation_space, tensor_env.single_action_space)
-        self._actions: Any = None
-
-    def reset(self):
-        seed = next((s for s in self._seeds if s is not None), None)
-        obs, _ = self.tensor_env.reset(seed=seed)
-        self._reset_seeds()
-        self.reset_infos = [{} for _ in range(self.num_envs)]
-        return obs.detach().cpu().numpy()
-
-    def step_async(self, actions: np.ndarray) -> None:
-        self._actions = actions
-
-    def step_wait(self):
-        import torch
-
-        actions = torch.as_tensor(np.asarray(self._actions), device=self.tensor_env.device)
-        obs, reward, terminated, truncated, info = self.tensor_env.step(actions)
-        terminated, truncated = terminated.cpu().numpy(), truncated.cpu().numpy()
-        dones = terminated | truncated
-        columns = {k: v.detach().cpu().numpy() for k, v in info.items()
-                   if torch.is_tensor(v) and v.shape == (self.num_envs,)}
-        infos: list[dict[str, Any]] = [{k: c[i].item() for k, c in columns.items()} for i in range(self.num_envs)]
-        if dones.any():
-            final = info["final_obs"].detach().cpu().numpy()
-            for i in np.flatnonzero(dones).tolist():
-                infos[i]["terminal_observation"] = final[i]
-        for i, value in enumerate((truncated & ~terminated).tolist()):
-            infos[i]["TimeLimit.truncated"] = value
-        return obs.detach().cpu().numpy(), reward.detach().cpu().numpy().astype(np.float32), dones, infos
-
-    def close(self) -> None:
-        self.tensor_env.close()
-
-    def get_images(self) -> Sequence[np.ndarray | None]:
-        raise NotImplementedError(f"{type(self.tensor_env).__name__} does not render")
-
-    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        value = getattr(self.tensor_env, attr_name)
-        value = value.detach().cpu().numpy() if hasattr(value, "detach") else value
-        rows = self._get_indices(indices)
-        return [value[i] for i in rows] if isinstance(value, np.ndarray) and len(value) == self.num_envs \
-            else [value for _ in rows]
-
-    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        raise AttributeError(f"{type(self).__name__} has no per-env attributes to set (got {attr_name!r})")
-
-    def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list[Any]:
-        if method_name != "set_stage" or indices is not None:
-            raise AttributeError(f"{type(self).__name__} offers env_method('set_stage', k) for all envs only, "
-                                 f"got {method_name!r}")
-        self.tensor_env.set_stage(*method_args, **method_kwargs)
-        return [None] * self.num_envs
-
-    def env_is_wrapped(self, wrapper_class, indices: VecEnvIndices = None) -> list[bool]:
-        return [False] * len(self._get_indices(indices))
+def _row(batch: Any, i: int) -> Any:
+    """Row ``i`` of a batch of observations (an array, an object array, or a dict of arrays)."""
+    return {k: v[i] for k, v in batch.items()} if isinstance(batch, dict) else batch[i]

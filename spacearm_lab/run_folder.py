@@ -22,9 +22,11 @@ from stable_baselines3.common.utils import get_latest_run_id
 
 from sb3_snn import checkpoints
 
+#: The run folder's copy of the scripted expert's demonstrations (read again by a resumed run).
+DEMONSTRATIONS = "demonstrations.npz"
 #: What a run folder holds; ``--overwrite`` removes these (and nothing else).
 RUN_FILES = ("run.json", "args.json", "summary.json", "final_model.zip", "final_vecnormalize.pkl",
-             "checkpoints", "tb")
+             "checkpoints", "tb", DEMONSTRATIONS)
 #: The file that names the run and its identity.
 RUN_FILE = "run.json"
 #: The checkpoints' folder inside a run folder.
@@ -52,36 +54,54 @@ def resume_command(script: str, argv: list[str] | None) -> str:
 def prepare(out: Path, run_identity: dict, resume: bool, overwrite: bool) -> tuple[str, checkpoints.Checkpoint | None]:
     """The run id and the checkpoint to resume from (``None``: a fresh run), after the checks.
 
+    A ``resume`` of a run stopped before its first checkpoint starts that run again, in its folder.
+
     :raises SystemExit: with a message, for a folder that holds another run without ``overwrite``,
-        a ``resume`` without a checkpoint, or a checkpoint of another run or other arguments.
+        a ``resume`` where there is no run, or a checkpoint of another run or other arguments.
     """
     run_file = out / RUN_FILE
     if resume:
-        found = None
-        if run_file.is_file():
-            run = json.loads(run_file.read_text())
-            differ = checkpoints.identity_differences(run["identity"], run_identity)
-            if differ:
-                raise SystemExit(f"--resume: {out} holds a run with other arguments ({differ}); "
-                                 "resume it with its own arguments, or start a new run in another --out")
-            try:
-                found = checkpoints.latest(out / CHECKPOINTS, run["run_id"], run_identity)
-            except checkpoints.CheckpointMismatch as error:
-                raise SystemExit(f"--resume: {error}") from None
-        if found is None:
-            raise SystemExit(f"--resume: no checkpoint of a run in {out / CHECKPOINTS}")
+        if not run_file.is_file():
+            raise SystemExit(f"--resume: no checkpoint of a run in {out / CHECKPOINTS} (no run in {out})")
+        run = read_run(run_file)
+        differ = checkpoints.identity_differences(run["identity"], run_identity)
+        if differ:
+            raise SystemExit(f"--resume: {out} holds a run with other arguments ({differ}); "
+                             "resume it with its own arguments, or start a new run in another --out")
+        try:
+            found = checkpoints.latest(out / CHECKPOINTS, run["run_id"], run_identity)
+        except checkpoints.CheckpointMismatch as error:
+            raise SystemExit(f"--resume: {error}") from None
+        if found is None:   # stopped before its first checkpoint: nothing to continue, the run starts again
+            print(f"--resume: no checkpoint yet in {out / CHECKPOINTS}: the run starts again from step 0")
+            _remove([name for name in RUN_FILES if name != RUN_FILE and (out / name).exists()], out)
         return run["run_id"], found
     present = [name for name in RUN_FILES if (out / name).exists()]
     if present and not overwrite:
         raise SystemExit(f"--out {out} already holds a run ({', '.join(present)}): pass --resume to continue "
                          "it or --overwrite to replace it, or choose another --out")
-    for name in present:
-        path = out / name
-        shutil.rmtree(path) if path.is_dir() else path.unlink()
+    _remove(present, out)
     out.mkdir(parents=True, exist_ok=True)
     run_id = uuid.uuid4().hex
     checkpoints.save_json({"run_id": run_id, "identity": run_identity}, run_file)
     return run_id, None
+
+
+def read_run(run_file: Path) -> dict:
+    """``run.json``'s content (``run_id``, ``identity``); a ``SystemExit`` names a damaged file."""
+    try:
+        run = json.loads(Path(run_file).read_text())
+        if not isinstance(run.get("run_id"), str) or not isinstance(run.get("identity"), dict):
+            raise ValueError("it lacks run_id or identity")
+    except (OSError, ValueError) as error:
+        raise SystemExit(f"{run_file} is not a run record ({error}): pass --overwrite to start the run again") from None
+    return run
+
+
+def _remove(names: Iterable[str], out: Path) -> None:
+    for name in names:
+        path = out / name
+        shutil.rmtree(path) if path.is_dir() else path.unlink()
 
 
 def purge_tensorboard_after(tb_folder: Path, tb_log_name: str, step: int) -> None:

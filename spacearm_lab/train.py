@@ -151,8 +151,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def train(args: TrainArgs, argv: list[str] | None = None) -> int:
-    """Train, evaluate and summarise one run in ``args.out``; the exit code (0, 2 for a refused
-    folder, 130 when interrupted).
+    """Train, evaluate and summarise one run in ``args.out``; the exit code (0, 2 for refused
+    arguments or a folder in use by another training, 130 when interrupted).
+
+    The run holds its folder while it works (:func:`sb3_snn.checkpoints.held`): a second training
+    into it is refused, naming the holder; a lock left by a dead process is taken over.
 
     :param argv: the command line the run was started with (for the resume command it prints)
     """
@@ -160,6 +163,23 @@ def train(args: TrainArgs, argv: list[str] | None = None) -> int:
     if problems:
         print("; ".join(problems), file=sys.stderr)
         return 2
+    with checkpoints.held(args.out) as mine:
+        if not mine:
+            print(f"--out {args.out} is in use by another training ({checkpoints.holder(args.out)}): wait for it "
+                  "to end, or choose another --out", file=sys.stderr)
+            return 2
+        for folder in (args.out, args.out / run_folder.CHECKPOINTS):   # what a killed write left
+            checkpoints.remove_temporary_files(folder)
+        try:
+            return _train_in_held_folder(args, argv)
+        except KeyboardInterrupt:   # before training started (demonstrations, warm start) or in the evaluation
+            kept = [p.name for p in (args.out / "final_model.zip", args.out / run_folder.DEMONSTRATIONS) if p.is_file()]
+            print(f"interrupted; kept in {args.out}: {', '.join(kept) or 'nothing yet'}; continue with:\n  "
+                  f"{run_folder.resume_command(SCRIPT, argv)}", file=sys.stderr)
+            return 130
+
+
+def _train_in_held_folder(args: TrainArgs, argv: list[str] | None) -> int:
     th.set_num_threads(args.torch_threads)
     config = recipe.load_hyperparams(args.hyperparams)
     ppo_kwargs = recipe.ppo_kwargs(config, args.policy, args.reset_mechanism)
@@ -187,32 +207,31 @@ def train(args: TrainArgs, argv: list[str] | None = None) -> int:
         venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=gamma)
         model = PPO(POLICIES[args.policy], venv, seed=args.seed, device="cpu", verbose=0,
                     tensorboard_log=str(tb_folder), **ppo_kwargs)
-    demos = None
-    if args.demo_episodes and (args.demo_weight or not resumed):
-        demos = recipe.collect_demonstrations(run_env_kwargs(args, stage), args.n_envs, args.demo_episodes,
-                                              model.gamma, args.seed, batched=args.vec_env == "batched")
-        if not resumed:
-            venv.obs_rms, venv.ret_rms = demos.stats.obs_rms.copy(), demos.stats.ret_rms.copy()
-            recipe.warm_start(model.policy, demos, args.demo_epochs, args.demo_log_std, args.seed)
+    demos = _demonstrations(args, model, venv, stage, resumed is not None)
     checkpoints.save_json(dataclasses.asdict(args), args.out / "args.json")
 
-    # --- callbacks: curriculum first (its state is on the model before a checkpoint saves it)
+    # --- callbacks: the checkpoint first (it saves at a rollout's start, before the others act on it)
     curriculum = CurriculumCallback(schedule, verbose=1) if args.curriculum else None
     energy = EnergyCallback()
-    manifest_extra = lambda: {"curriculum": getattr(model, "curriculum_state", None)}  # noqa: E731
+    earlier = resumed.manifest if resumed else {}       # what the run's earlier sessions measured
+    start = time.perf_counter()
+    manifest_extra = lambda: {"curriculum": getattr(model, "curriculum_state", None),  # noqa: E731
+                              "figures": energy.last or earlier.get("figures", {}),
+                              "wall_s": earlier.get("wall_s", 0.0) + time.perf_counter() - start}
+    saver = checkpoints.AtomicCheckpointCallback(args.checkpoint_every, checkpoint_dir, run_id, identity,
+                                                 extra=manifest_extra)
     callbacks = [
+        saver,
         *([curriculum] if curriculum else []),
         *([demonstrations.DemonstrationRegularizer(demos, weight=args.demo_weight, half_life=args.demo_half_life,
                                                    seed=args.seed)] if args.demo_weight and demos is not None else []),
         EpisodeOutcomeCallback(SUCCESS_FLAGS),  # outcome/<flag>: learning curves whatever the stage
         energy,
-        checkpoints.AtomicCheckpointCallback(args.checkpoint_every, checkpoint_dir, run_id, identity,
-                                             extra=manifest_extra),
     ]
 
-    # --- train; Ctrl-C saves what was learned
+    # --- train; Ctrl-C saves what was learned, under the steps it was trained on
     remaining = args.total_timesteps - model.num_timesteps
-    start = time.perf_counter()
+    first_step = model.num_timesteps
     interrupted = False
     try:
         if remaining > 0:
@@ -222,7 +241,8 @@ def train(args: TrainArgs, argv: list[str] | None = None) -> int:
         interrupted = True
         print("interrupted: saving", file=sys.stderr)
     wall = time.perf_counter() - start
-    if interrupted:  # a checkpoint at this very step: --resume continues from here
+    if interrupted:  # the steps of a rollout cut short were never trained on: they are not counted
+        model.num_timesteps = max(saver.trained_steps, first_step)
         checkpoints.save(model, checkpoint_dir, run_id, identity, manifest_extra())
     checkpoints.save_model(model, args.out / "final_model.zip")
     checkpoints.atomic_write(args.out / "final_vecnormalize.pkl", venv.save)
@@ -233,17 +253,36 @@ def train(args: TrainArgs, argv: list[str] | None = None) -> int:
         return 130
 
     report = final_evaluation(model, args)
+    figures = energy.last or earlier.get("figures", {})
+    curriculum_state = getattr(model, "curriculum_state", None) or {}
     summary = {
         "policy": args.policy, "obs_mode": args.obs_mode, "curriculum": args.curriculum,
-        "env_steps": model.num_timesteps, "wall_s": round(wall, 1),
-        "steps_per_s": round(max(remaining, 0) / wall, 1) if wall > 0 else None,
-        "final_stage": curriculum.stage if curriculum else recipe.FULL_TASK_STAGE,
-        **report.as_dict(), **energy.last,
+        "env_steps": model.num_timesteps, "wall_s": round(earlier.get("wall_s", 0.0) + wall, 1),
+        "steps_per_s": round(remaining / wall, 1) if remaining > 0 and wall > 0 else earlier.get("steps_per_s"),
+        "final_stage": int(curriculum_state.get("stage", recipe.FULL_TASK_STAGE)) if args.curriculum
+        else recipe.FULL_TASK_STAGE,
+        **report.as_dict(), **figures,
         "versions": software_versions(modules=(gym_spacearm,)), "machine": machine(),
     }
     checkpoints.save_json(summary, args.out / "summary.json")
-    print_summary(args, summary, report, energy.last, wall, tb_folder)
+    print_summary(args, summary, report, figures, wall, tb_folder)
     return 0
+
+
+def _demonstrations(args: TrainArgs, model: PPO, venv: VecNormalize, stage: int, resumed: bool):
+    """The run's demonstrations: collected and the policy warm-started from them in a fresh run (and
+    kept in the run folder), read back from there in a resumed one; ``None`` without any."""
+    if not args.demo_episodes:
+        return None
+    kept = args.out / run_folder.DEMONSTRATIONS
+    if resumed:
+        return demonstrations.Demonstrations.load(kept) if args.demo_weight and kept.is_file() else None
+    demos = recipe.collect_demonstrations(run_env_kwargs(args, stage), args.n_envs, args.demo_episodes,
+                                          model.gamma, args.seed, batched=args.vec_env == "batched")
+    demos.save(kept)
+    venv.obs_rms, venv.ret_rms = demos.stats.obs_rms.copy(), demos.stats.ret_rms.copy()
+    recipe.warm_start(model.policy, demos, args.demo_epochs, args.demo_log_std, args.seed)
+    return demos
 
 
 def final_evaluation(model: PPO, args: TrainArgs):

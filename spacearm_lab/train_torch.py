@@ -3,10 +3,10 @@
 The same recipe (:mod:`spacearm_lab.recipe`) as :mod:`spacearm_lab.train` (the hyperparameters'
 ``snn`` / ``ann`` blocks, the curriculum,
 the scripted-expert warm start) with the rollout buffer, advantages and updates in torch on
-``--device``. The environments: on the CPU with ``--backend batch``, MuJoCo's C engine with numpy
-arithmetic behind :class:`sb3_snn.torch_ppo.TorchVectorAdapter`; otherwise the tensor env
-(:class:`gym_spacearm.torch_vector.SpaceArmGraspTorchVectorEnv`: ``--backend warp`` is MuJoCo Warp,
-the engine's arithmetic as torch ops on ``--device``, e.g. ``--backend warp --device cuda``). What
+``--device``. The environments (:class:`gym_spacearm.vector.SpaceArmGraspVectorEnv`): on the CPU
+with ``--backend batch``, MuJoCo's C engine with numpy arithmetic, its arrays made tensors by
+:class:`sb3_snn.torch_ppo.TorchVectorAdapter`; otherwise on tensors (``--backend warp`` is MuJoCo
+Warp, the engine's arithmetic as torch ops on ``--device``, e.g. ``--backend warp --device cuda``). What
 differs from ``train.py``: the curriculum is checked once per rollout (not per step), and the
 demonstrations warm-start the policy but are not kept in the loss (``train.py``'s
 ``--demo-weight``; no regularizer here). The result is saved as SB3 files as well, so
@@ -34,7 +34,6 @@ import torch as th
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS
-from gym_spacearm.torch_vector import SpaceArmGraspTorchVectorEnv
 from gym_spacearm.vector import BACKENDS, SpaceArmGraspVectorEnv
 from gym_spacearm.wrappers import OBS_MODES
 from sb3_snn.torch_ppo import PPOConfig, TorchPPO, TorchVectorAdapter
@@ -88,8 +87,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.backend == "batch" and args.device == "cpu":
         # the C engine's numpy arithmetic is the faster one on the CPU: its arrays become tensors at the step
         env = TorchVectorAdapter(SpaceArmGraspVectorEnv(args.n_envs, backend="batch", **env_kwargs), device="cpu")
-    else:   # the engine's arithmetic as torch ops on the device (gym_spacearm.torch_vector)
-        env = SpaceArmGraspTorchVectorEnv(args.n_envs, backend=args.backend, device=args.device, **env_kwargs)
+    else:   # the engine's arithmetic as torch ops on the device
+        env = TorchVectorAdapter(SpaceArmGraspVectorEnv(args.n_envs, backend=args.backend, device=args.device,
+                                                        **env_kwargs))
     tb = args.out / "tb"
     if args.resume:
         model = TorchPPO.load(args.out / "checkpoints" / "checkpoint.pt", env, tensorboard_log=tb)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 
 # Offscreen rendering without a display: OSMesa (software) works on GPU-less machines, EGL does not.
@@ -50,3 +51,24 @@ def load_script(folder: str, name: str):
 def load_example(name: str):
     """The script ``examples/<name>.py`` as a module (``load_script``)."""
     return load_script("examples", name)
+
+
+@contextlib.contextmanager
+def held_by_another_process(folder):
+    """A child process holds ``folder`` (:func:`sb3_snn.checkpoints.held`) while the block runs, then is
+    killed (as a crashed holder would be); yields the process."""
+    import subprocess
+    import sys
+
+    holder = subprocess.Popen([sys.executable, "-c", (
+        "import time\n"
+        "from sb3_snn import checkpoints\n"
+        f"with checkpoints.held({str(folder)!r}) as mine:\n"
+        "    print(mine, flush=True)\n"
+        "    time.sleep(600)\n")], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "True"
+        yield holder
+    finally:
+        holder.kill()
+        holder.wait()

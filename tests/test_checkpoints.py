@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import errno
+import json
 from pathlib import Path
 
 import gymnasium as gym
 import pytest
+from conftest import held_by_another_process
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
@@ -83,28 +86,65 @@ def test_the_callback_can_keep_only_the_newest_checkpoints(model, tmp_path):
 
 
 def test_a_held_folder_is_refused_to_others_and_freed_when_its_process_dies(tmp_path):
-    """checkpoints.held: several processes share a queue of runs; a killed holder frees its run."""
-    import subprocess
-    import sys
+    """checkpoints.held: several processes share a queue of runs; a killed holder frees its run; the
+    holder is named; a process that holds a folder may ask for it again (the study, then training)."""
+    import os
     import time
 
     with checkpoints.held(tmp_path / "run") as first, checkpoints.held(tmp_path / "run") as second:
-        assert first and not second
+        assert first and second
+        assert checkpoints.holder(tmp_path / "run").startswith(f"pid {os.getpid()} on host ")
     with checkpoints.held(tmp_path / "run") as again:
         assert again
-    holder = subprocess.Popen([sys.executable, "-c", (
-        "import sys, time\n"
-        "from sb3_snn import checkpoints\n"
-        f"with checkpoints.held({str(tmp_path / 'run')!r}) as mine:\n"
-        "    print(mine, flush=True)\n"
-        "    time.sleep(600)\n")], stdout=subprocess.PIPE, text=True)
-    try:
-        assert holder.stdout.readline().strip() == "True"
+    with held_by_another_process(tmp_path / "run") as holder:
         with checkpoints.held(tmp_path / "run") as mine:
             assert not mine
-    finally:
-        holder.kill()
-        holder.wait()
+        assert checkpoints.holder(tmp_path / "run").startswith(f"pid {holder.pid} on host ")
     time.sleep(0.1)
     with checkpoints.held(tmp_path / "run") as mine:
         assert mine
+
+
+def test_a_damaged_newest_checkpoint_is_reported_and_skipped(model, tmp_path):
+    model.learn(64, callback=checkpoints.AtomicCheckpointCallback(32, tmp_path, "run-a", {}))
+    newest = checkpoints.complete(tmp_path)[-1]
+    newest.model.write_bytes(newest.model.read_bytes()[:-100])     # truncated, as by a full disk
+    with pytest.warns(UserWarning, match=f"skipping a damaged checkpoint: {newest.model}"):
+        assert checkpoints.latest(tmp_path, "run-a").steps == 32
+    stats = checkpoints.complete(tmp_path)[0].vecnormalize
+    stats.write_bytes(stats.read_bytes()[:10])
+    with pytest.warns(UserWarning) as warned:
+        assert checkpoints.latest(tmp_path, "run-a") is None
+    assert [str(w.message).split(": ", 1)[1].split(" ")[0] for w in warned] == [str(newest.model), str(stats)]
+
+
+def test_a_manifest_names_only_files_beside_it(model, tmp_path):
+    folder = tmp_path / "checkpoints"
+    saved = checkpoints.save(model, folder, "run-a", {})
+    (tmp_path / "final_model.zip").write_bytes(saved.model.read_bytes())
+    manifest = json.loads((folder / f"model_{saved.steps}_steps.json").read_text())
+    manifest["files"] = ["../final_model.zip"]
+    (folder / f"model_{saved.steps}_steps.json").write_text(json.dumps(manifest))
+    assert checkpoints.complete(folder) == [] and checkpoints.latest(folder) is None
+
+
+def test_temporary_files_of_a_killed_write_are_removed(tmp_path):
+    (tmp_path / ".model_64_steps.zip.abc.tmp").write_bytes(b"")
+    (tmp_path / "model_64_steps.zip").write_bytes(b"kept")
+    assert [p.name for p in checkpoints.remove_temporary_files(tmp_path)] == [".model_64_steps.zip.abc.tmp"]
+    assert [p.name for p in tmp_path.iterdir()] == ["model_64_steps.zip"]
+
+
+def test_a_failed_write_names_the_file(tmp_path):
+    def full_disk(tmp):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    with pytest.raises(OSError, match=rf"No space left on device \(writing {tmp_path / 'model.zip'}\)"):
+        checkpoints.atomic_write(tmp_path / "model.zip", full_disk)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_prune_keeps_at_least_one(tmp_path):
+    for keep in (0, -1, 1.5):
+        with pytest.raises(ValueError, match="keep must be an int >= 1"):
+            checkpoints.prune(tmp_path, keep)

@@ -14,7 +14,6 @@ import torch
 import gym_spacearm  # noqa: F401
 from gym_spacearm.backend import TorchViews
 from gym_spacearm.engine import GraspEngine
-from gym_spacearm.torch_vector import SpaceArmGraspTorchVectorEnv
 from gym_spacearm.vector import SpaceArmGraspVectorEnv
 
 VARIANTS = ("velcro", "floating", "drifting")
@@ -68,12 +67,14 @@ def test_a_torch_step_never_leaves_torch(monkeypatch):
 
 
 def test_make_vec_with_a_device_gives_the_tensor_env_that_matches_the_numpy_env():
-    """gymnasium.make_vec(..., device=...) returns tensors; with the C engine under both, observations,
-    rewards, terminations, truncations, final observations and success flags agree through autoresets."""
+    """gymnasium.make_vec(..., device=...) gives the same class on tensors; with the C engine under both,
+    observations, rewards, terminations, truncations, final observations and infos (the same contract:
+    masks, final_info) agree through autoresets."""
     kwargs = dict(num_envs=6, variant=VARIANTS, max_episode_steps=60)
     tensor_env = gym.make_vec("SpaceArmGrasp-v0", device="cpu", backend="batch", **kwargs)
     numpy_env = gym.make_vec("SpaceArmGrasp-v0", **kwargs)
-    assert isinstance(tensor_env, SpaceArmGraspTorchVectorEnv) and isinstance(numpy_env, SpaceArmGraspVectorEnv)
+    assert type(tensor_env) is type(numpy_env) is SpaceArmGraspVectorEnv
+    assert tensor_env.device == torch.device("cpu") and numpy_env.device is None
     obs_t, _ = tensor_env.reset(seed=3)
     obs_n, _ = numpy_env.reset(seed=3)
     assert obs_t.dtype == torch.float32 and tuple(obs_t.shape) == obs_n.shape
@@ -86,17 +87,21 @@ def test_make_vec_with_a_device_gives_the_tensor_env_that_matches_the_numpy_env(
         np.testing.assert_allclose(obs_t.numpy(), obs_n, atol=1e-6)
         np.testing.assert_allclose(reward_t.numpy(), reward_n, atol=1e-6)
         assert np.array_equal(term_t.numpy(), term_n) and np.array_equal(trunc_t.numpy(), trunc_n)
+        assert set(info_t) == set(info_n)
+        for key in ("is_success", "stage", "lifted", "_is_success"):
+            assert np.array_equal(info_t[key].numpy(), info_n[key]), key
         for i in np.flatnonzero(term_n | trunc_n):
             finished += 1
             np.testing.assert_allclose(info_t["final_obs"][i].numpy(), info_n["final_obs"][i], atol=1e-6)
-            assert bool(info_t["is_success"][i]) == bool(info_n["final_info"]["is_success"][i])
-            assert int(info_t["stage"][i]) == int(info_n["final_info"]["stage"][i])
+            assert bool(info_t["final_info"]["is_success"][i]) == bool(info_n["final_info"]["is_success"][i])
+            assert int(info_t["final_info"]["stage"][i]) == int(info_n["final_info"]["stage"][i])
+            assert info_t["object_kind"][i] == info_n["object_kind"][i] and bool(info_t["_final_obs"][i])
     assert finished >= 12   # two autoresets of every world
 
 
 def test_torch_ppo_and_sb3_train_on_the_tensor_env(tmp_path):
-    """The tensor env meets TorchPPO's protocol as it is, and SB3's PPO through TensorVecEnvAdapter,
-    both with the curriculum switching its worlds' stage."""
+    """TorchPPO trains on the tensor env as it is, and SB3's PPO through VectorEnvAdapter, both with the
+    curriculum switching its worlds' stage."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
@@ -104,7 +109,7 @@ def test_torch_ppo_and_sb3_train_on_the_tensor_env(tmp_path):
     from sb3_snn.callbacks import CurriculumCallback
     from sb3_snn.curriculum import CurriculumSchedule
     from sb3_snn.torch_ppo import PPOConfig, TorchPPO
-    from sb3_snn.vec_env import TensorVecEnvAdapter
+    from sb3_snn.vec_env import VectorEnvAdapter
 
     schedule = CurriculumSchedule(timestep_schedule=(128, 256), min_steps=0)
     env = gym.make_vec("SpaceArmGrasp-v0", num_envs=4, device="cpu", backend="batch", max_episode_steps=40)
@@ -114,7 +119,7 @@ def test_torch_ppo_and_sb3_train_on_the_tensor_env(tmp_path):
     assert model.stage == 3 and model.episode_returns and model.outcomes.outcomes["approached"]
 
     env = gym.make_vec("SpaceArmGrasp-v0", num_envs=4, device="cpu", backend="batch", max_episode_steps=40)
-    sb3 = PPO("SNNPolicy", VecNormalize(VecMonitor(TensorVecEnvAdapter(env))), n_steps=64, batch_size=128,
+    sb3 = PPO("SNNPolicy", VecNormalize(VecMonitor(VectorEnvAdapter(env))), n_steps=64, batch_size=128,
               n_epochs=1, policy_kwargs={"hidden_sizes": [32]}, device="cpu")
     sb3.learn(512, callback=CurriculumCallback(schedule))
     assert sb3.num_timesteps == 512 and env.stage.tolist() == [3, 3, 3, 3]
@@ -122,12 +127,13 @@ def test_torch_ppo_and_sb3_train_on_the_tensor_env(tmp_path):
 
 def test_tensor_env_bad_input_is_named():
     with pytest.raises(ValueError, match="device must be 'cpu' for backend='batch'"):
-        SpaceArmGraspTorchVectorEnv(2, backend="batch", device="cuda")
-    with pytest.raises(ValueError, match="obs_mode must be 'multimodal' or 'unimodal'"):
-        SpaceArmGraspTorchVectorEnv(2, obs_mode="dict", backend="batch", device="cpu")
+        SpaceArmGraspVectorEnv(2, backend="batch", device="cuda")
     with pytest.raises(ValueError, match="device must be a torch device"):
-        SpaceArmGraspTorchVectorEnv(2, backend="batch", device="gpu0")
-    env = SpaceArmGraspTorchVectorEnv(2, backend="batch", device="cpu")
+        SpaceArmGraspVectorEnv(2, backend="batch", device="gpu0")
+    env = SpaceArmGraspVectorEnv(2, obs_mode="dict", backend="batch", device="cpu")
+    obs, _ = env.reset(seed=0)
+    assert set(obs) == {"geometry", "tactile", "semantic"} and all(torch.is_tensor(v) for v in obs.values())
+    env = SpaceArmGraspVectorEnv(2, backend="batch", device="cpu")
     with pytest.raises(RuntimeError, match="step\\(\\) before reset\\(\\)"):
         env.step(torch.zeros(2, 7))
     env.reset(seed=0)

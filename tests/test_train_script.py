@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import io
 import itertools
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -13,6 +15,7 @@ import numpy as np
 import pytest
 import torch as th
 import yaml
+from conftest import held_by_another_process
 
 import gym_spacearm
 from sb3_snn.provenance import machine
@@ -306,3 +309,64 @@ def test_demonstrations_from_one_batched_engine_are_the_dummy_vec_envs_bit_for_b
     assert np.array_equal(single.stats.obs_rms.var, batched.stats.obs_rms.var)
     with pytest.raises(ValueError, match="vec_env needs n_envs"):
         demonstrations.collect(None, ScriptedGraspPolicy, 3, 1, 0.98, seed=0, vec_env=VectorEnvAdapter(worlds))
+
+
+def test_a_run_interrupted_in_its_final_evaluation_is_finished_not_retrained(tmp_path):
+    """Killed after training, before summary.json: --resume evaluates the final model (not an older
+    checkpoint, not trained again) and writes a complete, true summary."""
+    out = tmp_path / "run"
+    assert _tiny_run(tmp_path, out, steps=256).returncode == 0
+    first = json.loads((out / "summary.json").read_text())
+    (out / "summary.json").unlink()                 # as if killed during the final evaluation
+    model_before = (out / "final_model.zip").read_bytes()
+    resumed = _tiny_run(tmp_path, out, "--resume", steps=256)
+    assert resumed.returncode == 0, resumed.stderr
+    assert "resuming from model_256_steps.zip at 256 steps" in resumed.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["env_steps"] == 256 and summary["final_stage"] == first["final_stage"]
+    assert summary["wall_s"] >= first["wall_s"] > 0
+    assert {k for k in first if k.startswith(("energy/", "snn/"))} == {k for k in summary if k.startswith(("energy/", "snn/"))}
+    from stable_baselines3 import PPO
+
+    import sb3_snn  # noqa: F401
+
+    before = PPO.load(io.BytesIO(model_before), device="cpu").policy.state_dict()
+    after = PPO.load(out / "final_model.zip", device="cpu").policy.state_dict()
+    assert all(th.equal(before[k], after[k]) for k in before)
+
+
+def test_a_second_training_into_a_folder_in_use_is_refused_naming_the_holder(tmp_path):
+    out = tmp_path / "run"
+    with held_by_another_process(out) as holder:
+        result = _tiny_run(tmp_path, out)
+        assert result.returncode == 2
+        assert f"is in use by another training (pid {holder.pid} on host " in result.stderr, result.stderr
+    assert _tiny_run(tmp_path, out).returncode == 0     # the dead holder's lock is taken over
+
+
+def test_a_resume_before_the_first_checkpoint_starts_the_run_again(tmp_path):
+    out = tmp_path / "run"
+    assert _tiny_run(tmp_path, out).returncode == 0
+    run_id = json.loads((out / "run.json").read_text())["run_id"]
+    shutil.rmtree(out / "checkpoints")              # as if stopped before the first checkpoint
+    (out / "final_model.zip").unlink()
+    (out / ".summary.json.x.tmp").write_bytes(b"")   # a killed write's leftover
+    result = _tiny_run(tmp_path, out, "--resume")
+    assert result.returncode == 0, result.stderr
+    assert "no checkpoint yet" in result.stdout and "starts again from step 0" in result.stdout
+    assert json.loads((out / "run.json").read_text())["run_id"] == run_id
+    assert json.loads((out / "summary.json").read_text())["env_steps"] == 128
+    assert not list(out.glob(".*.tmp"))
+
+
+def test_the_demonstrations_are_kept_with_the_run_and_not_collected_again(tmp_path):
+    out = tmp_path / "run"
+    common = ["--demo-episodes", "2", "--demo-epochs", "1"]
+    first = _train("--total-timesteps", "128", "--n-envs", "2", "--checkpoint-every", "64", "--eval-episodes", "1",
+                   "--hyperparams", str(_tiny_hyperparams(tmp_path)), "--out", str(out), *common)
+    assert first.returncode == 0, first.stderr
+    assert "demonstrations: 2 expert episodes" in first.stdout and (out / "demonstrations.npz").is_file()
+    resumed = _train("--total-timesteps", "256", "--n-envs", "2", "--checkpoint-every", "64", "--eval-episodes", "1",
+                     "--hyperparams", str(_tiny_hyperparams(tmp_path)), "--out", str(out), "--resume", *common)
+    assert resumed.returncode == 0, resumed.stderr
+    assert "demonstrations:" not in resumed.stdout and "resuming from model_128_steps.zip" in resumed.stdout

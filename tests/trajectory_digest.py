@@ -3,9 +3,10 @@ physics must leave every bit of them as it was.
 
 Each env kind is driven by the scripted expert (with seeded noise, so episodes grasp, lift, slip and
 end early as well as time out) over full episodes including autoresets, in each variant and both
-observation modes; every observation, reward, termination, truncation and numeric info entry goes
-into one SHA-256 per case. ``python tests/trajectory_digest.py`` prints them (for
-``tests/data/trajectory_digests.json``, under the MuJoCo release that made them);
+observation modes; every observation, reward, termination and truncation goes into one SHA-256
+per case (``trajectory``), every numeric info entry into another (``infos``).
+``python tests/trajectory_digest.py`` prints them (for ``tests/data/trajectory_digests.json``,
+under the MuJoCo release that made them);
 ``tests/test_trajectory_digests.py`` compares. A release of MuJoCo changes the bits (its kernels
 round differently): the digests are then recorded for it, in a commit of their own.
 """
@@ -66,39 +67,46 @@ def _noisy(actions: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.clip(actions + NOISE * rng.standard_normal(actions.shape), -1.0, 1.0).astype(np.float32)
 
 
-def single(obs_mode: str, variant: str, seed: int) -> str:
+def single(obs_mode: str, variant: str, seed: int) -> dict[str, str]:
     """The single env (``gymnasium.make``), reset by hand at each episode end."""
     env = gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode, variant=variant)
-    expert, rng, digest = ScriptedGraspPolicy(env), np.random.default_rng(seed), Digest()
+    expert, rng, trajectory, infos = ScriptedGraspPolicy(env), np.random.default_rng(seed), Digest(), Digest()
     obs, info = env.reset(seed=seed)
-    digest.add(obs)
-    digest.add_info(info)
+    trajectory.add(obs)
+    infos.add_info(info)
     for _ in range(STEPS):
         obs, reward, terminated, truncated, info = env.step(_noisy(expert(), rng))
         for value in (obs, reward, terminated, truncated):
-            digest.add(value)
-        digest.add_info(info)
+            trajectory.add(value)
+        infos.add_info(info)
         if terminated or truncated:
             obs, info = env.reset()
             expert.reset()
-            digest.add(obs)
-            digest.add_info(info)
+            trajectory.add(obs)
+            infos.add_info(info)
     env.close()
-    return digest.hexdigest()
+    return {"trajectory": trajectory.hexdigest(), "infos": infos.hexdigest()}
 
 
-def _batched(env: Any, seed: int, next_actions: Any, to_numpy: Any = np.asarray) -> str:
-    digest = Digest()
+def _host(value: Any) -> Any:
+    """Tensors (and mappings of them) as numpy arrays."""
+    if isinstance(value, Mapping):
+        return {k: _host(v) for k, v in value.items()}
+    return value.cpu().numpy() if hasattr(value, "cpu") else np.asarray(value)
+
+
+def _batched(env: Any, seed: int, next_actions: Any) -> dict[str, str]:
+    trajectory, infos = Digest(), Digest()
     obs, info = env.reset(seed=seed)
-    digest.add(to_numpy(obs))
+    trajectory.add(_host(obs))
     for _ in range(STEPS):
         obs, reward, terminated, truncated, info = env.step(next_actions())
         for value in (obs, reward, terminated, truncated):
-            digest.add(to_numpy(value))
-        digest.add_info({k: to_numpy(v) if not isinstance(v, Mapping) else v for k, v in info.items()})
-        next_actions.episodes_ended(np.logical_or(to_numpy(terminated), to_numpy(truncated)))
+            trajectory.add(_host(value))
+        infos.add_info(_host(info))
+        next_actions.episodes_ended(np.logical_or(_host(terminated), _host(truncated)))
     env.close()
-    return digest.hexdigest()
+    return {"trajectory": trajectory.hexdigest(), "infos": infos.hexdigest()}
 
 
 class _ExpertActions:
@@ -131,28 +139,23 @@ class _Replay:
         pass
 
 
-def vector(obs_mode: str, variant: str, seed: int) -> tuple[str, list[np.ndarray]]:
+def vector(obs_mode: str, variant: str, seed: int) -> tuple[dict[str, str], list[np.ndarray]]:
     """The vector env (``gymnasium.make_vec``), same-step autoreset; and the actions it was given."""
     env = gym.make_vec("SpaceArmGrasp-v0", num_envs=NUM_ENVS, obs_mode=obs_mode, variant=variant)
     actions = _ExpertActions(env.worlds, seed)
     return _batched(env, seed, actions), actions.given
 
 
-def tensor(obs_mode: str, variant: str, seed: int, actions: list[np.ndarray]) -> str:
+def tensor(obs_mode: str, variant: str, seed: int, actions: list[np.ndarray]) -> dict[str, str]:
     """The tensor env on the CPU (torch tensors over the C engine), given the vector env's actions."""
-    from gym_spacearm.torch_vector import SpaceArmGraspTorchVectorEnv
-
-    env = SpaceArmGraspTorchVectorEnv(NUM_ENVS, obs_mode=obs_mode, variant=variant, backend="batch", device="cpu")
-
-    def to_numpy(value: Any) -> Any:
-        return value.cpu().numpy() if hasattr(value, "cpu") else np.asarray(value)
-
-    return _batched(env, seed, _Replay(actions), to_numpy)
+    env = gym.make_vec("SpaceArmGrasp-v0", num_envs=NUM_ENVS, obs_mode=obs_mode, variant=variant, backend="batch",
+                       device="cpu")
+    return _batched(env, seed, _Replay(actions))
 
 
-def record() -> dict[str, dict[str, str]]:
-    """kind (``single``, ``vector``, ``tensor``) -> case -> digest."""
-    digests: dict[str, dict[str, str]] = {"single": {}, "vector": {}, "tensor": {}}
+def record() -> dict[str, dict[str, dict[str, str]]]:
+    """kind (``single``, ``vector``, ``tensor``) -> case -> ``trajectory`` and ``infos`` digests."""
+    digests: dict[str, dict[str, dict[str, str]]] = {"single": {}, "vector": {}, "tensor": {}}
     for name, obs_mode, variant, seed in CASES:
         digests["single"][name] = single(obs_mode, variant, seed)
         digests["vector"][name], actions = vector(obs_mode, variant, seed)

@@ -23,9 +23,10 @@ The environment protocol (:class:`TorchVecEnv`) is Gymnasium's vector API on ten
 same-step autoreset: ``reset(seed=) -> (obs, info)`` and ``step(actions) -> (obs, reward, terminated,
 truncated, info)``, where ``info["final_obs"]`` holds each finished env's last observation and
 ``info[key]`` each flag (``is_success``, ``stage``, ...) of every env at this step (a finished env's
-of its final step). :class:`TorchVectorAdapter` gives any
-such Gymnasium vector env (numpy, e.g. ``gym_spacearm.vector.SpaceArmGraspVectorEnv``) that
-interface, so the loop runs and is tested on CPU; a GPU engine implements it natively.
+of its final step). :class:`TorchVectorAdapter` gives any Gymnasium vector env with same-step
+autoreset that interface, on numpy arrays or on torch tensors (``gym_spacearm.vector.SpaceArmGraspVectorEnv``
+with or without a ``device``; its tensors stay on the device): the one translation of Gymnasium's
+info contract for this loop. :class:`TorchPPO` applies it to a Gymnasium vector env it is given.
 
 The curriculum (:class:`sb3_snn.curriculum.CurriculumSchedule`, the protocol of
 :mod:`sb3_snn.curriculum`: ``env.set_stage(k)``, ``is_success`` of the current stage) is checked

@@ -18,6 +18,7 @@ from collections import deque
 from pathlib import Path
 from typing import Any, Mapping
 
+import gymnasium as gym
 import numpy as np
 import torch as th
 from stable_baselines3.common.policies import ActorCriticPolicy
@@ -28,7 +29,7 @@ from sb3_snn.energy import rollout_figures
 from sb3_snn.outcomes import OUTCOME_WINDOW, EpisodeFlagLatch, OutcomeWindow
 from sb3_snn.policy import ANNPolicy, SNNPolicy
 from sb3_snn.torch_ppo.algorithm import PPOConfig, ppo_update
-from sb3_snn.torch_ppo.env import TorchVecEnv
+from sb3_snn.torch_ppo.env import TorchVecEnv, TorchVectorAdapter
 from sb3_snn.torch_ppo.normalization import Normalizer
 from sb3_snn.torch_ppo.storage import RolloutStorage
 
@@ -50,7 +51,8 @@ class TorchPPO:
     """PPO on a :class:`TorchVecEnv`, every tensor on the env's device.
 
     :param policy: ``"SNNPolicy"``, ``"ANNPolicy"`` or an ``ActorCriticPolicy`` subclass
-    :param env: the vector environment
+    :param env: a :class:`~sb3_snn.torch_ppo.env.TorchVecEnv`, or a Gymnasium vector env with same-step
+        autoreset (numpy or torch arrays), adapted by :class:`~sb3_snn.torch_ppo.env.TorchVectorAdapter`
     :param config: hyperparameters
     :param policy_kwargs: the policy's keyword arguments (``hidden_sizes``, ``num_steps``, ...)
     :param curriculum: a stage schedule (the env must have ``set_stage``); ``None``: no curriculum
@@ -71,6 +73,8 @@ class TorchPPO:
                 raise ValueError(f"policy must be one of {sorted(POLICY_CLASSES)} or a policy class, got {policy!r}")
             policy = POLICY_CLASSES[policy]
         self.config = cfg = config or PPOConfig()
+        if isinstance(env, gym.vector.VectorEnv):   # Gymnasium's contract: translated once, here
+            env = TorchVectorAdapter(env)
         self.env, self.device, self.seed = env, th.device(env.device), seed
         self.policy_class, self.policy_kwargs = policy, dict(policy_kwargs or {})
         th.manual_seed(seed)
