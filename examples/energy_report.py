@@ -1,4 +1,4 @@
-"""The paper's energy table for trained SpaceArmGrasp-v0 models, on scripted evaluation states.
+"""The energy table for trained SpaceArmGrasp-v0 models, on scripted evaluation states.
 
     python examples/energy_report.py snn=runs/snn/final_model.zip:runs/snn/final_vecnormalize.pkl \\
         ann=runs/ann/final_model.zip:runs/ann/final_vecnormalize.pkl [--episodes 4] [--csv energy.csv]
@@ -41,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as err:
             parser.error(f"model {name!r}: {err}")
         policies[name], batches[name] = policy, normalize(flat)
-    print_and_write(energy_table(policies, batches), args.csv, args.markdown)
+    print_and_write(energy_table(policies, batches), args.csv, args.markdown, args.breakdown)
     return 0
 
 

@@ -13,7 +13,8 @@ checkpoint continues in the stage it reached.
 (SB3's ``rollout/success_rate`` for any keys, whatever the curriculum's stage), for learning curves.
 
 ``EnergyCallback``: at each rollout end, the activity measured on that rollout's real observations
-and the paper's energy model, logged to the SB3 logger (so to TensorBoard).
+and one inference's energy, the executed count (:func:`sb3_snn.energy.snn_breakdown`) first and the
+paper's eqs. (7)-(8) beside it, logged to the SB3 logger (so to TensorBoard).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_snn.activity import ActivityRecorder
 from sb3_snn.curriculum import CurriculumSchedule
-from sb3_snn.energy import NJ_PER_J, energy_saving, rollout_figures
+from sb3_snn.energy import FP32, INT8, NJ_PER_J, EnergyCosts, energy_saving, rollout_figures
 from sb3_snn.policy import ANNPolicy
 
 #: Name of the model attribute that carries the curriculum's state through save and load.
@@ -190,22 +191,29 @@ class EpisodeOutcomeCallback(BaseCallback):
 
 
 class EnergyCallback(BaseCallback):
-    """Log spike sparsity and the analytical SNN-versus-ANN energy estimate at each rollout end.
+    """Log spike sparsity and the SNN-versus-ANN energy of one inference at each rollout end.
 
     The rates come from an :class:`~sb3_snn.activity.ActivityRecorder` attached to the trained
     policy, which counts only the rollout's forward passes (run under ``no_grad``) on the real
-    observations. Energies are per env step: one inference on one observation (``B = 1``), ``T =
-    num_steps`` SNN time steps for the SNN and one pass for the ANN, in nanojoules.
+    observations. Energies are of one inference on one observation (``B = 1``), in nanojoules: the
+    executed count (:func:`~sb3_snn.energy.snn_breakdown`, :func:`~sb3_snn.energy.ann_breakdown`:
+    the SNN's ``num_steps`` time steps against the ANN's one pass, memory accesses included) in
+    float32 and int8, then the paper's eqs. (7)-(8) (one SNN time step against one ANN pass).
 
     Logged keys, for an :class:`~sb3_snn.policy.SNNPolicy`: ``snn/spike_rate`` (mean over the
     actor's LIF layers) and ``snn/spike_rate/<layer>``, ``snn/dead_fraction``,
-    ``snn/saturated_fraction``, ``snn/out_active_rate`` (``r_mem`` of the action readout),
-    ``energy/snn_nJ_per_inference``, ``energy/ann_nJ_per_inference``, ``energy/saving``,
-    ``energy/ann_measured`` (1 when the ANN figure was measured on a twin, 0 when it is the twin's
-    dense upper bound ``r_in = r_out = 1``) and the operation counts ``energy/snn_macs_per_inference``,
-    ``energy/snn_acs_per_inference``, ``energy/ann_macs_per_inference``. For an
+    ``snn/saturated_fraction``, ``snn/out_active_rate`` (``r_mem`` of the action readout); the
+    executed count: ``energy/snn_nJ_per_inference``, ``energy/snn_memory_nJ_per_inference`` (its
+    memory part), ``energy/snn_int8_nJ_per_inference``, ``energy/ann_nJ_per_inference``,
+    ``energy/ann_int8_nJ_per_inference``, ``energy/saving`` and ``energy/saving_int8`` (``1 - E_SNN /
+    E_ANN``), the operation counts ``energy/snn_macs_per_inference``, ``energy/snn_acs_per_inference``
+    and ``energy/ann_macs_per_inference``; ``energy/ann_measured`` (1 when the ANN figures were
+    measured on a twin, 0 when they are the twin's dense bound ``r_in = r_out = 1``); the paper's:
+    ``energy/paper_snn_nJ``, ``energy/paper_ann_nJ`` and ``energy/paper_saving``. For an
     :class:`~sb3_snn.policy.ANNPolicy`: ``ann/active_rate`` (and per layer), ``ann/dead_fraction``,
-    ``energy/ann_nJ_per_inference`` (measured) and ``energy/ann_macs_per_inference``.
+    ``energy/ann_nJ_per_inference``, ``energy/ann_memory_nJ_per_inference``,
+    ``energy/ann_int8_nJ_per_inference``, ``energy/ann_macs_per_inference`` (measured) and
+    ``energy/paper_ann_nJ``.
 
     :param ann_twin: an equal-sized :class:`~sb3_snn.policy.ANNPolicy` (or a model holding one) to
         run on the rollout's observations for a measured ANN figure; without it, the dense bound.
@@ -227,7 +235,8 @@ class EnergyCallback(BaseCallback):
 
     def _on_training_start(self) -> None:
         policy = self.model.policy
-        if not all(hasattr(policy, name) for name in ("energy_estimate", "activity_figures", "dense_ann_estimate")):
+        needed = ("energy_breakdown", "energy_estimate", "activity_figures", "dense_ann_breakdown", "dense_ann_estimate")
+        if not all(hasattr(policy, name) for name in needed):
             raise ValueError("EnergyCallback needs a policy that counts its own operations (SNNPolicy, ANNPolicy), "
                              f"got {type(policy).__name__}")
         if self.recorder is None:
@@ -252,23 +261,35 @@ class EnergyCallback(BaseCallback):
         if self.recorder.activity_of(policy.mlp_extractor.actor.layers[0]).samples == 0:
             return
         figures, own = rollout_figures(self.recorder, policy)
-        dense = policy.dense_ann_estimate()   # None: the policy is the ANN; else what an SNN compares with
-        if dense is not None:
-            ann = dense if self.ann_twin is None else self._twin_estimate()
-            figures["energy/ann_nJ_per_inference"] = ann.energy_j * NJ_PER_J
-            figures["energy/ann_macs_per_inference"] = ann.ops.macs
+        if policy.dense_ann_breakdown() is not None:   # None: the policy is the ANN; else what an SNN compares with
+            ann = self._dense_estimates(policy) if self.ann_twin is None else self._twin_estimates()
+            figures["energy/ann_nJ_per_inference"] = ann["fp32"].energy_nj
+            figures["energy/ann_int8_nJ_per_inference"] = ann["int8"].energy_nj
+            figures["energy/ann_macs_per_inference"] = ann["fp32"].count("mac")
             figures["energy/ann_measured"] = float(self.ann_twin is not None)
-            figures["energy/saving"] = energy_saving(own.energy_j, ann.energy_j)
+            figures["energy/saving"] = energy_saving(own["fp32"].energy_j, ann["fp32"].energy_j)
+            figures["energy/saving_int8"] = energy_saving(own["int8"].energy_j, ann["int8"].energy_j)
+            figures["energy/paper_ann_nJ"] = ann["paper"].energy_j * NJ_PER_J
+            figures["energy/paper_saving"] = energy_saving(own["paper"].energy_j, ann["paper"].energy_j)
         for key, value in figures.items():
             self.logger.record(key, value)
         self.last = figures
 
-    def _twin_estimate(self):
-        """The ANN twin measured on this rollout's observations, per inference."""
+    @staticmethod
+    def _dense_estimates(policy) -> dict:
+        """The dense bound of an equal-sized ANN (``r_in = r_out = 1``), every way."""
+        return {"fp32": policy.dense_ann_breakdown(EnergyCosts(FP32)), "int8": policy.dense_ann_breakdown(EnergyCosts(INT8)),
+                "paper": policy.dense_ann_estimate()}
+
+    def _twin_estimates(self) -> dict:
+        """The ANN twin measured on this rollout's observations, one inference, every way."""
         obs = self.model.rollout_buffer.observations
         obs = obs.reshape(-1, *obs.shape[2:])[: self.max_twin_samples]
         self.twin_recorder.reset()
         with th.no_grad():
             self.ann_twin.predict_values(th.as_tensor(obs, dtype=th.float32, device=self.ann_twin.device))
             self.ann_twin.get_distribution(th.as_tensor(obs, dtype=th.float32, device=self.ann_twin.device))
-        return self.ann_twin.energy_estimate(self.twin_recorder, batch_size=1)
+        twin, recorder = self.ann_twin, self.twin_recorder
+        return {"fp32": twin.energy_breakdown(recorder, EnergyCosts(FP32)),
+                "int8": twin.energy_breakdown(recorder, EnergyCosts(INT8)),
+                "paper": twin.energy_estimate(recorder, batch_size=1, steps=1, input_rate="positive")}

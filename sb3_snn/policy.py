@@ -32,7 +32,18 @@ from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
 from sb3_snn.activity import ActivityRecorder
-from sb3_snn.energy import AC_PJ, MAC_PJ, EnergyEstimate, ann_estimate, check_input_rate, snn_estimate
+from sb3_snn.energy import (
+    AC_PJ,
+    MAC_PJ,
+    EnergyBreakdown,
+    EnergyCosts,
+    EnergyEstimate,
+    ann_breakdown,
+    ann_estimate,
+    check_input_rate,
+    snn_breakdown,
+    snn_estimate,
+)
 from sb3_snn.initialization import (
     ACTOR_OUTPUT_GAIN,
     CRITIC_OUTPUT_GAIN,
@@ -315,6 +326,14 @@ class SNNPolicy(ActorCriticPolicy):
                             self.num_steps if steps is None else steps, self.actor_layer_sizes,
                             [layer.rate for layer in layers], readout.rate, mac_pj, ac_pj)
 
+    def energy_breakdown(self, recorder: ActivityRecorder, costs: EnergyCosts | None = None) -> EnergyBreakdown:
+        """What one inference of the actor path executes (:func:`~sb3_snn.energy.snn_breakdown`) at
+        ``costs`` (default float32), from the rates ``recorder`` measured: the first layer's
+        nonzero-input rate, each LIF layer's spike rate; the readout as configured."""
+        layers = _recorded_actor_layers(recorder, self)
+        return snn_breakdown(self.actor_layer_sizes, self.num_steps, [layer.rate for layer in layers],
+                             layers[0].input_nonzero_rate, costs, self.action_net.integrator.readout)
+
     def activity_figures(self, recorder: ActivityRecorder) -> dict[str, float]:
         """What the recorder measured, as named figures: the mean and per-layer spike rates, dead and
         saturated fractions, and the readout's active rate."""
@@ -337,6 +356,13 @@ class SNNPolicy(ActorCriticPolicy):
         SNN's saving is quoted against when no measured twin is given."""
         sizes = self.actor_layer_sizes
         return ann_estimate(1, 1, sizes, 1.0, [1.0] * (len(sizes) - 2))
+
+    def dense_ann_breakdown(self, costs: EnergyCosts | None = None) -> EnergyBreakdown:
+        """What one pass of an ANN of the same sizes executes with every input and unit active
+        (:func:`~sb3_snn.energy.ann_breakdown` at ``r_in = r_out = 1``): the executed count's bound
+        when no measured twin is given."""
+        sizes = self.actor_layer_sizes
+        return ann_breakdown(sizes, 1.0, [1.0] * (len(sizes) - 2), costs)
 
 
 class ANNPolicy(ActorCriticPolicy):
@@ -414,6 +440,14 @@ class ANNPolicy(ActorCriticPolicy):
         return ann_estimate(first.samples if batch_size is None else batch_size, 1 if steps is None else steps,
                             self.actor_layer_sizes, r_in, [layer.rate for layer in layers], mac_pj, ac_pj)
 
+    def energy_breakdown(self, recorder: ActivityRecorder, costs: EnergyCosts | None = None) -> EnergyBreakdown:
+        """What one pass of the actor path executes (:func:`~sb3_snn.energy.ann_breakdown`) at ``costs``
+        (default float32), from the rates ``recorder`` measured: the first layer's nonzero-input rate,
+        each hidden layer's ReLU activity."""
+        layers = _recorded_actor_layers(recorder, self)
+        return ann_breakdown(self.actor_layer_sizes, layers[0].input_nonzero_rate, [layer.rate for layer in layers],
+                             costs)
+
     def activity_figures(self, recorder: ActivityRecorder) -> dict[str, float]:
         """What the recorder measured, as named figures: the mean and per-layer active (ReLU > 0)
         rates and the dead fraction."""
@@ -430,5 +464,9 @@ class ANNPolicy(ActorCriticPolicy):
         return 1, layers[0].input_nonzero_rate, float(np.mean([layer.rate for layer in layers]))
 
     def dense_ann_estimate(self) -> None:
+        """None: this is the ANN (an SNN's saving is quoted against it, not the other way round)."""
+        return None
+
+    def dense_ann_breakdown(self, costs: EnergyCosts | None = None) -> None:
         """None: this is the ANN (an SNN's saving is quoted against it, not the other way round)."""
         return None

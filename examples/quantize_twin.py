@@ -1,0 +1,124 @@
+"""Task success of a trained SpaceArmGrasp-v0 policy after int8 post-training quantization, against its float self.
+
+    python examples/quantize_twin.py results/study_microgravity/ann_multimodal_seed0/final_model.zip
+
+Calibration: the float policy's own observations (normalised by its ``VecNormalize`` statistics) over
+``--calibration-episodes`` episodes on seeds ``--calibration-seed``, ``+1``, ... (apart from the
+evaluation's). Then both the float policy and its quantized copy (:func:`sb3_snn.quantization.quantize_policy`)
+run ``--trials`` x ``--n-envs`` episodes of the full task on seeds ``--seed``, ``+1``, ... (the
+protocol and seeds of ``examples/evaluate.py``), deterministic actions; prints each one's approach,
+grasp and lift rates (mean and std over trials) and writes them as JSON with ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "osmesa")
+os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+import torch as th  # noqa: E402
+from stable_baselines3 import PPO  # noqa: E402
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize  # noqa: E402
+
+import gym_spacearm  # noqa: E402,F401
+import sb3_snn  # noqa: E402,F401
+from gym_spacearm.evaluation import evaluate_success  # noqa: E402
+from gym_spacearm.microgravity import DEFAULT_VARIANT  # noqa: E402
+from sb3_snn.quantization import quantize_policy  # noqa: E402
+
+OBS_MODE_BY_SIZE = {58: "multimodal", 39: "unimodal"}
+
+
+def make_venv(obs_mode: str, n_envs: int, seed: int, stats: Path | None, variant: str) -> DummyVecEnv:
+    """``n_envs`` envs of the full task (stage 3), seeded ``seed, seed + 1, ...``, normalised like in training."""
+    venv = DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode, stage=3,
+                                         variant=tuple(variant.split(",")))] * n_envs)
+    venv.seed(seed)
+    if stats is not None:
+        venv = VecNormalize.load(str(stats), venv)
+        venv.training, venv.norm_reward = False, False
+    return venv
+
+
+def calibration_observations(model: PPO, obs_mode: str, episodes: int, seed: int, stats: Path | None,
+                             variant: str) -> np.ndarray:
+    """The float policy's normalised observations over ``episodes`` episodes (one env each, run together)."""
+    venv = make_venv(obs_mode, episodes, seed, stats, variant)
+    obs, seen = venv.reset(), []
+    finished = np.zeros(episodes, dtype=bool)
+    while not finished.all():
+        seen.append(obs[~finished])
+        obs, _, dones, _ = venv.step(model.predict(obs, deterministic=True)[0])
+        finished |= dones
+    venv.close()
+    return np.concatenate(seen)
+
+
+def success(policy, obs_mode: str, args: argparse.Namespace, stats: Path | None) -> dict:
+    """Approach, grasp and lift rates of ``policy`` over ``args.trials`` trials of ``args.n_envs`` envs."""
+    rows = []
+    for k in range(args.trials):
+        venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, stats, args.variant)
+        report = evaluate_success(lambda obs: policy.predict(obs, deterministic=True)[0], venv, args.n_envs)
+        venv.close()
+        rows.append(report.as_dict())
+    out = {"episodes": args.trials * args.n_envs}
+    for key in ("approached_rate", "grasped_rate", "lifted_rate"):
+        values = [r[key] for r in rows]
+        out[key], out[key + "_std"] = float(np.mean(values)), float(np.std(values))
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("model", type=Path, help="a saved model (.zip); its final_vecnormalize.pkl beside it is used")
+    parser.add_argument("--trials", type=int, default=10, help="independent trials K (default: %(default)s)")
+    parser.add_argument("--n-envs", type=int, default=10, help="envs (episodes) per trial N (default: %(default)s)")
+    parser.add_argument("--seed", type=int, default=1_000_000, help="seed of the first evaluation env (default: %(default)s)")
+    parser.add_argument("--variant", default=DEFAULT_VARIANT, help="task variant (default: %(default)s)")
+    parser.add_argument("--calibration-episodes", type=int, default=4, help="episodes of calibration observations")
+    parser.add_argument("--calibration-seed", type=int, default=2_000_000, help="seed of the first calibration env")
+    parser.add_argument("--per-tensor", action="store_true", help="one weight scale per tensor (default: per channel)")
+    parser.add_argument("--out", type=Path, help="write the rates as JSON here")
+    args = parser.parse_args(argv)
+    for name in ("trials", "n_envs", "calibration_episodes"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    if not args.model.is_file():
+        parser.error(f"model: no such file {args.model}")
+    th.set_num_threads(1)
+    model = PPO.load(args.model, device="cpu")
+    n_inputs = model.observation_space.shape[0]
+    if n_inputs not in OBS_MODE_BY_SIZE:
+        parser.error(f"model: {n_inputs} inputs match no obs_mode of SpaceArmGrasp-v0 ({OBS_MODE_BY_SIZE})")
+    obs_mode = OBS_MODE_BY_SIZE[n_inputs]
+    stats = args.model.parent / "final_vecnormalize.pkl"
+    stats = stats if stats.is_file() else None
+    calibration = calibration_observations(model, obs_mode, args.calibration_episodes, args.calibration_seed, stats,
+                                           args.variant)
+    quantized, layers = quantize_policy(model.policy, calibration, bits=8, per_channel=not args.per_tensor)
+    result = {"model": str(args.model), "variant": args.variant, "calibration_observations": len(calibration),
+              "weights": "per tensor" if args.per_tensor else "per channel",
+              "input_scales": {q.name: q.input_scale for q in layers},
+              "float32": success(model.policy, obs_mode, args, stats), "int8": success(quantized, obs_mode, args, stats)}
+    print(f"{args.model}: {obs_mode}, variant {args.variant}, {args.trials} trials x {args.n_envs} envs "
+          f"(seeds {args.seed}-{args.seed + args.trials * args.n_envs - 1}); int8 calibrated on "
+          f"{len(calibration)} observations, weights {result['weights']}")
+    for name in ("float32", "int8"):
+        r = result[name]
+        print(f"  {name:7s} approach {r['approached_rate']:6.1%}, grasp {r['grasped_rate']:6.1%}, "
+              f"lift {r['lifted_rate']:6.1%} +- {r['lifted_rate_std']:.1%} (std over trials)")
+    if args.out:
+        args.out.write_text(json.dumps(result, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
