@@ -157,6 +157,7 @@ nav:
           - activity: api/sb3_snn.activity.md
           - energy: api/sb3_snn.energy.md
           - energy_report: api/sb3_snn.energy_report.md
+          - quantization: api/sb3_snn.quantization.md
           - export: api/sb3_snn.export.md
           - checkpoints: api/sb3_snn.checkpoints.md
           - provenance: api/sb3_snn.provenance.md

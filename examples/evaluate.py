@@ -226,7 +226,7 @@ def main(argv: list[str] | None = None) -> int:
         values = [r[key] for r in rows]
         summary[key] = float(np.mean(values))
         summary[key + "_std"] = float(np.std(values))
-    # one inference's energy, both ways (sb3_snn.energy.ENERGY_CONVENTIONS), on the evaluation's own states
+    # one inference's energy, every way (sb3_snn.energy.inference_figures), on the evaluation's own states
     summary.update(inference_figures(recorder, model.policy))
     recorder.detach()
     summary["versions"], summary["machine"] = software_versions(modules=(gym_spacearm,)), machine()
@@ -265,8 +265,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {name:8s} success {summary[key]:6.1%} +- {summary[key + '_std']:.1%} (std over trials)")
     print(f"  peak gripper speed {summary['max_peak_gripper_speed']:.3f} m/s (max over episodes), median peak "
           f"pad force {summary['median_peak_pad_force']:.1f} N")
-    print(f"  energy of one inference on these episodes' states: {summary['energy/physical_nJ']:.1f} nJ "
-          f"(its T time steps or one pass), {summary['energy/paper_nJ']:.1f} nJ per time step (the paper's eqs. (7)-(8))")
+    print(f"  energy of one inference on these episodes' states, executed: {summary['energy/executed_nJ']:.1f} nJ "
+          f"float32, {summary['energy/executed_int8_nJ']:.1f} nJ int8 (its T time steps or one pass, memory included); "
+          f"{summary['energy/paper_nJ']:.1f} nJ per time step (the paper's eqs. (7)-(8))")
     if table:
         print(to_markdown(table), end="")
     print(f"wrote {args.out}")

@@ -19,8 +19,9 @@ On top of rliable's estimators, for the paper's claims (:data:`CLAIMS`):
 * "the SNN's advantage grows with unimodal input" compares the mean differences
   ``(SNN - ANN)_unimodal - (SNN - ANN)_multimodal`` with a stratified bootstrap interval (each
   model's runs resampled on their own), and is judged the same way against 0;
-* the energy saving ``1 - E_SNN / E_ANN`` of the model means, under each convention of
-  :data:`sb3_snn.energy.ENERGY_CONVENTIONS`, with a stratified bootstrap interval.
+* the energy saving ``1 - E_SNN / E_ANN`` of the model means, under each convention the rows
+  record (an ``energy/<convention>_nJ`` column; :func:`sb3_snn.energy.inference_figures` names
+  them), with a stratified bootstrap interval.
 
 Learning curves: each run's training-time success (``outcome/<flag>``, the rolling rate over the
 last 100 finished training episodes, stochastic policy) on a common grid of env steps, the IQM
@@ -268,7 +269,7 @@ def energy_claims(rows: Sequence[Mapping[str, object]], conventions: Sequence[st
 
 #: Per-run energy columns of runs.csv (``energy/<name>``) the per-model table averages, by network:
 #: the SNN's time steps, input spike rate and readout rate; the ANN's input activity (``!= 0``, the
-#: physical count, and ``> 0``, the paper's definition) and its measured ReLU activity.
+#: executed count, and ``> 0``, the paper's definition) and its measured ReLU activity.
 ENERGY_RATES = {"snn": ("T", "r", "r_mem"), "ann": ("T", "r_in_nonzero", "r_in_positive", "r_out")}
 
 
@@ -367,8 +368,9 @@ def to_markdown(stats: Mapping[str, object]) -> str:
 def analyze(rows: Sequence[Mapping[str, object]], variants: Sequence[str], claims_variant: str,
             reps: int = BOOTSTRAP_REPS) -> dict:
     """Everything ``stats.json`` holds, from the study's rows (one per run, with its ``time_to_80``)."""
-    from sb3_snn.energy import ENERGY_CONVENTIONS
-
+    # the conventions the rows record, in their order (an energy/<convention>_nJ column each)
+    conventions = list(dict.fromkeys(k[len("energy/"):-len("_nJ")] for r in rows for k in r
+                                     if k.startswith("energy/") and k.endswith("_nJ") and not k.endswith("memory_nJ")))
     success = {}
     for variant in variants:
         success[variant] = {}
@@ -382,8 +384,8 @@ def analyze(rows: Sequence[Mapping[str, object]], variants: Sequence[str], claim
         "reps": reps, "episodes": episodes[0] if len(episodes) == 1 else episodes,
         **made_with, "success": success,
         "claims_variant": claims_variant, "claims": judge_claims(rows, claims_variant, reps),
-        "energy": energy_claims(rows, ENERGY_CONVENTIONS, reps),
-        "energy_by_model": energy_by_model(rows, ENERGY_CONVENTIONS),
+        "energy": energy_claims(rows, conventions, reps),
+        "energy_by_model": energy_by_model(rows, conventions),
         "time_to_threshold": {m: [float(r["time_to_80"]) for r in rows if r["model"] == m]
                               for m in dict.fromkeys(r["model"] for r in rows)},
     }

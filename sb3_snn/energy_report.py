@@ -39,9 +39,11 @@ from sb3_snn.energy import (
     PRECISIONS,
     EnergyBreakdown,
     EnergyCosts,
+    ann_breakdown,
     break_even_spike_rate,
     energy_saving,
     inference_estimate,
+    snn_breakdown,
 )
 from sb3_snn.policy import ANNPolicy, SNNPolicy
 
@@ -91,6 +93,11 @@ class EnergyRow:
     paper_acs: float
     savings: dict[str, float] | None = None
     breakdowns: dict[str, EnergyBreakdown] = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def energy_nj_per_inference(self) -> float:
+        """The executed float32 energy of one inference, nJ (the table's first energy column)."""
+        return self.executed_nj["fp32"]
 
     def energies(self) -> dict[str, float]:
         """The energies the savings compare, by :data:`SAVINGS` name, nJ."""
@@ -178,14 +185,44 @@ def to_csv(rows: list[EnergyRow]) -> str:
     return out.getvalue()
 
 
-def breakdown_markdown(rows: list[EnergyRow]) -> str:
-    """Each row's executed charges per layer and operation, per precision, and, for each SNN row with
-    one hidden layer beside an ANN row of the same sizes, the break-even spike rate
-    (:func:`~sb3_snn.energy.break_even_spike_rate`) at its ``T`` and at ``T = 1``."""
-    parts = []
+def comparison_markdown(rows: list[EnergyRow]) -> str:
+    """Every row's executed charges side by side: one line per layer and operation, per model its
+    count per inference and its energy per precision (nJ), then each layer's and the whole total."""
+    keys = list(dict.fromkeys((c.layer, c.op, c.category) for row in rows for b in row.breakdowns.values()
+                              for c in b.charges))
+    header = ["layer", "operation", "kind"]
     for row in rows:
-        for breakdown in row.breakdowns.values():
-            parts.append(f"### {row.model}\n\n{breakdown.to_markdown()}")
+        header += [f"{row.model} count", *(f"{row.model} {name} (nJ)" for name in row.breakdowns)]
+    lines = ["| " + " | ".join(header) + " |", "|---|---|---|" + "---:|" * (len(header) - 3)]
+
+    def cells(select) -> list[str]:
+        out = []
+        for row in rows:
+            charges = {name: [c for c in b.charges if select(c)] for name, b in row.breakdowns.items()}
+            counts = [sum(c.count for c in found) for found in charges.values() if found]
+            out.append(f"{max(counts):,.1f}" if counts and len({(c.layer, c.op) for f in charges.values() for c in f}) == 1
+                       else "")
+            out += [f"{sum(c.energy_pj for c in found) * 1e-3:.3f}" if found else "" for found in charges.values()]
+        return out
+
+    for layer in dict.fromkeys(k[0] for k in keys):
+        for _, op, category in (k for k in keys if k[0] == layer):
+            lines.append(f"| {layer} | {op} | {category} | "
+                         + " | ".join(cells(lambda c, la=layer, o=op: c.layer == la and c.op == o)) + " |")
+        lines.append(f"| **{layer}** | | | " + " | ".join(cells(lambda c, la=layer: c.layer == la)) + " |")
+    for category in ("compute", "memory"):
+        lines.append(f"| **all** | | **{category}** | " + " | ".join(cells(lambda c, k=category: c.category == k)) + " |")
+    lines.append("| **all** | | | " + " | ".join(cells(lambda c: True)) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def breakdown_markdown(rows: list[EnergyRow]) -> str:
+    """The executed charges of every row side by side (:func:`comparison_markdown`); for each SNN row
+    with one hidden layer beside an ANN row of the same sizes, the break-even spike rate
+    (:func:`~sb3_snn.energy.break_even_spike_rate`) at its ``T`` and at ``T = 1``, the saving of a
+    silent SNN and the most time steps at which its measured rate breaks even; then each row's
+    charges per precision with their costs (:meth:`~sb3_snn.energy.EnergyBreakdown.to_markdown`)."""
+    parts = ["### Executed energy per layer and operation, one inference\n\n" + comparison_markdown(rows)]
     ann = next((r for r in rows if r.kind == "ann"), None)
     lines = []
     for row in rows:
@@ -195,11 +232,24 @@ def breakdown_markdown(rows: list[EnergyRow]) -> str:
             costs = EnergyCosts(precision)
             at_t = break_even_spike_rate(row.sizes, row.steps, row.input_rate, ann.rate, costs)
             at_1 = break_even_spike_rate(row.sizes, 1, row.input_rate, ann.rate, costs)
-            lines.append(f"| {row.model} | {name} | {row.rate:.3f} | {row.steps} | {at_t:.4f} | {at_1:.4f} |")
+            e_ann = ann_breakdown(row.sizes, row.input_rate, (ann.rate,), costs).energy_pj
+            silent = [1 - snn_breakdown(row.sizes, t, (0.0,), row.input_rate, costs).energy_pj / e_ann
+                      for t in (row.steps, 1)]
+            steps = max((t for t in range(1, 2 * row.steps + 1)
+                         if snn_breakdown(row.sizes, t, (row.rate,), row.input_rate, costs).energy_pj <= e_ann), default=0)
+            lines.append(f"| {row.model} | {name} | {row.rate:.3f} | {row.steps} | {at_t:.4f} | {silent[0]:.2%} | "
+                         f"{at_1:.4f} | {silent[1]:.2%} | {steps} |")
     if lines:
         parts.append(f"### Break-even spike rate against {ann.model} (r_out {ann.rate:.3f})\n\n"
-                     "| model | precision | measured r | T | r* at T | r* at T = 1 |\n|---|---|---:|---:|---:|---:|\n"
+                     "r*: the spike rate at which the SNN costs what the ANN costs (cheaper below it); the saving "
+                     "of a silent SNN (r = 0) bounds what any rate can save; the last column, the most time steps "
+                     f"(up to 2 T) at which the SNN at its measured r costs no more than the ANN (0: none).\n\n"
+                     "| model | precision | measured r | T | r* at T | saving at r = 0, T | r* at T = 1 | "
+                     "saving at r = 0, T = 1 | most T at measured r |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n"
                      + "\n".join(lines) + "\n")
+    for row in rows:
+        for breakdown in row.breakdowns.values():
+            parts.append(f"### {row.model}\n\n{breakdown.to_markdown()}")
     return "\n".join(parts)
 
 

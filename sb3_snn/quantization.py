@@ -7,8 +7,8 @@
   ``s_w = max|w| / Q`` per output channel (``per_channel=True``) or per tensor;
 * each layer's input: ``q_x = clamp(round(x / s_x), q_min, q_max)`` with one scale per tensor
   calibrated on task observations (``s_x = max|x| / Q`` for a signed input such as the observation,
-  ``max x / (2^bits - 1)`` for a non-negative one such as a ReLU output); spike inputs (0 or 1) are
-  exact and keep ``s_x = 1``;
+  ``max x / (2^bits - 1)`` for a non-negative one such as a ReLU output); spike inputs (0 or 1, the
+  SNN's deeper layers and readout) are exact and keep ``s_x = 1``;
 * biases: ``round(b / (s_x s_w))`` at the accumulator's scale (int32).
 
 A layer then computes ``s_x s_w (q_w . q_x + q_b)``: the integer result of an integer pipeline,
@@ -28,6 +28,8 @@ import numpy as np
 import torch as th
 from torch import nn
 
+from sb3_snn.layers import NLIFReadout, SpikingLayer
+
 
 @dataclass(frozen=True)
 class LayerQuantization:
@@ -36,7 +38,8 @@ class LayerQuantization:
     :param name: the module's name inside the policy
     :param input_scale: ``s_x`` (1 for spike inputs)
     :param input_signed: whether the input grid is signed (``[-Q, Q]``) or not (``[0, 2^bits - 1]``)
-    :param input_quantized: ``False`` for spike inputs, which are exact
+    :param input_quantized: ``False`` for spike inputs, which are exact (and for an input that was
+        0 throughout the calibration)
     :param weight_scale: ``s_w``, ``(out_features,)`` per channel or ``(1,)`` per tensor
     """
 
@@ -74,16 +77,20 @@ def fake_quantize(x: th.Tensor, scale: float, q_min: int, q_max: int) -> th.Tens
     return th.clamp(th.round(x / scale), q_min, q_max) * scale
 
 
-def actor_synapses(policy: nn.Module) -> list[tuple[str, nn.Linear]]:
+def actor_synapses(policy: nn.Module) -> list[tuple[str, nn.Linear, bool]]:
     """The ``nn.Linear`` synapses of a policy's actor path, input layer first (the encoder's layers'
-    ``fc``, then ``action_net`` or its ``fc``)."""
+    ``fc``, then ``action_net`` or its ``fc``), each with whether its input is spikes."""
     extractor = getattr(policy, "mlp_extractor", None)
     layers = getattr(getattr(extractor, "actor", None), "layers", None)
     head = getattr(policy, "action_net", None)
     if layers is None or head is None:
         raise ValueError(f"policy must be an SNNPolicy or ANNPolicy, got {type(policy).__name__}")
-    synapses = [(f"mlp_extractor.actor.layers.{i}.fc", layer.fc) for i, layer in enumerate(layers)]
-    synapses.append(("action_net", head) if isinstance(head, nn.Linear) else ("action_net.fc", head.fc))
+    synapses = [(f"mlp_extractor.actor.layers.{i}.fc", layer.fc, i > 0 and isinstance(layer, SpikingLayer))
+                for i, layer in enumerate(layers)]
+    if isinstance(head, NLIFReadout):
+        synapses.append(("action_net.fc", head.fc, True))
+    else:
+        synapses.append(("action_net", head, False))
     return synapses
 
 
@@ -106,9 +113,9 @@ def quantize_policy(policy: nn.Module, observations: np.ndarray | th.Tensor, bit
         raise ValueError(f"observations must be a finite batch (B, ...) with B >= 1, got shape {tuple(obs.shape)}")
     quantized = copy.deepcopy(policy)
     synapses = actor_synapses(quantized)
-    seen: dict[str, list[th.Tensor]] = {name: [] for name, _ in synapses}
+    seen: dict[str, list[th.Tensor]] = {name: [] for name, _, spiking in synapses if not spiking}
     handles = [linear.register_forward_pre_hook(lambda m, args, name=name: seen[name].append(args[0].detach()))
-               for name, linear in synapses]
+               for name, linear, spiking in synapses if not spiking]
     try:
         with th.no_grad():
             quantized.get_distribution(obs.to(quantized.device))
@@ -117,13 +124,12 @@ def quantize_policy(policy: nn.Module, observations: np.ndarray | th.Tensor, bit
             handle.remove()
     q_signed, q_unsigned = 2 ** (bits - 1) - 1, 2 ** bits - 1
     report = []
-    for name, linear in synapses:
-        inputs = th.cat([x.reshape(-1) for x in seen[name]])
-        binary = bool(((inputs == 0) | (inputs == 1)).all())
+    for name, linear, spiking in synapses:
+        inputs = th.cat([x.reshape(-1) for x in seen[name]]) if not spiking else th.zeros(1)
         signed = bool((inputs < 0).any())
         peak = float(inputs.abs().max())
-        if binary or peak == 0.0:
-            scale, q_min, q_max = 1.0, 0, 1
+        if spiking or peak == 0.0:
+            scale = 1.0
         elif signed:
             scale, q_min, q_max = peak / q_signed, -q_signed, q_signed
         else:
@@ -132,10 +138,11 @@ def quantize_policy(policy: nn.Module, observations: np.ndarray | th.Tensor, bit
             q_w, s_w = symmetric_quantize(linear.weight, bits, per_channel)
             linear.weight.copy_(q_w * s_w)
             if linear.bias is not None:
-                bias_scale = (s_w.reshape(-1) * scale)
+                bias_scale = s_w.reshape(-1) * scale
                 linear.bias.copy_(th.round(linear.bias / bias_scale) * bias_scale)
-        if not binary:
+        quantize_input = not spiking and peak > 0.0
+        if quantize_input:
             linear.register_forward_pre_hook(
                 lambda m, args, s=scale, lo=q_min, hi=q_max: (fake_quantize(args[0], s, lo, hi), *args[1:]))
-        report.append(LayerQuantization(name, scale, signed, not binary, s_w.reshape(-1).clone()))
+        report.append(LayerQuantization(name, scale, signed, quantize_input, s_w.reshape(-1).clone()))
     return quantized, report

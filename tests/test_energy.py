@@ -147,32 +147,40 @@ def test_estimates_from_recorded_policies():
         estimate_policy_energy(ann_rec, ann, input_rate="sometimes")
 
 
-def test_one_inference_both_ways():
-    """"physical": the SNN over its T steps, the ANN one pass with r_in = nonzero inputs; "paper": both
-    per time step (eqs. (7)-(8) with B = T = 1), r_in = inputs > 0. The figures carry the rates."""
-    from sb3_snn.energy import inference_estimate, inference_figures
+def test_one_inference_every_way():
+    """"executed": the policy's own breakdown (SNN over its T steps, ANN one pass; fp32 and int8);
+    "paper": both per time step (eqs. (7)-(8) with B = T = 1), r_in = inputs > 0. The figures carry
+    the rates, the executed count first."""
+    from sb3_snn.energy import FP32, INT8, EnergyCosts, inference_estimate, inference_figures
 
     obs, snn, snn_rec, ann, ann_rec = _recorded_pendulum_policies(1)
     r, r_mem = snn_rec["mlp_extractor.actor.layers.0"].rate, snn_rec["action_net"].rate
     r_out = ann_rec["mlp_extractor.actor.layers.0"].rate
     r_pos = (obs > 0).float().mean().item()
     T = snn.num_steps
-    assert inference_estimate(snn_rec, snn).energy_j == pytest.approx(snn_energy(1, T, 3, 256, 1, r, r_mem))
+    executed = inference_estimate(snn_rec, snn)
+    assert executed.kind == "snn" and executed.precision == "fp32" and executed.rates["T"] == T
+    assert executed.energy_j == snn.energy_breakdown(snn_rec, EnergyCosts(FP32)).energy_j
     assert inference_estimate(snn_rec, snn, "paper").energy_j == pytest.approx(snn_energy(1, 1, 3, 256, 1, r, r_mem))
-    assert inference_estimate(ann_rec, ann).energy_j == pytest.approx(ann_energy(1, 1, 3, 256, 1, 1.0, r_out))
+    assert inference_estimate(ann_rec, ann).count("mac") == pytest.approx(3 * 256 + r_out * 256)   # dense inputs
     assert inference_estimate(ann_rec, ann, "paper").energy_j == pytest.approx(ann_energy(1, 1, 3, 256, 1, r_pos, r_out))
     snn_figures, ann_figures = inference_figures(snn_rec, snn), inference_figures(ann_rec, ann)
-    assert snn_figures["energy/physical_nJ"] == pytest.approx(T * snn_figures["energy/paper_nJ"])
+    assert list(snn_figures)[:4] == ["energy/executed_nJ", "energy/executed_memory_nJ", "energy/executed_macs",
+                                     "energy/executed_acs"]
+    assert snn_figures["energy/executed_nJ"] == pytest.approx(executed.energy_nj)
+    assert snn_figures["energy/executed_int8_nJ"] == pytest.approx(snn.energy_breakdown(snn_rec, EnergyCosts(INT8)).energy_nj)
+    assert snn_figures["energy/executed_acs"] == pytest.approx(r * 256 * T * 1)   # one accumulate per delivered spike
     assert snn_figures["energy/T"] == T and snn_figures["energy/r"] == r and snn_figures["energy/r_mem"] == r_mem
     assert ann_figures["energy/r_in_positive"] == pytest.approx(r_pos) and ann_figures["energy/r_out"] == r_out
-    assert ann_figures["energy/paper_macs"] < ann_figures["energy/physical_macs"]   # fewer inputs count as active
-    with pytest.raises(ValueError, match=r"convention must be one of \['physical', 'paper'\]"):
-        inference_estimate(snn_rec, snn, "literal")
+    assert ann_figures["energy/paper_macs"] < ann_figures["energy/executed_macs"]   # fewer inputs count as active
+    with pytest.raises(ValueError, match=r"convention must be one of \['executed', 'paper'\]"):
+        inference_estimate(snn_rec, snn, "physical")
 
 
 def test_paper_rates_both_ways():
     """The paper's rates: its convention (same B T) saves 65.69 %; charging the SNN its T = 5 time
-    steps per decision against one ANN pass, the SNN costs 71.6 % more (docs/energy.md)."""
+    steps per decision with eq. (7)'s gating against one ANN pass, the SNN costs 71.6 % more
+    (docs/energy.md)."""
     sizes = dict(n0=29, n1=256, n2=7)
     snn_step = snn_energy(1, 1, spike_rate=0.34, out_active_rate=1.0, **sizes)
     ann_pass = ann_energy(1, 1, in_active_rate=1.0, hidden_active_rate=0.44, **sizes)

@@ -8,7 +8,7 @@ from stable_baselines3 import PPO
 
 import sb3_snn  # noqa: F401  (registers the policy aliases)
 from sb3_snn.callbacks import EnergyCallback
-from sb3_snn.energy import ann_energy
+from sb3_snn.energy import ann_breakdown, ann_energy
 
 SMALL = {"hidden_sizes": [32]}
 
@@ -37,18 +37,29 @@ def test_snn_energy_keys_in_tensorboard_with_dense_ann_bound(tmp_path):
     model.learn(128, callback=callback, tb_log_name="snn")
     logged = _scalars(tmp_path)
     for key in ("snn/spike_rate", "snn/dead_fraction", "snn/out_active_rate", "energy/snn_nJ_per_inference",
-                "energy/ann_nJ_per_inference", "energy/saving", "energy/ann_measured"):
+                "energy/snn_memory_nJ_per_inference", "energy/snn_int8_nJ_per_inference",
+                "energy/ann_nJ_per_inference", "energy/ann_int8_nJ_per_inference", "energy/saving",
+                "energy/saving_int8", "energy/ann_measured", "energy/paper_snn_nJ", "energy/paper_ann_nJ",
+                "energy/paper_saving"):
         assert key in logged and len(logged[key]) == 2, key
     assert any(k.startswith("snn/spike_rate/") for k in logged)
     rate = logged["snn/spike_rate"][-1]
     assert 0.0 < rate < 1.0
-    # Without a twin, the ANN figure is the dense bound of the same sizes: r_in = r_out = 1.
+    # Without a twin, the ANN figures are the dense bound of the same sizes: r_in = r_out = 1.
     n0 = model.observation_space.shape[0]
-    dense = ann_energy(1, 1, n0, 32, 7, 1.0, 1.0) * 1e9  # J -> nJ
+    dense = ann_breakdown((n0, 32, 7), 1.0, (1.0,)).energy_nj
     assert logged["energy/ann_nJ_per_inference"][-1] == pytest.approx(dense, rel=1e-5)
+    assert logged["energy/paper_ann_nJ"][-1] == pytest.approx(ann_energy(1, 1, n0, 32, 7, 1.0, 1.0) * 1e9, rel=1e-5)
     assert logged["energy/ann_measured"][-1] == 0.0
-    assert callback.last["energy/saving"] == pytest.approx(
-        1 - callback.last["energy/snn_nJ_per_inference"] / callback.last["energy/ann_nJ_per_inference"])
+    last = callback.last
+    assert last["energy/saving"] == pytest.approx(
+        1 - last["energy/snn_nJ_per_inference"] / last["energy/ann_nJ_per_inference"])
+    assert last["energy/saving_int8"] == pytest.approx(
+        1 - last["energy/snn_int8_nJ_per_inference"] / last["energy/ann_int8_nJ_per_inference"])
+    assert last["energy/paper_saving"] == pytest.approx(1 - last["energy/paper_snn_nJ"] / last["energy/paper_ann_nJ"])
+    # the executed count is logged first, the paper's after it
+    keys = [k for k in last if k.startswith("energy/")]
+    assert keys.index("energy/snn_nJ_per_inference") < keys.index("energy/paper_snn_nJ")
 
 
 def test_measured_ann_twin(tmp_path):
@@ -58,7 +69,7 @@ def test_measured_ann_twin(tmp_path):
     model.learn(64, callback=callback, tb_log_name="snn")
     assert callback.last["energy/ann_measured"] == 1.0
     n0 = model.observation_space.shape[0]
-    dense = ann_energy(1, 1, n0, 32, 7, 1.0, 1.0) * 1e9  # J -> nJ
+    dense = ann_breakdown((n0, 32, 7), 1.0, (1.0,)).energy_nj
     # ReLU sparsity makes the measured twin cheaper than its dense bound.
     assert 0 < callback.last["energy/ann_nJ_per_inference"] < dense
 
@@ -68,7 +79,8 @@ def test_energy_callback_on_ann_policy(tmp_path):
     callback = EnergyCallback()
     model.learn(64, callback=callback, tb_log_name="ann")
     logged = _scalars(tmp_path)
-    assert {"ann/active_rate", "ann/dead_fraction", "energy/ann_nJ_per_inference"} <= set(logged)
+    assert {"ann/active_rate", "ann/dead_fraction", "energy/ann_nJ_per_inference", "energy/ann_int8_nJ_per_inference",
+            "energy/paper_ann_nJ"} <= set(logged)
     assert not any(k.startswith("snn/") for k in logged)
 
 

@@ -16,8 +16,8 @@ import sb3_snn  # noqa: F401
 from gym_spacearm import MAX_EPISODE_STEPS
 from gym_spacearm.scripted import scripted_observations
 from gym_spacearm.wrappers import flatten_observations as flatten_for
-from sb3_snn.energy import ann_energy, snn_energy
-from sb3_snn.energy_report import energy_table, main, to_csv, to_markdown
+from sb3_snn.energy import PRECISIONS, EnergyCosts, ann_breakdown, ann_energy, snn_breakdown, snn_energy
+from sb3_snn.energy_report import breakdown_markdown, energy_table, main, to_csv, to_markdown
 
 SMALL = {"hidden_sizes": [32]}
 
@@ -32,7 +32,7 @@ def raw_observations():
     return scripted_observations(episodes=1)
 
 
-def test_rows_match_the_energy_formulas(raw_observations):
+def test_rows_match_the_energy_models(raw_observations):
     snn, ann = _model("SNNPolicy"), _model("ANNPolicy")
     obs = flatten_for(raw_observations, 58)
     rows = energy_table({"SNN": snn.policy, "ANN": ann.policy}, obs)
@@ -41,27 +41,39 @@ def test_rows_match_the_energy_formulas(raw_observations):
     assert s.batch == a.batch == len(obs) == MAX_EPISODE_STEPS
     assert s.steps == snn.policy.num_steps and a.steps == 1
     assert s.sizes == a.sizes == (58, 32, 7)
-    assert 0 < s.rate < 1 and 0 < s.out_rate <= 1
-    assert s.energy_mj == pytest.approx(snn_energy(MAX_EPISODE_STEPS, s.steps, 58, 32, 7, s.rate, s.out_rate) * 1e3, rel=1e-6)
-    assert a.energy_mj == pytest.approx(ann_energy(MAX_EPISODE_STEPS, 1, 58, 32, 7, a.rate, a.out_rate) * 1e3, rel=1e-6)
-    assert s.saving == pytest.approx(1 - s.energy_mj / a.energy_mj)
-    assert a.saving is None
+    assert 0 < s.rate < 1 and 0 < s.out_rate <= 1 and 0 < s.input_rate <= 1
+    for name, precision in PRECISIONS.items():     # the executed count, one inference
+        costs = EnergyCosts(precision)
+        expected = snn_breakdown((58, 32, 7), s.steps, (s.rate,), s.input_rate, costs)
+        assert s.executed_nj[name] == pytest.approx(expected.energy_nj, rel=1e-9)
+        assert s.executed_memory_nj[name] == pytest.approx(expected.memory_nj, rel=1e-9)
+        expected = ann_breakdown((58, 32, 7), a.input_rate, (a.rate,), costs)
+        assert a.executed_nj[name] == pytest.approx(expected.energy_nj, rel=1e-9)
+        assert s.savings[f"executed {name}"] == pytest.approx(1 - s.executed_nj[name] / a.executed_nj[name])
+    # the paper's, B = T = 1 (its r_in is the share of inputs > 0)
+    assert s.paper_nj == pytest.approx(snn_energy(1, 1, 58, 32, 7, s.rate, s.out_rate) * 1e9, rel=1e-6)
+    r_pos = float((obs > 0).mean())
+    assert a.paper_nj == pytest.approx(ann_energy(1, 1, 58, 32, 7, r_pos, a.rate) * 1e9, rel=1e-6)
+    assert s.savings["paper"] == pytest.approx(1 - s.paper_nj / a.paper_nj)
+    assert a.savings is None
     md = to_markdown(rows)
-    assert md.splitlines()[0].startswith("| model | r (r_in) | r_mem (r_out) | B | T | N0 | N1 | N2 | E (mJ)")
-    assert len(md.splitlines()) == 4
+    header = md.splitlines()[0]
+    assert header.startswith("| model | B | T | N0 | N1 | N2 | r_in | r (r_out) | r_mem | executed fp32 (nJ)")
+    assert header.index("executed fp32") < header.index("executed int8") < header.index("paper eqs. (7)-(8) (nJ)")
+    assert header.endswith("| saving, executed fp32 | saving, executed int8 | saving, paper |")
+    assert "mJ" not in header and len(md.splitlines()) == 4
     parsed = list(csv.DictReader(io.StringIO(to_csv(rows))))
     assert [r["model"] for r in parsed] == ["SNN", "ANN"]
-    assert float(parsed[0]["energy_mJ"]) == pytest.approx(s.energy_mj)
-    # one unit per kind of figure: the paper's batch energy in mJ, one inference in nJ (as everywhere else)
-    assert s.energy_nj_per_inference == pytest.approx(s.energy_mj * 1e6 / s.batch)
-    assert float(parsed[0]["energy_nJ_per_inference"]) == pytest.approx(s.energy_nj_per_inference)
-    assert md.splitlines()[0].endswith("| E per inference (nJ) | MACs | ACs | saving |")
+    assert float(parsed[0]["executed_fp32_nJ"]) == pytest.approx(s.executed_nj["fp32"]) == s.energy_nj_per_inference
+    assert float(parsed[0]["saving_paper"]) == pytest.approx(s.savings["paper"])
+    details = breakdown_markdown(rows)
+    assert "SNN, fp32:" in details and "ANN, int8:" in details and "Break-even spike rate" in details
 
 
 def test_a_table_without_an_ann_row_has_no_empty_saving_column(raw_observations):
     rows = energy_table({"SNN": _model("SNNPolicy").policy}, flatten_for(raw_observations, 58))
     header = to_markdown(rows).splitlines()[0]
-    assert header.endswith("| MACs | ACs |") and "saving" not in header
+    assert header.endswith("| paper eqs. (7)-(8) (nJ) |") and "saving" not in header
     assert "saving" not in to_csv(rows).splitlines()[0]
 
 
@@ -87,7 +99,7 @@ def test_spacearm_script_with_vecnormalize_stats_and_two_obs_modes(tmp_path, cap
     assert code == 0
     out = capsys.readouterr().out
     assert "| snn |" in out and "| ann |" in out and "%" in out
-    assert (tmp_path / "t.csv").read_text().startswith("model,kind,rate")
+    assert (tmp_path / "t.csv").read_text().startswith("model,kind,B,T,sizes,r_in")
     assert (tmp_path / "t.md").read_text() == out
 
 
@@ -107,7 +119,10 @@ def test_generic_cli_on_saved_observations_of_any_env(tmp_path, capsys):
     np.save(tmp_path / "obs.npy", np.stack([env.observation_space.sample() for _ in range(50)]))
     assert main([f"p={tmp_path / 'pendulum.zip'}", "--observations", str(tmp_path / "obs.npy")]) == 0
     out = capsys.readouterr().out
-    assert "| p | " in out and "| 50 | 5 | 3 | 32 | 1 |" in out
+    assert "| p | 50 | 5 | 3 | 32 | 1 |" in out
+    assert main([f"p={tmp_path / 'pendulum.zip'}", "--observations", str(tmp_path / "obs.npy"), "--breakdown"]) == 0
+    out = capsys.readouterr().out
+    assert "SNN, fp32:" in out and "| hidden1 | mac | compute |" in out and "SNN, int8:" in out
     np.save(tmp_path / "wrong.npy", np.zeros((5, 4)))
     with pytest.raises(SystemExit) as err:
         main([f"p={tmp_path / 'pendulum.zip'}", "--observations", str(tmp_path / "wrong.npy")])

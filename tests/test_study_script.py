@@ -50,8 +50,8 @@ def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
     # one inference's energy both ways on each model's own evaluation states
     snn, ann = rows[0], rows[1]
     assert float(snn["energy/T"]) == 5 and float(ann["energy/T"]) == 1
-    assert 0 < float(snn["energy/paper_nJ"]) < float(snn["energy/physical_nJ"])
-    assert float(ann["energy/paper_nJ"]) <= float(ann["energy/physical_nJ"])
+    assert 0 < float(snn["energy/paper_nJ"]) < float(snn["energy/executed_nJ"])
+    assert 0 < float(ann["energy/paper_nJ"]) < float(ann["energy/executed_nJ"])
     for name in ("success.png", "reward_curves.png", "reward_terms.png", "learning_curves.png"):
         assert (out / name).stat().st_size > 5_000, name
     stats = json.loads((out / "stats.json").read_text())
@@ -64,8 +64,8 @@ def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
     assert verdicts[("SNN beats ANN in grasp and lift (unimodal)", "lifted_rate")] == "not run"
     assert verdicts[("SNN beats ANN in grasp and lift (multimodal)", "lifted_rate")] in (
         "reproduced", "refuted", "cannot tell")
-    assert {(e["obs_mode"], e["convention"]) for e in stats["energy"]} == {("multimodal", "physical"),
-                                                                          ("multimodal", "paper")}
+    assert [e["convention"] for e in stats["energy"]] == ["executed", "executed_int8", "paper"]
+    assert {e["obs_mode"] for e in stats["energy"]} == {"multimodal"}
     assert "## The paper's claims" in (out / "stats.md").read_text()
     # curves.csv keeps the learning curves: the statistics recompute from the CSVs alone (a committed study)
     with open(out / "curves.csv") as f:

@@ -132,15 +132,15 @@ def test_the_statistics_name_the_simulator_and_flag_mixed_releases():
 
 def test_energy_per_model_averages_joules_counts_and_rates_of_its_runs_both_ways():
     """Per trained model: nJ, MACs, ACs and the rates they come from, under each convention."""
-    rows = [{"model": "snn_multimodal", "energy/physical_nJ": nj, "energy/physical_macs": 100, "energy/physical_acs": ac,
+    rows = [{"model": "snn_multimodal", "energy/executed_nJ": nj, "energy/executed_macs": 100, "energy/executed_acs": ac,
              "energy/paper_nJ": nj / 5, "energy/paper_macs": 20, "energy/paper_acs": ac / 5, "energy/T": 5,
              "energy/r": r, "energy/r_mem": 1.0, "energy/r_out": ""} for nj, ac, r in ((70, 2000, 0.1), (80, 3000, 0.2))]
-    rows.append({"model": "ann_multimodal", "energy/physical_nJ": 85, "energy/physical_macs": 150,
-                 "energy/physical_acs": 150, "energy/T": 1, "energy/r_in_nonzero": 1.0, "energy/r_in_positive": 0.5,
+    rows.append({"model": "ann_multimodal", "energy/executed_nJ": 85, "energy/executed_macs": 150,
+                 "energy/executed_acs": 150, "energy/T": 1, "energy/r_in_nonzero": 1.0, "energy/r_in_positive": 0.5,
                  "energy/r_out": 0.48, "energy/r": ""})       # no paper figures recorded: left out, not zero
-    table = stats.energy_by_model(rows, ("physical", "paper"))
+    table = stats.energy_by_model(rows, ("executed", "paper"))
     assert [(e["model"], e["convention"]) for e in table] == [
-        ("snn_multimodal", "physical"), ("snn_multimodal", "paper"), ("ann_multimodal", "physical")]
+        ("snn_multimodal", "executed"), ("snn_multimodal", "paper"), ("ann_multimodal", "executed")]
     snn = table[0]
     assert (snn["runs"], snn["nJ"], snn["macs"], snn["acs"]) == (2, 75.0, 100.0, 2500.0)
     assert snn["rates"] == pytest.approx({"T": 5.0, "r": 0.15, "r_mem": 1.0})
@@ -148,4 +148,4 @@ def test_energy_per_model_averages_joules_counts_and_rates_of_its_runs_both_ways
                                                              "r_out": 0.48}
     markdown = stats.to_markdown({"reps": 1, "episodes": 100, "success": {}, "claims_variant": "drifting",
                                   "claims": [], "energy": [], "energy_by_model": table, "time_to_threshold": {}})
-    assert "| snn_multimodal | 2 | physical | 75.0 | 100 | 2,500 | T 5, r 0.15, r_mem 1 |" in markdown
+    assert "| snn_multimodal | 2 | executed | 75.0 | 100 | 2,500 | T 5, r 0.15, r_mem 1 |" in markdown

@@ -1,12 +1,13 @@
 """Tutorial 3: watch spikes and the energy estimate in TensorBoard, and measure them offline.
 
 Two callbacks log to TensorBoard at every rollout end: ``CurriculumCallback`` (``curriculum/*`` and
-``reward/<term>``) and ``EnergyCallback`` (``snn/*`` spike statistics and ``energy/*``: the paper's
-model of the SNN's and the ANN's arithmetic per inference). Given an equal-sized ``ANNPolicy``
-twin, ``EnergyCallback`` measures the twin on the same observations instead of using its dense
-upper bound. This script trains with both callbacks, reads the TensorBoard event file back, prints
-the last value of every scalar, and then measures a deterministic rollout with an
-``ActivityRecorder`` and ``estimate_policy_energy``, layer by layer.
+``reward/<term>``) and ``EnergyCallback`` (``snn/*`` spike statistics and ``energy/*``: what one
+inference of the SNN and of the ANN executes, memory included, and the paper's model beside it).
+Given an equal-sized ``ANNPolicy`` twin, ``EnergyCallback`` measures the twin on the same
+observations instead of using its dense upper bound. This script trains with both callbacks, reads
+the TensorBoard event file back, prints the last value of every scalar, and then measures a
+deterministic rollout with an ``ActivityRecorder`` and the policy's executed energy breakdown,
+layer by layer.
 
     python docs/tutorials/03_spikes_and_energy_in_tensorboard.py          # 20,000 env steps
     tensorboard --logdir runs/tutorial_03/tb                               # the curves
@@ -18,7 +19,6 @@ import argparse
 import os
 from pathlib import Path
 
-import numpy as np
 import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import CallbackList
@@ -28,7 +28,7 @@ from tensorboard.backend.event_processing.event_accumulator import EventAccumula
 
 import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
 import sb3_snn  # noqa: F401  (registers "SNNPolicy" and "ANNPolicy")
-from sb3_snn import ActivityRecorder, estimate_policy_energy
+from sb3_snn import INT8, ActivityRecorder, EnergyCosts, estimate_policy_energy
 from sb3_snn.callbacks import CurriculumCallback, EnergyCallback
 from sb3_snn.curriculum import CurriculumSchedule
 
@@ -81,17 +81,19 @@ def main() -> None:
             obs, _, dones, _ = venv.step(model.predict(obs, deterministic=True)[0])
             if dones[0]:
                 break
-        per_episode = estimate_policy_energy(recorder, model.policy)          # all recorded inferences
-        per_inference = estimate_policy_energy(recorder, model.policy, batch_size=1)
+        executed = model.policy.energy_breakdown(recorder)                  # one inference, float32, memory included
+        executed_int8 = model.policy.energy_breakdown(recorder, EnergyCosts(INT8))
+        paper = estimate_policy_energy(recorder, model.policy, batch_size=1, steps=1)   # eqs. (7)-(8), one time step
         rates = {name: activity.rate for name, activity in recorder.layers.items()}
         inferences = recorder.activity_of(model.policy.action_net).samples
     venv.close()
     print(f"\none episode, {inferences} inferences:")
     print(f"  rates per layer: { {name: round(rate, 3) for name, rate in rates.items()} }")
-    print(f"  SNN energy per inference: {per_inference.energy_j * 1e9:.2f} nJ "
-          f"({per_inference.ops.macs:.0f} MACs, {per_inference.ops.acs:.0f} ACs); "
-          f"per layer (nJ): {np.round(np.array(per_inference.layer_energy_j) * 1e9, 2).tolist()}")
-    print(f"  whole episode: {per_episode.energy_j * 1e6:.3f} uJ; {per_episode.note}")
+    print(f"  SNN energy per inference: {executed.energy_nj:.2f} nJ executed in float32 (memory "
+          f"{executed.memory_nj:.2f} nJ), {executed_int8.energy_nj:.2f} nJ in int8; per layer (nJ): "
+          f"{ {layer: round(nj, 2) for layer, nj in executed.by_layer().items()} }")
+    print(f"  the paper's eqs. (7)-(8), one time step: {paper.energy_j * 1e9:.2f} nJ ({paper.ops.macs:.0f} MACs, "
+          f"{paper.ops.acs:.0f} ACs); {paper.note}")
     print(f"\ntensorboard --logdir {args.out / 'tb'}")
 
 
