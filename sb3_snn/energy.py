@@ -533,7 +533,7 @@ def break_even_spike_rate(layer_sizes: Sequence[int], steps: int, input_rate: fl
 @dataclass(frozen=True)
 class OpCounts:
     """
-    Operation counts of one layer (or a sum of layers), expected values given the activity rates.
+    The paper's operation counts of one layer (or a sum of layers), expected values given the rates.
 
     :param macs: operations charged ``mac_pj`` each (multiplies of real-valued inputs)
     :param acs: operations charged ``ac_pj`` each (additions; for spike inputs these are the
@@ -557,7 +557,7 @@ class OpCounts:
 @dataclass(frozen=True)
 class EnergyEstimate:
     """
-    Energy estimate of a network: per-layer operation counts and the total energy.
+    The paper's energy estimate of a network (eqs. (7)-(8)): per-layer operation counts and the total.
 
     :param kind: ``"snn"`` or ``"ann"``
     :param layers: operation counts per synaptic layer (input layer first, readout last)
