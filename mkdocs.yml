@@ -167,6 +167,7 @@ nav:
           - activity: api/sb3_snn.activity.md
           - energy: api/sb3_snn.energy.md
           - energy_report: api/sb3_snn.energy_report.md
+          - quantization: api/sb3_snn.quantization.md
           - export: api/sb3_snn.export.md
           - checkpoints: api/sb3_snn.checkpoints.md
           - provenance: api/sb3_snn.provenance.md
@@ -189,5 +190,6 @@ nav:
           - train_torch: api/spacearm_lab.train_torch.md
           - evaluation: api/spacearm_lab.evaluation.md
           - evaluate: api/spacearm_lab.evaluate.md
+          - quantize: api/spacearm_lab.quantize.md
           - study: api/spacearm_lab.study.md
           - stats: api/spacearm_lab.stats.md
