@@ -19,7 +19,7 @@ world ``i`` reproduces a single env seeded alike) and the bookkeeping of what wa
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, fields
 from typing import Any, Mapping, Sequence
 
 import mujoco
@@ -52,58 +52,74 @@ _DIVERGENCE_IDS = np.array([int(w) for w in DIVERGENCE_WARNINGS])
 
 @dataclass(frozen=True)
 class TaskSettings:
-    """Everything that defines the task, validated once (the env and the vector env share it).
+    """The task's settings: the arguments of ``SpaceArmGrasp-v0`` (of the single env and the vector env
+    alike, the one place they are written), validated and normalised when built; a ``ValueError``
+    names a bad one. The reference is :class:`~gym_spacearm.env.SpaceArmGraspEnv`'s Arguments section.
 
-    Arguments as :class:`~gym_spacearm.env.SpaceArmGraspEnv`'s; ``variants`` is the tuple of
-    variants to draw from and ``object_kind`` the fixed kind's index (None: drawn).
+    :param control_mode: one of :data:`gym_spacearm.control.CONTROL_MODES`.
+    :param stage: the curriculum stage (1-based) of the first episodes.
+    :param object_kind: a name of :data:`gym_spacearm.objects.OBJECT_KINDS`, or ``None`` (drawn per reset).
+    :param variant: a variant or a sequence of them (one drawn per reset); a tuple once built.
+    :param microgravity_config: the cabin's physics (``None``: the defaults).
+    :param reward_config: the reward parameters (``None``: the defaults).
+    :param stages: the curriculum's stages.
+    :param reward_terms: the reward terms paid (:class:`gym_spacearm.rewards.RewardTerm`).
+    :param control_config: the controller's limits (``None``: the defaults).
+    :param reset_config: the start distribution (``None``: the defaults).
+    :param frame_skip: physics substeps per control step.
     """
 
     control_mode: str = "ee_delta"
     stage: int = DEFAULT_STAGE
-    object_kind: int | None = None
-    variants: tuple[str, ...] = (DEFAULT_VARIANT,)
-    microgravity_config: MicrogravityConfig = field(default_factory=MicrogravityConfig)
-    reward_config: R.RewardConfig = field(default_factory=R.RewardConfig)
+    object_kind: str | None = None
+    variant: str | Sequence[str] = DEFAULT_VARIANT
+    microgravity_config: MicrogravityConfig | None = None
+    reward_config: R.RewardConfig | None = None
     stages: tuple[Stage, ...] = DEFAULT_STAGES
-    reward_terms: tuple[R.RewardTerm, ...] = R.DEFAULT_REWARD_TERMS
-    control_config: ControlConfig = field(default_factory=ControlConfig)
-    reset_config: ResetConfig = field(default_factory=ResetConfig)
+    reward_terms: Sequence[R.RewardTerm] = R.DEFAULT_REWARD_TERMS
+    control_config: ControlConfig | None = None
+    reset_config: ResetConfig | None = None
     frame_skip: int = FRAME_SKIP
 
-    @classmethod
-    def from_arguments(cls, control_mode: str = "ee_delta", stage: int = DEFAULT_STAGE,
-                       object_kind: str | None = None, variant: str | Sequence[str] = DEFAULT_VARIANT,
-                       microgravity_config: MicrogravityConfig | None = None,
-                       reward_config: R.RewardConfig | None = None, stages: tuple[Stage, ...] = DEFAULT_STAGES,
-                       control_config: ControlConfig | None = None, reset_config: ResetConfig | None = None,
-                       frame_skip: int = FRAME_SKIP,
-                       reward_terms: Sequence[R.RewardTerm] = R.DEFAULT_REWARD_TERMS) -> "TaskSettings":
-        """The settings of the env's keyword arguments; a ``ValueError`` names a bad one."""
-        if control_mode not in CONTROL_MODES:
-            raise ValueError(f"control_mode must be one of {list(CONTROL_MODES)}, got {control_mode!r}")
-        variants = check_variants(variant)
-        for name, value, kind in (("microgravity_config", microgravity_config, MicrogravityConfig),
-                                  ("reward_config", reward_config, R.RewardConfig),
-                                  ("control_config", control_config, ControlConfig),
-                                  ("reset_config", reset_config, ResetConfig)):
+    def __post_init__(self) -> None:
+        if self.control_mode not in CONTROL_MODES:
+            raise ValueError(f"control_mode must be one of {list(CONTROL_MODES)}, got {self.control_mode!r}")
+        for name, kind in (("microgravity_config", MicrogravityConfig), ("reward_config", R.RewardConfig),
+                           ("control_config", ControlConfig), ("reset_config", ResetConfig)):
+            value = getattr(self, name)
             if value is not None and not isinstance(value, kind):
                 raise ValueError(f"{name} must be a {kind.__name__} or None, got {value!r}")
-        if isinstance(frame_skip, bool) or not isinstance(frame_skip, (int, np.integer)) or frame_skip < 1:
-            raise ValueError(f"frame_skip must be an int >= 1, got {frame_skip!r}")
-        stages = tuple(stages)
-        reward_terms = R.check_reward_terms(reward_terms)
+            object.__setattr__(self, name, value if value is not None else kind())
+        if isinstance(self.frame_skip, bool) or not isinstance(self.frame_skip, (int, np.integer)) or self.frame_skip < 1:
+            raise ValueError(f"frame_skip must be an int >= 1, got {self.frame_skip!r}")
+        stages = tuple(self.stages)
+        reward_terms = R.check_reward_terms(self.reward_terms)
         names = [t.name for t in reward_terms]
         for k, st in enumerate(stages, 1):
             unknown = sorted(t for t, w in getattr(st, "reward_weights", {}).items() if t not in names and w != 0)
             if unknown:
                 raise ValueError(f"stages[{k - 1}] ({getattr(st, 'name', st)!r}) weighs reward terms {unknown} that "
                                  f"are not among reward_terms {names}")
-        return cls(control_mode=control_mode, stage=check_stage(stage, stages),
-                   object_kind=None if object_kind is None else object_kind_index(object_kind),
-                   variants=variants, microgravity_config=microgravity_config or MicrogravityConfig(),
-                   reward_config=reward_config or R.RewardConfig(), stages=stages,
-                   control_config=control_config or ControlConfig(), reset_config=reset_config or ResetConfig(),
-                   frame_skip=int(frame_skip), reward_terms=reward_terms)
+        if self.object_kind is not None:
+            object_kind_index(self.object_kind)   # a ValueError names the kinds
+        for name, value in (("variant", check_variants(self.variant)), ("stages", stages),
+                            ("stage", check_stage(self.stage, stages)), ("reward_terms", reward_terms),
+                            ("frame_skip", int(self.frame_skip))):
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def from_arguments(cls, **arguments: Any) -> TaskSettings:
+        """The settings of the env's keyword arguments; a ``ValueError`` names a bad or unknown one."""
+        unknown = sorted(set(arguments) - {f.name for f in fields(cls)})
+        if unknown:
+            raise ValueError(f"unknown arguments {unknown}; the task's are {[f.name for f in fields(cls)]} "
+                             "(and the single env's render_mode, width, height, camera_name)")
+        return cls(**arguments)
+
+    @property
+    def object_kind_index(self) -> int | None:
+        """The fixed object kind's index in :data:`gym_spacearm.objects.OBJECT_KINDS` (``None``: drawn)."""
+        return None if self.object_kind is None else object_kind_index(self.object_kind)
 
     @property
     def action_dim(self) -> int:
@@ -266,7 +282,7 @@ class GraspEngine:
         # The one episode state.
         self.pending_stage = np.full(n, settings.stage)   # host: read only at a reset
         self.stage = dev(np.full(n, settings.stage))
-        self.conditions: list[Conditions] = [Conditions(settings.variants[0], 0)] * n
+        self.conditions: list[Conditions] = [Conditions(settings.variant[0], 0)] * n
         self.side = dev(np.zeros(n))
         self.object_start = dev(np.zeros((n, 3)))
         self.hold_origin = dev(np.full(n, np.nan))
@@ -307,7 +323,7 @@ class GraspEngine:
         The other worlds are untouched; the frame and observations of every world are current after it.
         """
         s = self.settings
-        draws = [draw_start(rng, s.variants, s.object_kind, s.microgravity_config, s.reset_config, options)
+        draws = [draw_start(rng, s.variant, s.object_kind_index, s.microgravity_config, s.reset_config, options)
                  for rng in rngs]
         self._write_start(np.asarray(ids), draws)
 

@@ -11,23 +11,17 @@ from __future__ import annotations
 import atexit
 import weakref
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
-from gym_spacearm import rewards as R
 from gym_spacearm.backend import DataBackend
-from gym_spacearm.control import (
-    ControlConfig,
-)
-from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, Stage
-from gym_spacearm.engine import FRAME_SKIP, GraspEngine, ModelIndex, TaskSettings
+from gym_spacearm.engine import GraspEngine, ModelIndex, TaskSettings
 from gym_spacearm.layout import FEATURE_NAMES, TACTILE, modality_space
-from gym_spacearm.microgravity import DEFAULT_VARIANT, Conditions, MicrogravityConfig
+from gym_spacearm.microgravity import Conditions
 from gym_spacearm.objects import OBJECT_KINDS
-from gym_spacearm.start import ResetConfig
 from gym_spacearm.tactile import TACTILE_FEATURE_NAMES
 
 #: The scene, shipped inside the package.
@@ -170,8 +164,10 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     ``control_mode`` ("ee_delta", "joint"), ``stage`` (1, 2, 3; default 3, the full task),
     ``object_kind`` (a name from ``OBJECT_KINDS`` or None for random), ``variant`` ("velcro",
     "floating", "drifting", or a sequence of them), ``microgravity_config``, ``reward_config``,
-    ``stages``, ``reward_terms``, ``control_config``, ``reset_config``, ``render_mode`` ("human", "rgb_array",
-    "depth_array"), ``width``, ``height``, ``camera_name``. ``obs_mode`` ("multimodal", "unimodal",
+    ``stages``, ``reward_terms``, ``control_config``, ``reset_config``, ``frame_skip`` (physics
+    substeps per control step), ``render_mode`` ("human", "rgb_array", "depth_array"), ``width``,
+    ``height``, ``camera_name``. The task's arguments are defined once, as the fields of
+    :class:`gym_spacearm.engine.TaskSettings` (the vector env takes the same). ``obs_mode`` ("multimodal", "unimodal",
     "dict") is applied by ``gymnasium.make``.
 
     ## Version History
@@ -203,40 +199,23 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     #: Name of every entry of each modality, in order.
     feature_names = FEATURE_NAMES
 
-    def __init__(
-        self,
-        control_mode: str = "ee_delta",
-        stage: int = DEFAULT_STAGE,
-        object_kind: str | None = None,
-        variant: str | Sequence[str] = DEFAULT_VARIANT,
-        microgravity_config: MicrogravityConfig | None = None,
-        reward_config: R.RewardConfig | None = None,
-        stages: tuple[Stage, ...] = DEFAULT_STAGES,
-        control_config: ControlConfig | None = None,
-        reset_config: ResetConfig | None = None,
-        render_mode: str | None = None,
-        width: int = 640,
-        height: int = 480,
-        camera_name: str = "overview",
-        frame_skip: int = FRAME_SKIP,
-        reward_terms: Sequence[R.RewardTerm] = R.DEFAULT_REWARD_TERMS,
-    ) -> None:
-        settings = TaskSettings.from_arguments(control_mode, stage, object_kind, variant, microgravity_config,
-                                               reward_config, stages, control_config, reset_config, frame_skip,
-                                               reward_terms)
+    def __init__(self, render_mode: str | None = None, width: int = 640, height: int = 480,
+                 camera_name: str = "overview", **task: Any) -> None:
+        """:param task: the task's arguments (Arguments above), keywords of
+        :class:`gym_spacearm.engine.TaskSettings`, where they are defined; rendering is this class's own."""
+        settings = TaskSettings.from_arguments(**task)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         for name, value in (("width", width), ("height", height)):
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
                 raise ValueError(f"{name} must be an int >= 1, got {value!r}")
-        utils.EzPickle.__init__(self, control_mode, stage, object_kind, variant, microgravity_config,
-                                reward_config, stages, control_config, reset_config, render_mode,
-                                width, height, camera_name, frame_skip, reward_terms)
+        utils.EzPickle.__init__(self, render_mode=render_mode, width=width, height=height, camera_name=camera_name,
+                                **task)
         self.settings = settings
         self.control_mode = settings.control_mode
         self.stages = settings.stages
-        self.variants = settings.variants
+        self.variants = settings.variant
         self.microgravity_config = settings.microgravity_config
         self.reward_config = settings.reward_config
         self.reward_terms = settings.reward_terms

@@ -144,10 +144,7 @@ def vector_task(owner: str, num_envs: object, max_episode_steps: object, backend
         raise ValueError(f"render_mode must be None for {owner}, got {env_kwargs['render_mode']!r}; "
                          "render one world with gymnasium.make")
     kwargs = {k: v for k, v in env_kwargs.items() if k not in ("render_mode", "width", "height", "camera_name")}
-    try:
-        settings = TaskSettings.from_arguments(**kwargs)
-    except TypeError as error:  # an unknown keyword
-        raise ValueError(f"{error}; the arguments are those of SpaceArmGraspEnv") from None
+    settings = TaskSettings.from_arguments(**kwargs)
     model = mujoco.MjModel.from_xml_path(str(MODEL_PATH))
     settings.apply_to_model(model)
     return settings, model

@@ -158,7 +158,7 @@ def test_an_unknown_backend_is_named():
 
 
 def test_an_unknown_keyword_is_named():
-    with pytest.raises(ValueError, match="unexpected keyword argument 'stge'"):
+    with pytest.raises(ValueError, match=r"unknown arguments \['stge'\]"):
         SpaceArmGraspVectorEnv(2, stge=2)
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pickle
 import re
 import subprocess
 import sys
@@ -410,3 +411,27 @@ def test_hold_features_holds_the_named_entries_and_names_the_allowed_ones():
         HoldFeatures(gym.make("SpaceArmGrasp-v0", obs_mode="dict"), {"semantic/attached": 0.0})
     with pytest.raises(ValueError, match="NAME=VALUE with a number VALUE.*got 'semantic/attached'"):
         parse_held_features(["semantic/attached"])
+
+
+def test_the_task_arguments_are_written_once_and_documented():
+    """The single env and the vector env take TaskSettings' fields (their one definition) as keywords;
+    each is named in the env's Arguments section; an unknown one is named in a ValueError."""
+    import dataclasses
+    import inspect
+
+    from gym_spacearm.engine import TaskSettings
+
+    names = [f.name for f in dataclasses.fields(TaskSettings)]
+    own = [p for p in inspect.signature(SpaceArmGraspEnv.__init__).parameters if p not in ("self", "task")]
+    assert own == ["render_mode", "width", "height", "camera_name"]
+    arguments = SpaceArmGraspEnv.__doc__.split("## Arguments")[1].split("##")[0]
+    assert all(f"``{name}``" in arguments for name in names + own), arguments
+    env = SpaceArmGraspEnv(variant="velcro", stage=2)
+    assert env.settings == TaskSettings(variant="velcro", stage=2) and env.settings.variant == ("velcro",)
+    copy = pickle.loads(pickle.dumps(env))
+    assert copy.settings == env.settings
+    for make in (lambda: SpaceArmGraspEnv(shape="cube"), lambda: gym.make_vec("SpaceArmGrasp-v0", num_envs=2, shape="cube")):
+        with pytest.raises(ValueError, match=r"unknown arguments \['shape'\]; the task's are \['control_mode'"):
+            make()
+    env.close()
+    copy.close()
