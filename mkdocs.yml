@@ -190,5 +190,6 @@ nav:
           - evaluation: api/spacearm_lab.evaluation.md
           - evaluate: api/spacearm_lab.evaluate.md
           - quantize: api/spacearm_lab.quantize.md
+          - energy_report: api/spacearm_lab.energy_report.md
           - study: api/spacearm_lab.study.md
           - stats: api/spacearm_lab.stats.md

@@ -148,6 +148,8 @@ class EpisodeOutcomeCallback(BaseCallback):
         self.keys = self.window.keys
         self.prefix = prefix
         self.latch = EpisodeFlagLatch(self.keys)
+        #: ``(num_timesteps, {key: rate})`` at each rollout end of this process's training.
+        self.history: list[tuple[int, dict[str, float]]] = []
 
     def _on_step(self) -> bool:
         infos, dones = self.locals["infos"], np.asarray(self.locals["dones"], dtype=bool)
@@ -160,8 +162,11 @@ class EpisodeOutcomeCallback(BaseCallback):
         return True
 
     def _on_rollout_end(self) -> None:
-        for key, rate in self.window.rates().items():
+        rates = self.window.rates()
+        for key, rate in rates.items():
             self.logger.record(self.prefix + key, rate)
+        if rates:
+            self.history.append((self.num_timesteps, rates))
 
 
 class EnergyCallback(BaseCallback):

@@ -42,12 +42,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import gym_spacearm  # noqa: E402
 import sb3_snn  # noqa: E402,F401
 from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS  # noqa: E402
-from gym_spacearm.scripted import scripted_observations  # noqa: E402
-from gym_spacearm.wrappers import HoldFeatures, flatten_observations, parse_held_features  # noqa: E402
+from gym_spacearm.wrappers import HoldFeatures, parse_held_features  # noqa: E402
 from sb3_snn.activity import ActivityRecorder  # noqa: E402
 from sb3_snn.energy import inference_figures  # noqa: E402
-from sb3_snn.energy_report import energy_table, to_csv, to_markdown  # noqa: E402
+from sb3_snn.energy_report import to_csv, to_markdown  # noqa: E402
 from sb3_snn.provenance import machine, software_versions  # noqa: E402
+from spacearm_lab.energy_report import scripted_energy_table  # noqa: E402
 from spacearm_lab.evaluation import evaluate_success  # noqa: E402
 
 OBS_MODE_BY_SIZE = {58: "multimodal", 39: "unimodal"}
@@ -173,11 +173,11 @@ def record_episodes(model, obs_mode: str, args: EvalArgs, episodes: int, render:
 def write_energy_table(model, obs_mode: str, args: EvalArgs) -> list:
     """The energy table (``energy.md``, ``energy.csv``) of the model on ``args.energy_episodes`` scripted
     episodes' observations, normalised as the model saw them in training; its rows."""
-    n_inputs = model.observation_space.shape[0]
-    obs = flatten_observations(scripted_observations(args.energy_episodes), n_inputs)
+    normalize = lambda x: x  # noqa: E731
     if args.vecnormalize is not None:
-        obs = VecNormalize.load(str(args.vecnormalize), make_venv(obs_mode, 1, 0, None)).normalize_obs(obs)
-    table = energy_table({args.model.parent.name or "model": model.policy}, obs)
+        stats = VecNormalize.load(str(args.vecnormalize), make_venv(obs_mode, 1, 0, None))
+        normalize = stats.normalize_obs
+    table = scripted_energy_table([(args.model.parent.name or "model", model.policy, normalize)], args.energy_episodes)
     (args.out / "energy.md").write_text(to_markdown(table))
     (args.out / "energy.csv").write_text(to_csv(table))
     return table

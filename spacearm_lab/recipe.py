@@ -51,6 +51,8 @@ DEMO_SEED_OFFSET = 20_000
 FULL_TASK_STAGE = 3
 #: The info flag the warm start counts as the expert's success.
 DEMO_SUCCESS_KEY = "lifted"
+#: The lift rate the main job aims at over its final evaluation (the README's target).
+LIFT_TARGET = 0.8
 
 
 def load_hyperparams(path: str | Path = HYPERPARAMS) -> dict[str, Any]:

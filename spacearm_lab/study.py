@@ -56,9 +56,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 from gym_spacearm import MAX_EPISODE_STEPS  # noqa: E402
 from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS  # noqa: E402
 from sb3_snn import checkpoints  # noqa: E402
+from sb3_snn.energy_report import load_model_spec, to_csv, to_markdown  # noqa: E402
 from sb3_snn.outcomes import OUTCOME_WINDOW  # noqa: E402
 from spacearm_lab import evaluate, recipe, train  # noqa: E402
 from spacearm_lab import stats as study_stats  # noqa: E402
+from spacearm_lab.energy_report import scripted_energy_table  # noqa: E402
 from spacearm_lab.evaluation import SUCCESS_FLAGS  # noqa: E402
 
 MODELS = (("snn", "multimodal"), ("ann", "multimodal"), ("snn", "unimodal"), ("ann", "unimodal"))
@@ -350,30 +352,16 @@ def plot_reward_terms(run_dir: Path, path: Path) -> None:
 
 
 def write_energy_table(rows: list[dict], out: Path) -> None:
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    from gym_spacearm.scripted import scripted_observations
-    from gym_spacearm.wrappers import flatten_observations
-    from sb3_snn.energy_report import energy_table, to_csv, to_markdown
-
+    """``energy_<mode>.md`` / ``.csv``: the energy table of the first seed's models, per observation
+    mode, on the same scripted observations (:func:`spacearm_lab.energy_report.scripted_energy_table`)."""
     first_seed = rows[0]["seed"]
-    raw = scripted_observations(2)
-    policies, batches = {}, {}
-    for r in rows:
-        if r["seed"] != first_seed:
-            continue
-        run_dir = Path(r["run_dir"])
-        model = PPO.load(run_dir / "final_model.zip", device="cpu")
-        obs = flatten_observations(raw, model.observation_space.shape[0])
-        stats = VecNormalize.load(str(run_dir / "final_vecnormalize.pkl"),
-                                  evaluate.make_venv(r["obs_mode"], 1, 0, None))
-        policies[r["model"]], batches[r["model"]] = model.policy, stats.normalize_obs(obs)
     for mode in ("multimodal", "unimodal"):
-        pair = [name for name in policies if name.endswith(mode)]
-        if not pair:
+        models = [load_model_spec(f"{r['model']}={Path(r['run_dir']) / 'final_model.zip'}:"
+                                  f"{Path(r['run_dir']) / 'final_vecnormalize.pkl'}")
+                  for r in rows if r["seed"] == first_seed and r["obs_mode"] == mode]
+        if not models:
             continue
-        table = energy_table({n: policies[n] for n in pair}, {n: batches[n] for n in pair})
+        table = scripted_energy_table(models)
         (out / f"energy_{mode}.md").write_text(to_markdown(table))
         (out / f"energy_{mode}.csv").write_text(to_csv(table))
 

@@ -213,6 +213,7 @@ def _train_in_held_folder(args: TrainArgs, argv: list[str] | None) -> int:
     # --- callbacks: the checkpoint first (it saves at a rollout's start, before the others act on it)
     curriculum = CurriculumCallback(schedule, verbose=1) if args.curriculum else None
     energy = EnergyCallback()
+    outcomes = EpisodeOutcomeCallback(SUCCESS_FLAGS)  # outcome/<flag>: learning curves whatever the stage
     earlier = resumed.manifest if resumed else {}       # what the run's earlier sessions measured
     start = time.perf_counter()
     manifest_extra = lambda: {"curriculum": getattr(model, "curriculum_state", None),  # noqa: E731
@@ -225,7 +226,7 @@ def _train_in_held_folder(args: TrainArgs, argv: list[str] | None) -> int:
         *([curriculum] if curriculum else []),
         *([demonstrations.DemonstrationRegularizer(demos, weight=args.demo_weight, half_life=args.demo_half_life,
                                                    seed=args.seed)] if args.demo_weight and demos is not None else []),
-        EpisodeOutcomeCallback(SUCCESS_FLAGS),  # outcome/<flag>: learning curves whatever the stage
+        outcomes,
         energy,
     ]
 
@@ -265,8 +266,35 @@ def _train_in_held_folder(args: TrainArgs, argv: list[str] | None) -> int:
         "versions": software_versions(modules=(gym_spacearm,)), "machine": machine(),
     }
     checkpoints.save_json(summary, args.out / "summary.json")
+    if outcomes.history:
+        plot_learning_curve(outcomes.history, args.out / LEARNING_CURVE)
     print_summary(args, summary, report, figures, wall, tb_folder)
     return 0
+
+
+#: The figure of the training-time success rates written beside the model.
+LEARNING_CURVE = "learning_curve.png"
+
+
+def plot_learning_curve(history: list[tuple[int, dict[str, float]]], path: Path) -> None:
+    """Each success flag's rolling training-time rate (the last 100 episodes, stochastic policy)
+    against env steps, from :attr:`sb3_snn.callbacks.EpisodeOutcomeCallback.history`."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    steps = [step for step, _ in history]
+    for key in SUCCESS_FLAGS:
+        ax.plot(steps, [rates.get(key, float("nan")) for _, rates in history], label=key)
+    ax.axhline(recipe.LIFT_TARGET, color="gray", ls="--", lw=0.8, label=f"lift target {recipe.LIFT_TARGET:.0%}")
+    ax.set(xlabel="env steps", ylabel="rate over the last 100 training episodes", ylim=(0, 1.02),
+           title="training-time success (this session of the run)")
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    checkpoints.atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=90))
+    plt.close(fig)
 
 
 def _demonstrations(args: TrainArgs, model: PPO, venv: VecNormalize, stage: int, resumed: bool):
@@ -297,19 +325,31 @@ def final_evaluation(model: PPO, args: TrainArgs):
 
 
 def print_summary(args: TrainArgs, summary: dict, report, figures: dict, wall: float, tb_folder: Path) -> None:
-    """The run's closing lines: budget and time, success rates, one inference's energy, the files written."""
+    """The run's closing lines: budget and time, success rates against the target, one inference's
+    energy and what it means, the files written and the commands that come next."""
     print(f"\n{args.policy.upper()} {args.obs_mode}, {summary['env_steps']} env steps in {wall / 60:.1f} min"
           f" (curriculum stage reached: {summary['final_stage']})")
+    lift = report.rate("lifted")
+    verdict = "met" if lift >= recipe.LIFT_TARGET else "missed"
     print(f"success over {report.episodes} episodes: approach {report.rate('approached'):.0%}, "
-          f"grasp {report.rate('grasped'):.0%}, lift {report.rate('lifted'):.0%}")
+          f"grasp {report.rate('grasped'):.0%}, lift {lift:.0%} (target {recipe.LIFT_TARGET:.0%}: {verdict})")
     if "energy/snn_nJ_per_inference" in figures:
         e = figures
+        more = "less" if e["energy/saving"] > 0 else "more"
         print(f"energy per inference: SNN {e['energy/snn_nJ_per_inference']:.1f} nJ "
               f"(spike rate {e['snn/spike_rate']:.2f}) vs ANN dense bound "
-              f"{e['energy/ann_nJ_per_inference']:.1f} nJ: saving {e['energy/saving']:.1%}")
+              f"{e['energy/ann_nJ_per_inference']:.1f} nJ: saving {e['energy/saving']:.1%}, i.e. the SNN spends "
+              f"{abs(e['energy/saving']):.0%} {more} than an ANN of its size, counting every operation and memory "
+              "access one inference executes (float32; docs/energy.md)")
     elif "energy/ann_nJ_per_inference" in figures:
-        print(f"energy per inference: ANN {figures['energy/ann_nJ_per_inference']:.1f} nJ")
-    print(f"wrote {args.out}/final_model.zip, summary.json; TensorBoard logs in {tb_folder}")
+        print(f"energy per inference: ANN {figures['energy/ann_nJ_per_inference']:.1f} nJ (every operation and "
+              "memory access, float32; docs/energy.md)")
+    written = [n for n in ("final_model.zip", "final_vecnormalize.pkl", "summary.json", LEARNING_CURVE)
+               if (args.out / n).is_file()]
+    print(f"wrote in {args.out}: {', '.join(written)}; TensorBoard logs in {tb_folder}")
+    print("the policy is final_model.zip with the observation statistics final_vecnormalize.pkl (load both); next:\n"
+          f"  python examples/evaluate.py {args.out / 'final_model.zip'}   # 100 unseen-seed episodes, figure, video\n"
+          f"  tensorboard --logdir {tb_folder}")
 
 
 if __name__ == "__main__":

@@ -30,27 +30,19 @@ def make_env():
         env.close()
 
 
-def load_script(folder: str, name: str):
-    """The script ``<folder>/<name>.py`` (``examples`` or ``benchmarks``) as a module (the scripts are
-    not a package; a test that checks a script's functions loads it from its file, as
-    ``python <folder>/<name>.py`` would run it)."""
+def load_script(name: str):
+    """The benchmark script ``benchmarks/<name>.py`` as a module (the benchmarks are scripts, not a
+    package; a test that checks a benchmark's functions loads it from its file)."""
     import importlib.util
     import sys
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[1] / folder
-    if str(path) not in sys.path:
-        sys.path.insert(0, str(path))        # its sibling scripts, as when it runs as a script
-    spec = importlib.util.spec_from_file_location(f"{folder}_{name}", path / f"{name}.py")
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"benchmarks_{name}", path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module          # dataclasses look their module up by name
     spec.loader.exec_module(module)
     return module
-
-
-def load_example(name: str):
-    """The script ``examples/<name>.py`` as a module (``load_script``)."""
-    return load_script("examples", name)
 
 
 @contextlib.contextmanager

@@ -100,7 +100,7 @@ def test_the_summary_compares_each_policy_with_mlppolicy(tmp_path):
             result.update(activity=0.25, nJ_per_inference=120.0)
         (tmp_path / task / f"{policy}_seed{seed}").mkdir(parents=True)
         (tmp_path / task / f"{policy}_seed{seed}" / "result.json").write_text(json.dumps(result))
-    rows = load_script("benchmarks", "bench_mujoco_tasks").summary(tmp_path).splitlines()[2:]
+    rows = load_script("bench_mujoco_tasks").summary(tmp_path).splitlines()[2:]
     assert rows == ["| Hopper-v5 | MlpPolicy | 2 | 6000.0, 5000.0 | 5500.0 | 500.0 | 1.00 | 750 | 200.0 | - | - |",
                     "| Hopper-v5 | SNNPolicy | 1 | 4950.0 | 4950.0 | 0.0 | 0.90 | 750 | 200.0 | 0.250 | 120.0 |",
                     "| Walker2d-v5 | SNNPolicy | 1 | 3000.0 | 3000.0 | 0.0 | - | 750 | 200.0 | 0.250 | 120.0 |"]
@@ -111,7 +111,7 @@ def test_every_policy_gets_the_zoos_network_separate_actor_and_critic():
     Zoo's separate [256, 256] actor and critic, and the twin is MlpPolicy's network parameter for parameter."""
     import gymnasium as gym
 
-    bench = load_script("benchmarks", "bench_mujoco_tasks")
+    bench = load_script("bench_mujoco_tasks")
     env = gym.make("Hopper-v5")
     models = {p: PPO(p, env, policy_kwargs=bench.policy_kwargs(p, -2.0), device="cpu", seed=0) for p in bench.POLICIES}
     for name in ("SNNPolicy", "ANNPolicy"):

@@ -121,9 +121,11 @@ def test_episode_outcomes_logged_whatever_the_stage(tmp_path):
 
     model = PPO("MlpPolicy", Flagged(gym.make("Pendulum-v1")), n_steps=64, batch_size=32, n_epochs=1, seed=0,
                 tensorboard_log=str(tmp_path / "tb"), device="cpu")
-    model.learn(128, callback=EpisodeOutcomeCallback(["lifted", "absent"]))
+    callback = EpisodeOutcomeCallback(["lifted", "absent"])
+    model.learn(128, callback=callback)
     scalars = _scalars(tmp_path)
     assert scalars["outcome/lifted"] == [0.5, 0.5]    # 8 and then 16 episodes of 8 steps, every other lifted
+    assert callback.history == [(64, {"lifted": 0.5}), (128, {"lifted": 0.5})]   # what the run's figure draws
     assert "outcome/absent" not in scalars            # a key no info had is not logged
     with pytest.raises(ValueError, match="keys must be a non-empty sequence"):
         EpisodeOutcomeCallback("lifted")

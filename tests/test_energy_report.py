@@ -8,7 +8,6 @@ import io
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import load_example
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
@@ -18,6 +17,7 @@ from gym_spacearm.scripted import scripted_observations
 from gym_spacearm.wrappers import flatten_observations as flatten_for
 from sb3_snn.energy import PRECISIONS, EnergyCosts, ann_breakdown, ann_energy, snn_breakdown, snn_energy
 from sb3_snn.energy_report import breakdown_markdown, energy_table, main, to_csv, to_markdown
+from spacearm_lab import energy_report as spacearm_lab_energy_report
 
 SMALL = {"hidden_sizes": [32]}
 
@@ -86,14 +86,15 @@ def test_flatten_for_each_obs_mode(raw_observations):
 
 
 def test_spacearm_script_with_vecnormalize_stats_and_two_obs_modes(tmp_path, capsys):
-    """examples/energy_report.py: scripted SpaceArm states, flattened per model, normalised per model."""
+    """spacearm_lab.energy_report (examples/energy_report.py): scripted SpaceArm states, flattened per model,
+    normalised per model."""
     snn = _model("SNNPolicy")
     snn.save(tmp_path / "snn")
     ann = _model("ANNPolicy", obs_mode="unimodal")
     ann.save(tmp_path / "ann")
     stats = VecNormalize(DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v0", obs_mode="unimodal")]))
     stats.save(str(tmp_path / "ann_stats.pkl"))
-    code = load_example("energy_report").main([
+    code = spacearm_lab_energy_report.main([
         f"snn={tmp_path / 'snn.zip'}", f"ann={tmp_path / 'ann.zip'}:{tmp_path / 'ann_stats.pkl'}",
         "--episodes", "1", "--csv", str(tmp_path / "t.csv"), "--markdown", str(tmp_path / "t.md")])
     assert code == 0

@@ -94,7 +94,7 @@ def test_the_mujoco_task_table_is_the_committed_runs(name):
     """results/<name>/summary.md (which docs/mujoco-tasks.md includes) is what the benchmark's
     summary makes of the committed result.json files, and every committed run has its model."""
     folder = ROOT / "results" / name
-    bench = load_script("benchmarks", "bench_mujoco_tasks")
+    bench = load_script("bench_mujoco_tasks")
     assert (folder / "summary.md").read_text() == bench.summary(folder) + "\n"
     runs = sorted(folder.glob("*/*_seed*/result.json"))
     assert runs

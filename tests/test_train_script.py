@@ -48,6 +48,9 @@ def test_train_then_resume(tmp_path):
     first = _train("--total-timesteps", "256", *common)
     assert first.returncode == 0, first.stderr
     assert "success over 2 episodes" in first.stdout and "energy per inference: SNN" in first.stdout
+    # the closing lines say what the numbers mean and what comes next
+    assert "(target 80%: " in first.stdout and "than an ANN of its size" in first.stdout
+    assert f"python examples/evaluate.py {out / 'final_model.zip'}" in first.stdout and "tensorboard --logdir" in first.stdout
     summary = json.loads((out / "summary.json").read_text())
     assert summary["env_steps"] == 256 and "energy/saving" in summary and "lifted_rate" in summary
     # the software that made it, recorded beside its numbers
@@ -370,3 +373,14 @@ def test_the_demonstrations_are_kept_with_the_run_and_not_collected_again(tmp_pa
                      "--hyperparams", str(_tiny_hyperparams(tmp_path)), "--out", str(out), "--resume", *common)
     assert resumed.returncode == 0, resumed.stderr
     assert "demonstrations:" not in resumed.stdout and "resuming from model_128_steps.zip" in resumed.stdout
+
+
+def test_the_learning_curve_figure_is_drawn_from_the_outcome_history(tmp_path):
+    """(A tiny run finishes no 400-step episode, so its history is empty and no figure is written.)"""
+    from spacearm_lab.train import plot_learning_curve
+
+    history = [(step, {"approached": min(1.0, step / 4e4), "grasped": step / 8e4, "lifted": step / 1e5})
+               for step in range(2048, 80_000, 2048)]
+    plot_learning_curve(history, tmp_path / "learning_curve.png")
+    assert (tmp_path / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "learning_curve.png").stat().st_size > 10_000
