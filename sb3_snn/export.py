@@ -10,9 +10,24 @@ export states the discretisation it assumes in the graph's metadata (:data:`CONV
     with v_leak = 0, r = tau/dt:  v[t] = beta v[t-1] + I[t],   beta = 1 - dt/tau,  tau = dt/(1 - beta)
     LIF:  z[t] = 1 if v[t] > v_threshold;  then v[t] = v_reset (= 0)
     LI:   the same integrator without spikes; its membrane is the output
+    CubaLIF: I[t] = I[t-1] + dt/tau_syn (w_in x[t] - I[t-1]), then the LIF update driven by I[t]
 
 The actor's deterministic action path becomes ``Input -> Affine -> LIF [-> Affine -> LIF ...] ->
-Affine -> LI -> Output``. The observation is presented unchanged at each of the ``num_steps``
+Affine -> <readout node> -> Output``. The readout node is chosen with ``readout_node``
+(:data:`READOUT_NODES`), because importers differ in the nodes they accept (NIR's table of
+supported primitives: ``LI`` imports into Norse, Rockpool, Sinabs and Nengo but not snnTorch,
+Lava, SpiNNaker2 or Spyx; ``LIF`` and ``CubaLIF`` import almost everywhere):
+
+* ``"li"`` (default): an ``LI`` node, the readout as it is;
+* ``"lif"``: a ``LIF`` node with the LI's ``tau``, ``r`` and ``v_leak``, ``v_reset = 0`` and a
+  threshold it cannot reach (:func:`unreachable_threshold`): it never spikes, so no reset ever
+  happens and its membrane is the LI's at every step;
+* ``"cubalif"``: a ``CubaLIF`` node with ``tau_syn = dt`` (``dt/tau_syn = 1``: ``I[t] = w_in x[t]``,
+  the synapse passes its input on within the step), ``w_in = 1``, the LI's membrane parameters
+  and the same unreachable threshold: again exactly the LI.
+
+With ``"lif"`` / ``"cubalif"`` the output is the readout node's membrane ``v`` (its spikes are
+all zero), which an importer exposes as that node's state. The observation is presented unchanged at each of the ``num_steps``
 time steps, every state starting from zero (one inference per observation, no state across
 observations); the output is the LI membrane reduced over the steps by the policy's readout
 (``"last"``: the last step's membrane). For a Gaussian policy it is the mean action (clip it to
@@ -64,12 +79,19 @@ DEFAULT_DT = 1e-4
 CONVENTION = (
     "forward Euler with step dt: v[t] = v[t-1] + dt/tau * (v_leak - v[t-1] + r * I[t]); "
     "LIF: z[t] = (v[t] > v_threshold), then v[t] = v_reset where z[t]; LI: no spikes; "
+    "CubaLIF: I[t] = I[t-1] + dt/tau_syn * (w_in * x[t] - I[t-1]) first, then the LIF update with tau_mem "
+    "driven by I[t]; "
     "all states start at 0 for each observation, which is clamped to [input_low, input_high] "
     "(where given) and presented unchanged at each of the num_steps steps; the output is the LI "
-    "membrane reduced over the steps by 'readout'"
+    "membrane reduced over the steps by 'readout' (for a LIF or CubaLIF readout node, whose threshold is "
+    "unreachable, its membrane v)"
 )
-#: Node names of the exported chain (``affine_1``, ``lif_1``, ... then these two).
+#: Node names of the exported chain (``affine_1``, ``lif_1``, ... then ``affine_out`` and the readout node).
 READOUT_AFFINE, READOUT_LI = "affine_out", "li_out"
+#: The node types the readout can be exported as (``readout_node``), and each one's node name.
+READOUT_NODES = {"li": READOUT_LI, "lif": "lif_out", "cubalif": "cubalif_out"}
+#: Factor between the unreachable readout threshold and the bound on the readout membrane.
+THRESHOLD_MARGIN = 2.0
 
 
 @dataclass(frozen=True)
@@ -175,8 +197,44 @@ def _time_constants(beta: np.ndarray, dt: float, where: str) -> tuple[np.ndarray
     return tau, tau / dt
 
 
+def membrane_bound(weight: np.ndarray, bias: np.ndarray, beta: np.ndarray) -> np.ndarray:
+    """A bound on the readout membrane ``|v_j[t]|`` over every step ``t`` of every input, float64 ``(n_out,)``.
+
+    The readout's input is ``I[t] = W z[t] + b`` with spikes ``z[t]`` in {0, 1}, so
+    ``|I_j[t]| <= M_j = sum_i |W_ji| + |b_j|``; from ``v[0] = 0`` the integrator
+    ``v[t] = beta v[t-1] + I[t]`` keeps ``|v_j[t]| <= M_j (1 + beta_j + ... + beta_j^(t-1)) < M_j / (1 - beta_j)``.
+
+    :param weight: ``(n_out, n_in)`` readout weights (into spikes).
+    :param bias: ``(n_out,)``.
+    :param beta: ``(n_out,)`` membrane decay per step, in [0, 1).
+    """
+    drive = np.abs(np.asarray(weight, np.float64)).sum(1) + np.abs(np.asarray(bias, np.float64))
+    return drive / (1.0 - np.asarray(beta, np.float64))
+
+
+def unreachable_threshold(weight: np.ndarray, bias: np.ndarray, beta: np.ndarray) -> float:
+    """A firing threshold the readout membrane cannot reach: ``THRESHOLD_MARGIN`` times the largest
+    :func:`membrane_bound`, plus 1 (one value for every neuron: snnTorch's importer takes one
+    threshold per layer). Same arguments as :func:`membrane_bound`; a membrane potential (the
+    policy's units: that of the input current per step)."""
+    return float(THRESHOLD_MARGIN * membrane_bound(weight, bias, beta).max() + 1.0)
+
+
+def _readout_node(kind: str, tau: np.ndarray, r: np.ndarray, threshold: float, dt: float) -> Any:
+    """The readout integrator as the NIR node ``kind`` (one of :data:`READOUT_NODES`)."""
+    import nir
+
+    n = tau.shape[0]
+    if kind == "li":
+        return nir.LI(tau=tau, r=r, v_leak=np.zeros(n))
+    if kind == "lif":
+        return nir.LIF(tau=tau, r=r, v_leak=np.zeros(n), v_threshold=np.full(n, threshold), v_reset=np.zeros(n))
+    return nir.CubaLIF(tau_syn=np.full(n, float(dt)), tau_mem=tau, r=r, v_leak=np.zeros(n),
+                       v_threshold=np.full(n, threshold), v_reset=np.zeros(n), w_in=np.ones(n))
+
+
 def export_actor(model_or_policy: Any, vec_normalize: Any = None, dt: float = DEFAULT_DT,
-                 allow_subtract_reset: bool = False) -> Any:
+                 allow_subtract_reset: bool = False, readout_node: str = "li") -> Any:
     """The actor's deterministic action path as a ``nir.NIRGraph`` (module doc for the convention).
 
     :param model_or_policy: a PPO/A2C model with an :class:`~sb3_snn.policy.SNNPolicy`, or the policy.
@@ -185,10 +243,14 @@ def export_actor(model_or_policy: Any, vec_normalize: Any = None, dt: float = DE
         or ``None`` (the graph then takes the observations the policy takes).
     :param dt: s, the time step the NIR parameters are stated for (> 0).
     :param allow_subtract_reset: export a reset-by-subtraction policy as NIR's reset to 0 (warns).
+    :param readout_node: the node type of the readout, one of :data:`READOUT_NODES` (``"li"``,
+        ``"lif"``, ``"cubalif"``; module doc): all three give the same outputs.
     :raises ValueError: for a policy or option the export does not support (named in the message).
     """
     import nir
 
+    if not isinstance(readout_node, str) or readout_node not in READOUT_NODES:
+        raise ValueError(f"readout_node must be one of {list(READOUT_NODES)}, got {readout_node!r}")
     policy = _policy_of(model_or_policy)
     if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (np.isfinite(dt) and dt > 0):
         raise ValueError(f"dt must be a finite number of seconds > 0, got {dt!r}")
@@ -220,17 +282,23 @@ def export_actor(model_or_policy: Any, vec_normalize: Any = None, dt: float = DE
         chain += [f"affine_{i}", f"lif_{i}"]
     readout = policy.action_net
     n_out = readout.fc.out_features
-    tau, r = _time_constants(_per_neuron(readout.integrator.effective_beta(), n_out), dt, "readout")
-    nodes[READOUT_AFFINE] = nir.Affine(weight=readout.fc.weight.detach().cpu().to(th.float64).numpy(),
-                                       bias=readout.fc.bias.detach().cpu().to(th.float64).numpy())
-    nodes[READOUT_LI] = nir.LI(tau=tau, r=r, v_leak=np.zeros(n_out))
+    beta_out = _per_neuron(readout.integrator.effective_beta(), n_out)
+    tau, r = _time_constants(beta_out, dt, "readout")
+    weight_out = readout.fc.weight.detach().cpu().to(th.float64).numpy()
+    bias_out = readout.fc.bias.detach().cpu().to(th.float64).numpy()
+    nodes[READOUT_AFFINE] = nir.Affine(weight=weight_out, bias=bias_out)
+    threshold = unreachable_threshold(weight_out, bias_out, beta_out)
+    nodes[READOUT_NODES[readout_node]] = _readout_node(readout_node, tau, r, threshold, dt)
     nodes["output"] = nir.Output(output_type={"output": np.array([n_out])})
-    chain += [READOUT_AFFINE, READOUT_LI, "output"]
+    chain += [READOUT_AFFINE, READOUT_NODES[readout_node], "output"]
     metadata = {
         "producer": "sb3_snn",
         "dt": float(dt),
         "num_steps": int(policy.num_steps),
         "readout": readout.integrator.readout,
+        "readout_node": readout_node,
+        "output_is": ("the readout node's output" if readout_node == "li" else
+                      "the readout node's membrane v (its threshold is unreachable: it never spikes)"),
         "reset_mechanism": ",".join(resets),
         "exact": "subtract" not in resets,
         "convention": CONVENTION,
@@ -264,10 +332,13 @@ def save_graph(path: str | os.PathLike, graph: Any) -> Path:
 
 
 class NIRActor(nn.Module):
-    """Runs an exported actor graph (``Input -> Affine -> LIF ... -> Affine -> LI -> Output``) in torch.
+    """Runs an exported actor graph (``Input -> Affine -> LIF ... -> Affine -> LI | LIF | CubaLIF -> Output``)
+    in torch.
 
     It implements NIR's node semantics under :data:`CONVENTION` directly (it does not use the
-    training neurons), so it also runs graphs from other tools of that shape.
+    training neurons), so it also runs graphs from other tools of that shape. The output is the
+    readout node's membrane (for a ``LIF`` or ``CubaLIF`` readout too, spiking and resetting as
+    its threshold says; an export's threshold is unreachable).
 
     :param graph: a ``nir.NIRGraph``.
     :param dt: s; default: the graph's ``metadata["dt"]``.
@@ -296,12 +367,14 @@ class NIRActor(nn.Module):
         self.metadata = meta
         order = _chain(graph)
         kinds = [type(graph.nodes[name]) for name in order]
-        pattern_ok = (len(kinds) >= 5 and kinds[0] is nir.Input and kinds[-1] is nir.Output and kinds[-2] is nir.LI
+        pattern_ok = (len(kinds) >= 5 and kinds[0] is nir.Input and kinds[-1] is nir.Output
+                      and kinds[-2] in (nir.LI, nir.LIF, nir.CubaLIF)
                       and all(k in (nir.Affine, nir.Linear) for k in kinds[1:-1:2])
                       and all(k is nir.LIF for k in kinds[2:-2:2]))
         if not pattern_ok:
             raise ValueError("unsupported graph: NIRActor runs Input -> Affine -> LIF [-> Affine -> LIF ...] -> "
-                             f"Affine -> LI -> Output, got {' -> '.join(k.__name__ for k in kinds)}")
+                             f"Affine -> LI | LIF | CubaLIF -> Output, got {' -> '.join(k.__name__ for k in kinds)}")
+        self.readout_kind = kinds[-2].__name__
         self.synapses = nn.ModuleList()
         for i, name in enumerate(order[1:-1:2]):
             node = graph.nodes[name]
@@ -314,9 +387,12 @@ class NIRActor(nn.Module):
             fc.requires_grad_(False)
             self.synapses.append(fc)
             neuron = graph.nodes[order[2 + 2 * i]]
-            params = {"tau": neuron.tau, "r": neuron.r, "v_leak": neuron.v_leak}
-            if isinstance(neuron, nir.LIF):
+            params = {"tau": getattr(neuron, "tau", getattr(neuron, "tau_mem", None)), "r": neuron.r,
+                      "v_leak": neuron.v_leak}
+            if isinstance(neuron, (nir.LIF, nir.CubaLIF)):
                 params.update(v_threshold=neuron.v_threshold, v_reset=neuron.v_reset)
+            if isinstance(neuron, nir.CubaLIF):
+                params.update(tau_syn=neuron.tau_syn, w_in=neuron.w_in)
             for key, value in params.items():
                 buffer = th.as_tensor(np.asarray(value, dtype=np.float64).reshape(-1))
                 self.register_buffer(f"n{i}_{key}", buffer)
@@ -344,21 +420,29 @@ class NIRActor(nn.Module):
         v = [th.zeros(x.shape[0], fc.out_features, dtype=dtype) for fc in self.synapses]
         spikes: list[list[th.Tensor]] = [[] for _ in range(n_layers - 1)]
         membranes, currents = [], []
+        synaptic = th.zeros_like(v[-1])  # the CubaLIF readout's synaptic current
         first_current = self.synapses[0](x)
         for _ in range(self.num_steps):
             current = first_current
             for i in range(n_layers):
                 if i > 0:
                     current = self.synapses[i](spikes[i - 1][-1])
+                last = i == n_layers - 1
+                drive = current
+                if last and self.readout_kind == "CubaLIF":
+                    synaptic = synaptic + self.dt / self._param(i, "tau_syn") * (
+                        self._param(i, "w_in") * current - synaptic)
+                    drive = synaptic
                 tau, r, v_leak = self._param(i, "tau"), self._param(i, "r"), self._param(i, "v_leak")
-                v[i] = v[i] + self.dt / tau * (v_leak - v[i] + r * current)
-                if i < n_layers - 1:
-                    z = (v[i] > self._param(i, "v_threshold")).to(dtype)
-                    v[i] = th.where(z > 0, self._param(i, "v_reset").expand_as(v[i]), v[i])
-                    spikes[i].append(z)
-                else:
+                v[i] = v[i] + self.dt / tau * (v_leak - v[i] + r * drive)
+                if last:
                     membranes.append(v[i])
                     currents.append(current)
+                if not last or self.readout_kind != "LI":
+                    z = (v[i] > self._param(i, "v_threshold")).to(dtype)
+                    v[i] = th.where(z > 0, self._param(i, "v_reset").expand_as(v[i]), v[i])
+                    if not last:
+                        spikes[i].append(z)
         mem = th.stack(membranes)
         out = mem[-1] if self.readout == "last" else mem.mean(0) if self.readout == "mean" else mem.amax(0)
         return out, [th.stack(s) for s in spikes], th.stack(currents)
@@ -454,7 +538,7 @@ def sample_observations(observation_space: Any, vec_normalize: Any, n: int, seed
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``sb3-snn-export MODEL.zip [--vecnormalize STATS.pkl] --out actor.nir``."""
+    """``sb3-snn-export MODEL.zip [--vecnormalize STATS.pkl] [--readout-node li|lif|cubalif] --out actor.nir``."""
     parser = argparse.ArgumentParser(prog="sb3-snn-export", description="Export a trained SNNPolicy's actor to NIR.")
     parser.add_argument("model", type=Path, help="a PPO (or A2C) .zip saved by SB3 with an SNNPolicy")
     parser.add_argument("--vecnormalize", type=Path, default=None,
@@ -463,6 +547,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--algo", choices=("ppo", "a2c"), default="ppo", help="the algorithm that saved the model")
     parser.add_argument("--dt", type=float, default=DEFAULT_DT, help="s, the time step of the NIR parameters "
                                                                       "(default: %(default)s)")
+    parser.add_argument("--readout-node", choices=tuple(READOUT_NODES), default="li",
+                        help="the readout's NIR node: li (NIR's leaky integrator, the default), or lif / cubalif "
+                             "(the same integrator as a LIF / CubaLIF node with an unreachable threshold, for "
+                             "importers without LI, such as snnTorch and Spyx); the output is its membrane")
     parser.add_argument("--allow-subtract-reset", action="store_true",
                         help="export reset-by-subtraction neurons as NIR's reset to 0 (an approximation; warns "
                              "and prints its measured action error)")
@@ -481,7 +569,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.vecnormalize is not None:
         vec_normalize = load_vec_normalize(args.vecnormalize, model.observation_space, model.action_space)
     try:
-        graph = export_actor(model, vec_normalize, dt=args.dt, allow_subtract_reset=args.allow_subtract_reset)
+        graph = export_actor(model, vec_normalize, dt=args.dt, allow_subtract_reset=args.allow_subtract_reset,
+                             readout_node=args.readout_node)
         save_graph(args.out, graph)
     except ValueError as error:
         parser.error(str(error))

@@ -22,17 +22,21 @@ from gym_spacearm.vector import SpaceArmGraspVectorEnv
 from sb3_snn import ActivityRecorder, estimate_policy_energy
 from sb3_snn.checkpoints import load_vec_normalize
 from sb3_snn.export import (
+    READOUT_NODES,
+    THRESHOLD_MARGIN,
     NIRActor,
     ObservationNormalization,
     action_error,
     export_actor,
     load_actor,
+    main,
+    membrane_bound,
     policy_actions,
     save_graph,
 )
 from sb3_snn.vec_env import VectorEnvAdapter
 
-from nir_reference import simulate
+from nir_reference import simulate, simulate_states
 
 ROOT = Path(__file__).resolve().parents[1]
 NIR_MODEL = ROOT / "results" / "nir"                 # trained with reset_mechanism="zero"
@@ -271,3 +275,94 @@ def test_the_committed_graph_is_the_committed_models_export(nir_model):
         for key, value in node.to_dict().items():
             if isinstance(value, np.ndarray):
                 assert np.array_equal(committed.nodes[name].to_dict()[key], value), (name, key)
+
+
+@pytest.mark.parametrize("readout_node", ["lif", "cubalif"])
+def test_lif_and_cubalif_readouts_are_the_li_readout(nir_model, readout_node):
+    """Run by the independent reference, the LIF / CubaLIF readout node never spikes and its membrane
+    is the LI readout's at every step (float64), so its last-step membrane is the policy's action."""
+    model, stats, obs = nir_model
+    li, other = export_actor(model, stats), export_actor(model, stats, readout_node=readout_node)
+    name = READOUT_NODES[readout_node]
+    assert type(other.nodes[name]).__name__ == {"lif": "LIF", "cubalif": "CubaLIF"}[readout_node]
+    assert "li_out" not in other.nodes and other.metadata["readout_node"] == readout_node
+    steps = li.metadata["num_steps"]
+    li_out, li_spikes = simulate(li, obs, li.metadata["dt"], steps)
+    _, spikes, membranes = simulate_states(other, obs, other.metadata["dt"], steps)
+    assert not spikes.pop(name).any()                      # the readout never fires ...
+    for key, value in li_spikes.items():                   # ... the hidden layers fire as before
+        assert np.array_equal(spikes[key], value), key
+    assert np.abs(membranes[name] - li_out).max() < 1e-12  # CubaLIF's I + (x - I) may round at 1e-16
+    if readout_node == "lif":                              # the same operations as LI: bit for bit
+        assert np.array_equal(membranes[name], li_out)
+    assert np.abs(membranes[name][-1] - policy_actions(model, obs, stats)).max() < 1e-5
+    threshold = float(other.nodes[name].v_threshold[0])
+    assert np.all(other.nodes[name].v_threshold == threshold)  # one value per layer (snnTorch's importer)
+    assert np.abs(membranes[name]).max() < threshold / THRESHOLD_MARGIN
+    # this package's importer runs it to the same actions, and save/load keeps them
+    actor = NIRActor(other)
+    assert actor.readout_kind == type(other.nodes[name]).__name__
+    assert np.abs(actor(th.as_tensor(obs)).numpy() - li_out[-1]).max() < 1e-12
+
+
+def test_the_unreachable_threshold_bounds_the_worst_case_input():
+    """``membrane_bound``: |W z + b| <= M = sum |W| + |b| for every spike pattern z in {0, 1}, and the
+    integrator from 0 driven by the worst pattern for 2,000 steps stays below M / (1 - beta)."""
+    weight, bias, beta = np.array([[1.0, -2.0], [3.0, 0.5]]), np.array([-0.5, 1.0]), np.array([0.5, 0.9])
+    bound = membrane_bound(weight, bias, beta)
+    assert np.allclose(bound, [3.5 / 0.5, 4.5 / 0.1])
+    patterns = np.array([[a, b] for a in (0, 1) for b in (0, 1)], dtype=np.float64)
+    currents = patterns @ weight.T + bias                                  # (4 patterns, 2 neurons)
+    assert np.all(np.abs(currents) <= bound * (1 - beta))
+    worst = currents[np.abs(currents).argmax(0), [0, 1]]                   # -2.5 and 4.5 (= M_1: tight)
+    v = np.zeros(2)
+    for _ in range(2000):
+        v = beta * v + worst
+        assert np.all(np.abs(v) < bound)
+    assert v == pytest.approx(worst / (1 - beta)) and abs(v[1]) == pytest.approx(bound[1])
+
+
+@pytest.mark.parametrize("readout_node", ["lif", "cubalif"])
+@pytest.mark.parametrize("readout", ["last", "mean", "max"])
+def test_every_readout_node_and_reduction_round_trips_exactly(tmp_path, readout_node, readout):
+    """A two-layer policy with per-neuron learned parameters: the graph, written and read back, runs in
+    ``NIRActor`` to the policy's actions, and the reference's membrane reduced likewise agrees."""
+    model = _small_policy(hidden_sizes=[24, 12], neuron_kwargs={"reset_mechanism": "zero", "learn_beta": True},
+                          readout_kwargs={"readout": readout, "beta": 0.8})
+    with th.no_grad():
+        for layer in model.policy.mlp_extractor.actor.layers:
+            layer.neuron.beta.copy_(th.linspace(0.5, 0.95, layer.neuron.beta.numel()).reshape(layer.neuron.beta.shape))
+    graph = export_actor(model, None, readout_node=readout_node)
+    obs = np.random.default_rng(2).standard_normal((300, 3)) * 3
+    expected = policy_actions(model, obs)
+    actor = load_actor(save_graph(tmp_path / "actor.nir", graph))
+    assert np.abs(actor(th.as_tensor(obs)).numpy() - expected).max() < 1e-12
+    _, spikes, membranes = simulate_states(graph, obs, graph.metadata["dt"], graph.metadata["num_steps"])
+    mem = membranes[READOUT_NODES[readout_node]]
+    reduced = {"last": mem[-1], "mean": mem.mean(0), "max": mem.max(0)}[readout]
+    assert np.abs(reduced - expected).max() < 1e-12
+    assert not spikes[READOUT_NODES[readout_node]].any()
+
+
+def test_bad_readout_nodes_get_an_error_naming_the_allowed_values(capsys):
+    model = _small_policy(neuron_kwargs={"reset_mechanism": "zero"})
+    with pytest.raises(ValueError, match=r"readout_node must be one of \['li', 'lif', 'cubalif'\], got 'LI'"):
+        export_actor(model, readout_node="LI")
+    with pytest.raises(SystemExit):
+        main([str(NIR_MODEL / "final_model.zip"), "--out", "x.nir", "--readout-node", "cuba"])
+    assert "--readout-node: invalid choice: 'cuba' (choose from" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("readout_node", ["li", "lif", "cubalif"])
+def test_the_committed_graphs_are_the_committed_models_exports(nir_model, readout_node):
+    """results/nir/actor*.nir are what ``sb3-snn-export --readout-node ...`` makes of the committed model."""
+    model, stats, _ = nir_model
+    name = {"li": "actor.nir", "lif": "actor_lif.nir", "cubalif": "actor_cubalif.nir"}[readout_node]
+    fresh, committed = export_actor(model, stats, readout_node=readout_node), nir.read(str(NIR_MODEL / name))
+    assert sorted(committed.nodes) == sorted(fresh.nodes)
+    for node_name, node in fresh.nodes.items():
+        assert type(committed.nodes[node_name]) is type(node)
+        for key, value in node.to_dict().items():
+            if isinstance(value, np.ndarray):
+                assert np.array_equal(committed.nodes[node_name].to_dict()[key], value), (node_name, key)
+    assert committed.metadata["readout_node"] == readout_node
