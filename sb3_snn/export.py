@@ -234,7 +234,7 @@ def _readout_node(kind: str, tau: np.ndarray, r: np.ndarray, threshold: float, d
 
 
 def export_actor(model_or_policy: Any, vec_normalize: Any = None, dt: float = DEFAULT_DT,
-                 allow_subtract_reset: bool = False, readout_node: str = "li") -> Any:
+                 allow_subtract_reset: bool = False, readout_node: str = "li", unit_r: bool = False) -> Any:
     """The actor's deterministic action path as a ``nir.NIRGraph`` (module doc for the convention).
 
     :param model_or_policy: a PPO/A2C model with an :class:`~sb3_snn.policy.SNNPolicy`, or the policy.
@@ -245,12 +245,18 @@ def export_actor(model_or_policy: Any, vec_normalize: Any = None, dt: float = DE
     :param allow_subtract_reset: export a reset-by-subtraction policy as NIR's reset to 0 (warns).
     :param readout_node: the node type of the readout, one of :data:`READOUT_NODES` (``"li"``,
         ``"lif"``, ``"cubalif"``; module doc): all three give the same outputs.
+    :param unit_r: write every neuron node's ``r`` as 1 and multiply the ``Affine`` before it by
+        the ``r`` it replaces (``W' = r W``, ``b' = r b``, per neuron): the same dynamics
+        (``v += dt/tau (v_leak - v + 1 * (r W z + r b))``), for importers that ignore ``r``
+        (Norse's ``LIF``).
     :raises ValueError: for a policy or option the export does not support (named in the message).
     """
     import nir
 
     if not isinstance(readout_node, str) or readout_node not in READOUT_NODES:
         raise ValueError(f"readout_node must be one of {list(READOUT_NODES)}, got {readout_node!r}")
+    if not isinstance(unit_r, bool):
+        raise ValueError(f"unit_r must be True or False, got {unit_r!r}")
     policy = _policy_of(model_or_policy)
     if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (np.isfinite(dt) and dt > 0):
         raise ValueError(f"dt must be a finite number of seconds > 0, got {dt!r}")
@@ -276,6 +282,8 @@ def export_actor(model_or_policy: Any, vec_normalize: Any = None, dt: float = DE
             weight = weight * norm.scale[None, :]
         n = weight.shape[0]
         tau, r = _time_constants(_per_neuron(layer.neuron.effective_beta(), n), dt, f"actor layer {i}")
+        if unit_r:
+            weight, bias, r = weight * r[:, None], bias * r, np.ones(n)
         nodes[f"affine_{i}"] = nir.Affine(weight=weight, bias=bias)
         nodes[f"lif_{i}"] = nir.LIF(tau=tau, r=r, v_leak=np.zeros(n), v_threshold=_per_neuron(layer.neuron.threshold, n),
                                     v_reset=np.zeros(n))
@@ -286,8 +294,10 @@ def export_actor(model_or_policy: Any, vec_normalize: Any = None, dt: float = DE
     tau, r = _time_constants(beta_out, dt, "readout")
     weight_out = readout.fc.weight.detach().cpu().to(th.float64).numpy()
     bias_out = readout.fc.bias.detach().cpu().to(th.float64).numpy()
+    threshold = unreachable_threshold(weight_out, bias_out, beta_out)  # of the membrane, which unit_r keeps
+    if unit_r:
+        weight_out, bias_out, r = weight_out * r[:, None], bias_out * r, np.ones(n_out)
     nodes[READOUT_AFFINE] = nir.Affine(weight=weight_out, bias=bias_out)
-    threshold = unreachable_threshold(weight_out, bias_out, beta_out)
     nodes[READOUT_NODES[readout_node]] = _readout_node(readout_node, tau, r, threshold, dt)
     nodes["output"] = nir.Output(output_type={"output": np.array([n_out])})
     chain += [READOUT_AFFINE, READOUT_NODES[readout_node], "output"]
@@ -297,6 +307,7 @@ def export_actor(model_or_policy: Any, vec_normalize: Any = None, dt: float = DE
         "num_steps": int(policy.num_steps),
         "readout": readout.integrator.readout,
         "readout_node": readout_node,
+        "unit_r": unit_r,
         "output_is": ("the readout node's output" if readout_node == "li" else
                       "the readout node's membrane v (its threshold is unreachable: it never spikes)"),
         "reset_mechanism": ",".join(resets),
@@ -538,7 +549,7 @@ def sample_observations(observation_space: Any, vec_normalize: Any, n: int, seed
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``sb3-snn-export MODEL.zip [--vecnormalize STATS.pkl] [--readout-node li|lif|cubalif] --out actor.nir``."""
+    """``sb3-snn-export MODEL.zip [--vecnormalize STATS.pkl] [--readout-node li|lif|cubalif] [--unit-r] --out actor.nir``."""
     parser = argparse.ArgumentParser(prog="sb3-snn-export", description="Export a trained SNNPolicy's actor to NIR.")
     parser.add_argument("model", type=Path, help="a PPO (or A2C) .zip saved by SB3 with an SNNPolicy")
     parser.add_argument("--vecnormalize", type=Path, default=None,
@@ -551,6 +562,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="the readout's NIR node: li (NIR's leaky integrator, the default), or lif / cubalif "
                              "(the same integrator as a LIF / CubaLIF node with an unreachable threshold, for "
                              "importers without LI, such as snnTorch and Spyx); the output is its membrane")
+    parser.add_argument("--unit-r", action="store_true",
+                        help="write r = 1 in every neuron node, its r folded into the Affine before it (the same "
+                             "dynamics; for importers that ignore r, such as Norse's LIF)")
     parser.add_argument("--allow-subtract-reset", action="store_true",
                         help="export reset-by-subtraction neurons as NIR's reset to 0 (an approximation; warns "
                              "and prints its measured action error)")
@@ -570,7 +584,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         vec_normalize = load_vec_normalize(args.vecnormalize, model.observation_space, model.action_space)
     try:
         graph = export_actor(model, vec_normalize, dt=args.dt, allow_subtract_reset=args.allow_subtract_reset,
-                             readout_node=args.readout_node)
+                             readout_node=args.readout_node, unit_r=args.unit_r)
         save_graph(args.out, graph)
     except ValueError as error:
         parser.error(str(error))

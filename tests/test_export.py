@@ -366,3 +366,50 @@ def test_the_committed_graphs_are_the_committed_models_exports(nir_model, readou
             if isinstance(value, np.ndarray):
                 assert np.array_equal(committed.nodes[node_name].to_dict()[key], value), (node_name, key)
     assert committed.metadata["readout_node"] == readout_node
+
+
+@pytest.mark.parametrize("readout_node", ["li", "lif", "cubalif"])
+def test_unit_r_graphs_write_r_1_and_keep_the_dynamics(nir_model, readout_node):
+    """``unit_r``: every neuron node has r = 1, its r folded into the affine before it; the reference
+    fires the same spikes and gives the same membranes as the default graph (float64)."""
+    model, stats, obs = nir_model
+    obs = obs[:500]
+    base = export_actor(model, stats, readout_node=readout_node)
+    unit = export_actor(model, stats, readout_node=readout_node, unit_r=True)
+    assert unit.metadata["unit_r"] and not base.metadata["unit_r"]
+    for name, node in unit.nodes.items():
+        if hasattr(node, "r"):
+            assert np.array_equal(node.r, np.ones_like(node.r)) and not np.allclose(base.nodes[name].r, 1), name
+    steps = base.metadata["num_steps"]
+    _, base_spikes, base_mem = simulate_states(base, obs, base.metadata["dt"], steps)
+    _, unit_spikes, unit_mem = simulate_states(unit, obs, unit.metadata["dt"], steps)
+    for name in base_spikes:
+        assert np.array_equal(base_spikes[name], unit_spikes[name]), name
+    readout = READOUT_NODES[readout_node]
+    assert np.abs(unit_mem[readout] - base_mem[readout]).max() < 1e-12
+    assert np.abs(NIRActor(unit)(th.as_tensor(obs)).numpy() - policy_actions(model, obs, stats)).max() < 1e-5
+    with pytest.raises(ValueError, match="unit_r must be True or False, got 'yes'"):
+        export_actor(model, stats, unit_r="yes")
+
+
+NORMALIZED_GRAPHS = ["actor_normalized.nir", "actor_lif_normalized.nir", "actor_cubalif_normalized.nir",
+                     "actor_lif_unit_r.nir", "actor_lif_unit_r_normalized.nir"]
+
+
+@pytest.mark.parametrize("name", NORMALIZED_GRAPHS)
+def test_the_committed_framework_graphs_are_exports_of_the_committed_model(nir_model, name):
+    """The graphs benchmarks/nir_frameworks.py imports: ``*_normalized`` is the export without the
+    VecNormalize statistics (it takes VecNormalize's output), ``unit_r`` the --unit-r export; each
+    equals a fresh export array for array and gives the policy's actions."""
+    model, stats, obs = nir_model
+    readout_node = "lif" if "_lif" in name else "cubalif" if "cubalif" in name else "li"
+    normalized = name.endswith("_normalized.nir")
+    fresh = export_actor(model, None if normalized else stats, readout_node=readout_node, unit_r="unit_r" in name)
+    committed = nir.read(str(NIR_MODEL / name))
+    assert sorted(committed.nodes) == sorted(fresh.nodes)
+    for node_name, node in fresh.nodes.items():
+        for key, value in node.to_dict().items():
+            if isinstance(value, np.ndarray):
+                assert np.array_equal(committed.nodes[node_name].to_dict()[key], value), (node_name, key)
+    x = ObservationNormalization.from_vec_normalize(stats)(obs) if normalized else obs
+    assert np.abs(NIRActor(committed)(th.as_tensor(x)).numpy() - policy_actions(model, obs, stats)).max() < 1e-5

@@ -1,0 +1,556 @@
+"""The committed policy's NIR graph in other frameworks, each through its own NIR importer and simulator.
+
+    bash benchmarks/nir_venvs.sh                                   # one venv per framework
+    /work/nirvenvs/snntorch/bin/python benchmarks/nir_frameworks.py --framework snntorch
+    ...                                                            # (one run per framework, its venv)
+    python benchmarks/nir_frameworks.py --summarize                # the table: results/nir/frameworks/
+
+For one framework: the graph ``results/nir/actor*.nir`` in the form that framework imports
+(``--readout-node``, :data:`FRAMEWORKS`) goes through the framework's own importer; its network,
+run by the framework for ``num_steps`` steps from rest per observation, gives actions for 2,000
+observations of the task (4 envs x 500 steps of the torch policy acting on the drifting cube,
+seed 2024: the observations of ``tests/test_export.py``), compared with the torch policy's
+(``model.predict``, float32, clipped to [-1, 1]). Then the framework's network drives the task for
+``examples/evaluate.py``'s 100 episodes (10 trials x 10 envs, seeds 1,000,000 + 10 k ...), and
+the torch policy drives the same episodes in the same process: both lift rates are recorded.
+
+What each framework needs beyond its importer (the "workarounds", also in ``docs/nir.md``):
+
+* every framework: the input clamp to the graph's ``metadata["input_low"/"input_high"]`` (NIR has
+  no clip node; the clamp is ``VecNormalize``'s clip) is applied before the imported network, the
+  observation is presented at each of the ``num_steps`` steps, the states are reset to rest before
+  each observation, and with a LIF / CubaLIF readout the action is that node's membrane, read
+  from the framework's neuron state (its spikes are all zero: the threshold is unreachable).
+* framework-specific ones are stated in each adapter's docstring.
+
+Writes ``<out>/<framework>.json`` (errors, lift rates, versions, or the exact error where the
+framework cannot be installed or imported); ``--summarize`` writes ``<out>/README.md``'s table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from importlib import metadata
+from pathlib import Path
+
+import gymnasium as gym
+import nir
+import numpy as np
+import torch as th
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
+
+import gym_spacearm
+from gym_spacearm.evaluation import evaluate_success
+from gym_spacearm.vector import SpaceArmGraspVectorEnv
+from sb3_snn.checkpoints import load_vec_normalize
+from sb3_snn.export import READOUT_NODES, policy_actions
+from sb3_snn.provenance import machine, software_versions
+from sb3_snn.vec_env import VectorEnvAdapter
+
+ROOT = Path(__file__).resolve().parents[1]
+#: The graphs' inputs: raw observations (the normalisation folded in) or VecNormalize's output.
+INPUTS = ("raw", "normalized")
+
+
+def graph_file(readout_node: str, inputs: str, unit_r: bool = False) -> str:
+    """The committed graph (``results/nir/``) of a readout node form, input kind and ``unit_r``:
+    ``actor.nir``, ``actor_lif.nir``, ``actor_lif_unit_r_normalized.nir``, ... (``results/nir/README.md``)."""
+    return ("actor" + ("" if readout_node == "li" else f"_{readout_node}") + ("_unit_r" if unit_r else "")
+            + ("" if inputs == "raw" else "_normalized") + ".nir")
+
+
+@dataclass
+class Args:
+    framework: str = ""
+    """the framework to check (one of FRAMEWORKS); empty with --summarize"""
+    readout_node: str = ""
+    """the graph form to import (li, lif, cubalif); default: the framework's entry in FRAMEWORKS"""
+    model_dir: Path = ROOT / "results" / "nir"
+    """the folder with final_model.zip, final_vecnormalize.pkl and the actor*.nir graphs"""
+    observations: int = 2000
+    """task observations the actions are compared on (4 envs x observations/4 steps, seed 2024)"""
+    trials: int = 10
+    """closed-loop trials of n_envs episodes each (examples/evaluate.py: 10)"""
+    n_envs: int = 10
+    """envs per trial (examples/evaluate.py: 10)"""
+    seed: int = 1_000_000
+    """seed of the first env of the first trial (examples/evaluate.py: 1,000,000)"""
+    variant: str = "drifting"
+    """the task variant (examples/evaluate.py's default)"""
+    out: Path = ROOT / "results" / "nir" / "frameworks"
+    """where <framework>.json and README.md go"""
+    venvs: Path = Path("/work/nirvenvs")
+    """where benchmarks/nir_venvs.sh made the venvs (--summarize reads install logs there)"""
+    summarize: bool = False
+    """write the table of every <framework>.json in out into out/README.md and stop"""
+
+
+def parse_args(argv: list[str] | None = None) -> Args:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    for f in Args.__dataclass_fields__.values():
+        default = f.default
+        if isinstance(default, bool):
+            parser.add_argument(f"--{f.name.replace('_', '-')}", action="store_true")
+        else:
+            parser.add_argument(f"--{f.name.replace('_', '-')}", type=type(default), default=default)
+    args = Args(**vars(parser.parse_args(argv)))
+    if not args.summarize and args.framework not in (*FRAMEWORKS, "torch"):
+        parser.error(f"--framework must be one of {[*FRAMEWORKS, 'torch']}, got {args.framework!r}")
+    if args.readout_node and args.readout_node not in READOUT_NODES:
+        parser.error(f"--readout-node must be one of {list(READOUT_NODES)}, got {args.readout_node!r}")
+    if args.observations < 4 or args.observations % 4:
+        parser.error(f"--observations must be a multiple of 4 (4 envs), >= 4, got {args.observations}")
+    if args.trials < 1 or args.n_envs < 1:
+        parser.error(f"--trials and --n-envs must be >= 1, got {args.trials}, {args.n_envs}")
+    return args
+
+
+# --- the frameworks: each adapter imports a graph and returns observations (B, n_in) -> actions (B, n_out)
+
+#: float32 inputs ``(B, n_in)`` -> outputs ``(B, n_out)`` (float64 copies of the framework's float32 values).
+Runner = Callable[[np.ndarray], np.ndarray]
+
+
+
+
+def snntorch_runner(graph) -> Runner:
+    """snnTorch (``snntorch.import_nir.import_from_nir``): ``LIF`` -> ``snn.Leaky(reset_mechanism="zero",
+    reset_delay=False)``, ``CubaLIF`` -> ``snn.Synaptic``, float32; no ``LI`` (refused). It assumes
+    ``dt = 1e-4`` s (the export's default) and one threshold per layer (the export's readout
+    threshold is one value). snnTorch 1.0.0 imports ``nirtorch`` without declaring it: installed
+    beside it. State lives in the neurons (``init_hidden=True``): ``snntorch.utils.reset`` before
+    each observation, the readout membrane is the readout neuron's ``mem``."""
+    import snntorch.utils
+    from snntorch.import_nir import import_from_nir
+
+    steps, readout = int(graph.metadata["num_steps"]), _readout_name(graph)
+    net = import_from_nir(graph)
+    neuron = net.get_submodule(readout)
+
+    def run(x: np.ndarray) -> np.ndarray:
+        x = th.as_tensor(x)
+        snntorch.utils.reset(net)
+        with th.no_grad():
+            for _ in range(steps):
+                net(x)
+            return neuron.mem.detach().to(th.float64).numpy().copy()
+
+    return run
+
+
+def norse_runner(graph) -> Runner:
+    """Norse (``norse.torch.from_nir``, through ``nirtorch``'s ``GraphExecutor``): ``LIF`` ->
+    ``LIFBoxCell``, ``CubaLIF`` -> an ``LIBoxCell`` synapse and a ``LIFBoxCell``, float32. Norse 1.1.0
+    maps no ``LI`` node: it drops it without an error (the graph's output becomes the ``Affine``
+    before it), so the readout is imported as ``LIF``. Its ``LIF`` ignores ``r`` (it warns), so the
+    graph is the ``unit_r`` export (``r = 1``, folded into the affine layers: same dynamics). Its
+    ``dt`` argument (default 1e-3 s) is given the graph's ``metadata["dt"]``. State is explicit:
+    the executor's state is fed back at each step; the readout membrane is the readout node's
+    ``LIFBoxFeedForwardState.v``."""
+    import norse.torch
+
+    steps, readout = int(graph.metadata["num_steps"]), _readout_name(graph)
+    net = norse.torch.from_nir(graph, dt=float(graph.metadata["dt"]))
+
+    def run(x: np.ndarray) -> np.ndarray:
+        x, state = th.as_tensor(x), None
+        with th.no_grad():
+            for _ in range(steps):
+                _, state = net(x, state)
+        (lif_state,) = state.state[readout]
+        return lif_state.v.detach().to(th.float64).numpy().copy()
+
+    return run
+
+
+def read_for_nir_1_0_4(path: Path):
+    """A ``.nir`` file read with ``h5py`` into the installed NIR's classes, for NIR releases whose
+    ``LIF`` has no ``v_reset`` (<= 1.0.4, the one Sinabs 3.1.3 pins: its ``nir.read`` rejects the
+    field). Those releases' ``LIF`` resets by subtraction, so ``v_reset`` is dropped only where the
+    runner restores the reset to it (Sinabs's ``MembraneReset()``, to 0); a nonzero one is refused."""
+    import h5py
+
+    def value(item):
+        data = item[()]
+        return data.decode() if isinstance(data, bytes) else np.asarray(data)
+
+    with h5py.File(path, "r") as f:
+        root = f["node"]
+        nodes = {}
+        for name, group in root["nodes"].items():
+            fields = {key: value(group[key]) for key in group if key != "type"}
+            kind = value(group["type"])
+            if kind == "LIF" and "v_reset" not in nir.LIF.__dataclass_fields__:
+                reset = fields.pop("v_reset")
+                if np.any(reset != 0):
+                    raise ValueError(f"{name}: v_reset must be 0 to be restored by MembraneReset(), got {reset}")
+            if kind in ("Input", "Output"):
+                nodes[name] = getattr(nir, kind)({f"{kind.lower()}": fields["shape"]})
+            else:
+                nodes[name] = getattr(nir, kind)(**fields)
+        edges = [tuple(e.decode() if isinstance(e, bytes) else str(e) for e in row) for row in root["edges"][()]]
+        metadata = {key: value(item) for key, item in root["metadata"].items()}
+    metadata = {k: v.item() if isinstance(v, np.ndarray) and v.ndim == 0 else v for k, v in metadata.items()}
+    return nir.NIRGraph(nodes=nodes, edges=edges, metadata=metadata)
+
+
+def sinabs_graph(graph):
+    """The graph restated in Sinabs's time-step convention, the same dynamics: Sinabs's ``LIF`` and
+    ``ExpLeak`` decay by ``alpha = exp(-1 / tau)`` per step (``tau`` in steps) and add their input
+    unscaled (``norm_input=False``), and its ``LI`` import requires ``r = 1``. So each neuron node
+    gets ``tau' = -1 / ln(beta)`` with ``beta = 1 - dt / tau`` and ``r' = 1``, valid where the graph's
+    input scaling ``r dt / tau`` is 1 (the export's default, checked here)."""
+    dt = float(graph.metadata["dt"])
+    nodes = {}
+    for name, node in graph.nodes.items():
+        if isinstance(node, (nir.LIF, nir.LI)):
+            tau, r = np.asarray(node.tau, np.float64), np.asarray(node.r, np.float64)
+            if not np.allclose(r * dt / tau, 1.0, rtol=1e-12, atol=0):
+                raise ValueError(f"{name}: r dt / tau must be 1 for Sinabs's unscaled input, got {r * dt / tau}")
+            steps_tau, ones = -1.0 / np.log(1.0 - dt / tau), np.ones_like(tau)
+            if isinstance(node, nir.LI):
+                node = nir.LI(tau=steps_tau, r=ones, v_leak=node.v_leak)
+            else:
+                reset = {"v_reset": node.v_reset} if hasattr(node, "v_reset") else {}
+                node = nir.LIF(tau=steps_tau, r=ones, v_leak=node.v_leak, v_threshold=node.v_threshold, **reset)
+        nodes[name] = node
+    return nir.NIRGraph(nodes=nodes, edges=list(graph.edges), metadata=dict(graph.metadata))
+
+
+def sinabs_runner(graph) -> Runner:
+    """Sinabs (``sinabs.from_nir``, through ``nirtorch``): ``LIF`` -> ``LIFSqueeze``, ``LI`` ->
+    ``ExpLeakSqueeze`` (its output is its membrane), float32, ``num_timesteps`` = the graph's
+    ``num_steps`` (a batch is ``(B * T, ...)``, each observation repeated T times). Workarounds: the
+    graph is read for the NIR release Sinabs pins (:func:`read_for_nir_1_0_4`) and restated in
+    Sinabs's step convention (:func:`sinabs_graph`), and the importer leaves
+    Sinabs's ``LIF`` defaults, several spikes per step (``MultiSpike``) and reset by subtraction,
+    where the graph says one spike and reset to ``v_reset = 0``: each imported ``LIFSqueeze`` gets
+    Sinabs's own ``SingleSpike`` and ``MembraneReset()``. (Sinabs fires at ``v >= threshold``, the
+    graph at ``v > threshold``: they differ only at equality.) States are reset before each batch."""
+    import sinabs
+    import sinabs.layers as sl
+    from sinabs.activation import MembraneReset, SingleSpike
+
+    steps = int(graph.metadata["num_steps"])
+    net = sinabs.from_nir(sinabs_graph(graph), num_timesteps=steps)
+    for module in net.modules():
+        if type(module) is sl.LIFSqueeze:
+            module.spike_fn, module.reset_fn = SingleSpike, MembraneReset()
+
+    def run(x: np.ndarray) -> np.ndarray:
+        x = th.as_tensor(x)
+        for module in net.modules():
+            if isinstance(module, sl.StatefulLayer):
+                module.reset_states()
+        with th.no_grad():
+            out = net(x.repeat_interleave(steps, dim=0))
+        out = out[0] if isinstance(out, tuple) else out
+        return out.reshape(x.shape[0], steps, -1)[:, -1].to(th.float64).numpy().copy()
+
+    return run
+
+
+def spyx_runner(graph) -> Runner:
+    """Spyx (``spyx.nir.from_nir``, JAX / Flax NNX): ``LIF`` -> ``spyx.nn.LIF`` with
+    ``beta = 1 - dt / tau`` (``dt`` given: the graph's ``metadata["dt"]``), ``CubaLIF`` ->
+    ``CuBaLIF``; no ``LI`` except before a ``Threshold`` (refused otherwise), float32. Its importer
+    builds the model and runs it on the input it is given: called once to build it, then the
+    model's own step ``model(x, state)`` is run ``num_steps`` times from ``model.initial_state``;
+    the readout membrane is the last layer's state. Spyx's ``LIF`` is another neuron model than
+    the graph's: it spikes from the previous step's membrane (``H(V[t-1] - threshold)``) and resets
+    by subtraction; nothing in the importer maps NIR's ``v_reset`` (measured, not corrected)."""
+    import os
+
+    os.environ.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1")
+    import jax.numpy as jnp
+    import spyx.nir
+
+    steps = int(graph.metadata["num_steps"])
+    n_in = int(np.asarray(graph.nodes["input"].input_type["input"])[0])
+    model, _ = spyx.nir.from_nir(graph, jnp.zeros((steps, 1, n_in), jnp.float32), dt=float(graph.metadata["dt"]))
+
+    def run(x: np.ndarray) -> np.ndarray:
+        x = jnp.asarray(x)
+        state = model.initial_state(x.shape[0])
+        for _ in range(steps):
+            _, state = model(x, state)
+        return np.asarray(state[-1], dtype=np.float64).copy()
+
+    return run
+
+
+def rockpool_runner(graph) -> Runner:
+    """Rockpool (``rockpool.nn.modules.torch.nir.from_nir``, through ``nirtorch``): ``LI`` ->
+    ``ExpSynTorch``, ``LIF`` -> ``LIFNeuronTorch``, ``CubaLIF`` -> ``LIFTorch``, each with
+    ``dt = tau / (1 + r)``. A module evolves a whole ``(B, T, N)`` input: the observation is
+    repeated T times and the readout's output at the last step is the action."""
+    from rockpool.nn.modules.torch.nir import from_nir
+
+    steps = int(graph.metadata["num_steps"])
+    net = from_nir(graph)
+
+    def run(x: np.ndarray) -> np.ndarray:
+        x = th.as_tensor(x)[:, None, :].repeat(1, steps, 1)
+        with th.no_grad():
+            out = net(x)
+        out = out[0] if isinstance(out, tuple) else out
+        return out[:, -1].to(th.float64).numpy().copy()
+
+    return run
+
+
+def _readout_name(graph) -> str:
+    return READOUT_NODES[graph.metadata["readout_node"]]
+
+
+@dataclass(frozen=True)
+class Framework:
+    """One framework's check: its distribution, the graph form it imports, its adapter."""
+
+    distribution: str
+    readout_node: str
+    runner: Callable[[object], Runner]
+    extra_distributions: tuple[str, ...] = field(default=())
+    unit_r: bool = False
+    reader: Callable[[Path], object] = field(default=lambda path: nir.read(str(path)))
+
+
+#: Every framework checked: the graph form each imports (NIR's table: LI only into Norse, Rockpool,
+#: Sinabs and Nengo).
+FRAMEWORKS: dict[str, Framework] = {
+    "snntorch": Framework("snntorch", "lif", snntorch_runner, ("nirtorch",)),
+    "norse": Framework("norse", "lif", norse_runner, unit_r=True),
+    "sinabs": Framework("sinabs", "li", sinabs_runner, reader=read_for_nir_1_0_4),
+    "spyx": Framework("spyx", "lif", spyx_runner, ("jax", "flax")),
+    "rockpool": Framework("rockpool", "li", rockpool_runner),
+}
+
+
+# --- the task: the comparison observations and the closed loop
+
+
+def task_observations(model, stats_path: Path, n: int, seed: int = 2024) -> np.ndarray:
+    """Raw observations ``(n, obs_dim)`` of the torch policy acting on the drifting cube (4 envs)."""
+    venv = VecNormalize.load(str(stats_path), VecMonitor(VectorEnvAdapter(
+        SpaceArmGraspVectorEnv(4, obs_mode="multimodal", stage=3, variant="drifting"))))
+    venv.training, venv.norm_reward = False, False
+    venv.seed(seed)
+    obs = venv.reset()
+    raw = []
+    for _ in range(n // 4):
+        raw.append(venv.get_original_obs())
+        obs, *_ = venv.step(model.predict(obs, deterministic=True)[0])
+    venv.close()
+    return np.concatenate(raw)
+
+
+def evaluation_venv(n_envs: int, seed: int, variant: str, stats_path: Path | None):
+    """``examples/evaluate.py``'s trial: ``n_envs`` envs of the full task seeded ``seed, seed + 1, ...``
+    (normalised like in training with ``stats_path``; raw observations without it)."""
+    venv = DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v0", obs_mode="multimodal", stage=3,
+                                         variant=tuple(variant.split(",")))] * n_envs)
+    venv.seed(seed)
+    if stats_path is not None:
+        venv = VecNormalize.load(str(stats_path), venv)
+        venv.training, venv.norm_reward = False, False
+    return venv
+
+
+def closed_loop(predict: Runner, args: Args, stats_path: Path | None) -> dict:
+    """Lift, grasp and approach rates of ``predict`` over ``args.trials`` x ``args.n_envs`` episodes."""
+    counts = {"approached": 0, "grasped": 0, "lifted": 0}
+    per_trial, episodes, start = [], 0, time.perf_counter()
+    for k in range(args.trials):
+        venv = evaluation_venv(args.n_envs, args.seed + k * args.n_envs, args.variant, stats_path)
+        report = evaluate_success(predict, venv, args.n_envs)
+        venv.close()
+        episodes += report.episodes
+        for key in counts:
+            counts[key] += report.counts[key]
+        per_trial.append(report.counts["lifted"])
+    return {"episodes": episodes, **{f"{k}_rate": v / episodes for k, v in counts.items()},
+            "lifted_per_trial": per_trial, "seconds": round(time.perf_counter() - start, 1)}
+
+
+def versions(framework: Framework | None) -> dict[str, str]:
+    """The framework's, NIR's and the task's distributions' installed versions."""
+    names = (() if framework is None else (framework.distribution, *framework.extra_distributions)) + ("nir", "nirtorch")
+    out = {}
+    for name in dict.fromkeys(names):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return {**out, **software_versions(modules=(gym_spacearm,))}
+
+
+def check(args: Args) -> dict:
+    """Import, compare actions, drive the task; the record written to ``<out>/<framework>.json``.
+
+    Two graphs of each form: ``raw`` (``actor*.nir``, the normalisation folded in, raw observations
+    clamped to the metadata's box) and ``normalized`` (``actor*_normalized.nir``, exported without
+    the ``VecNormalize`` statistics, taking ``VecNormalize``'s output, computed in float64 as SB3
+    does, then cast to float32: the very input of the torch policy). Actions are compared for both;
+    the closed loop runs the ``normalized`` one."""
+    if args.framework == "torch":
+        return torch_policy_record(args)
+    framework = FRAMEWORKS[args.framework]
+    form = args.readout_node or framework.readout_node
+    record: dict = {"framework": args.framework, "readout_node": form,
+                    "graphs": {kind: graph_file(form, kind, framework.unit_r) for kind in INPUTS},
+                    "versions": versions(framework), "machine": machine(), "args": {
+                        k: str(v) if isinstance(v, Path) else v for k, v in asdict(args).items()}}
+    graphs = {kind: framework.reader(args.model_dir / record["graphs"][kind]) for kind in INPUTS}
+    record["nodes"] = [type(graphs["raw"].nodes[name]).__name__ for name in _chain_names(graphs["raw"])]
+    runs = {}
+    try:
+        for kind, graph in graphs.items():
+            runs[kind] = framework.runner(graph)
+    except Exception as error:  # the framework's own refusal, recorded verbatim
+        record["import_error"] = f"{type(error).__name__}: {error}"
+        record["traceback"] = traceback.format_exc(limit=-3)
+        return record
+    model = PPO.load(args.model_dir / "final_model.zip", device="cpu")
+    stats_path = args.model_dir / "final_vecnormalize.pkl"
+    stats = load_vec_normalize(stats_path, model.observation_space, model.action_space)
+    low, high = (np.asarray(graphs["raw"].metadata[k], np.float64) for k in ("input_low", "input_high"))
+    inputs = {"raw": lambda o: np.clip(np.asarray(o, np.float64), low, high).astype(np.float32),
+              "normalized": lambda o: stats.normalize_obs(np.asarray(o, np.float64)).astype(np.float32)}
+    obs = task_observations(model, stats_path, args.observations)
+    deployed = model.predict(inputs["normalized"](obs), deterministic=True)[0]
+    exact = policy_actions(model, obs, stats)  # float64, unclipped
+    record["actions"] = {}
+    for kind, run in runs.items():
+        got = run(inputs[kind](obs))
+        errors = np.abs(np.clip(got, -1, 1) - deployed).max(1)
+        record["actions"][kind] = {
+            "observations": len(obs),
+            "max_abs_error_vs_policy": float(errors.max()),
+            "observations_over_1e-5": int((errors > 1e-5).sum()),
+            "max_abs_error_vs_policy_float64_unclipped": float(np.abs(got - exact).max()),
+        }
+    run = runs["normalized"]
+    record["closed_loop"] = {
+        "input": "normalized",
+        "framework": closed_loop(lambda o: np.clip(run(o.astype(np.float32)), -1.0, 1.0), args, stats_path),
+    }
+    return record
+
+
+def torch_policy_record(args: Args) -> dict:
+    """``--framework torch``: the torch policy itself (``model.predict``, float32) on the same episodes."""
+    model = PPO.load(args.model_dir / "final_model.zip", device="cpu")
+    stats_path = args.model_dir / "final_vecnormalize.pkl"
+    return {"framework": "torch", "versions": versions(None), "machine": machine(),
+            "args": {k: str(v) if isinstance(v, Path) else v for k, v in asdict(args).items()},
+            "closed_loop": {"input": "normalized", "framework": closed_loop(
+                lambda o: model.predict(o, deterministic=True)[0], args, stats_path)}}
+
+
+def _chain_names(graph) -> list[str]:
+    nxt = dict(graph.edges)
+    order = [(set(graph.nodes) - set(nxt.values())).pop()]
+    while order[-1] in nxt:
+        order.append(nxt[order[-1]])
+    return order
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    th.set_num_threads(1)
+    args.out.mkdir(parents=True, exist_ok=True)
+    if args.summarize:
+        print(summarize(args))
+        return 0
+    record = check(args)
+    path = args.out / f"{args.framework}.json"
+    path.write_text(json.dumps(record, indent=2) + "\n")
+    print(json.dumps({k: record.get(k) for k in ("framework", "nodes", "import_error", "actions", "closed_loop")},
+                     indent=1))
+    return 0
+
+
+#: Frameworks benchmarks/nir_venvs.sh tries to install that have no adapter here (none installs).
+INSTALL_ONLY = ("lava-nc",)
+#: Within this of the torch policy's actions (max over 2,000 observations x 7) counts as float32 rounding.
+FLOAT32_TOLERANCE = 1e-5
+#: Within this of the torch policy's lift rate (fraction of the 100 episodes) counts as reproduced.
+LIFT_TOLERANCE = 0.02
+
+
+def install_record(name: str, venvs: Path) -> dict | None:
+    """The exact pip error of a framework that did not install (``<venvs>/<name>.log``), or ``None``."""
+    log = venvs / f"{name}.log"
+    if not log.is_file():
+        return None
+    errors = [line for line in log.read_text().splitlines() if line.startswith("ERROR:")]
+    if not errors:
+        return None
+    return {"framework": name, "install_error": "\n".join(errors),
+            "command": f"pip install -c torch-pin.txt {name}  (benchmarks/nir_venvs.sh)"}
+
+
+def summarize(args: Args) -> str:
+    """The table of every ``<out>/*.json`` (and, for a framework that did not install, its pip error
+    from ``--venvs``, written to ``<out>/<name>.json``), written to ``<out>/README.md`` and returned."""
+    for name in (*FRAMEWORKS, *INSTALL_ONLY):
+        path = args.out / f"{name}.json"
+        record = None if path.is_file() else install_record(name, args.venvs)
+        if record is not None:
+            path.write_text(json.dumps(record, indent=2) + "\n")
+    records = {p.stem: json.loads(p.read_text()) for p in sorted(args.out.glob("*.json"))}
+    torch_record = records.pop("torch", None)
+    torch_lift = torch_record["closed_loop"]["framework"]["lifted_rate"] if torch_record else float("nan")
+    task_versions = ("mujoco", "gymnasium", "numpy", "stable-baselines3", "torch")
+    rows = ["| Framework | Version | Graph imported (nodes) | Max action error, normalised-input graph | "
+            "Max action error, raw-input graph | Lift, framework | Lift, torch policy | Reproduced |",
+            "|---|---|---|---|---|---|---|---|"]
+    for name, rec in sorted(records.items(), key=lambda kv: ("install_error" in kv[1], "import_error" in kv[1], kv[0])):
+        version = rec.get("versions", {}).get(FRAMEWORKS[name].distribution if name in FRAMEWORKS else name, "")
+        if "install_error" in rec:
+            rows.append(f"| {name} | not installed | | `{rec['install_error'].splitlines()[-1]}` | | | | no |")
+            continue
+        nodes = " -> ".join(rec["nodes"][1:-1])
+        graphs = ", ".join(f"`{g}`" for g in rec["graphs"].values())
+        if rec.get("import_error"):
+            rows.append(f"| {name} | {version} | {graphs}: {nodes} | import refused: `{rec['import_error']}` | | | | no |")
+            continue
+        errors = rec["actions"]
+        lift = rec["closed_loop"]["framework"]["lifted_rate"]
+        same_software = torch_record is not None and all(
+            rec["versions"].get(k) == torch_record["versions"].get(k) for k in task_versions)
+        ok = (errors["normalized"]["max_abs_error_vs_policy"] <= FLOAT32_TOLERANCE
+              and abs(lift - torch_lift) <= LIFT_TOLERANCE and same_software)
+        rows.append(f"| {name} | {version} | {graphs}: {nodes} | {errors['normalized']['max_abs_error_vs_policy']:.2g} | "
+                    f"{errors['raw']['max_abs_error_vs_policy']:.2g} "
+                    f"({errors['raw']['observations_over_1e-5']} obs. > 1e-5) | {lift:.0%} | {torch_lift:.0%} | "
+                    f"{'yes' if ok else 'no'} |")
+    episodes = torch_record["closed_loop"]["framework"]["episodes"] if torch_record else 0
+    text = "\n".join([
+        "# NIR graphs of the committed policy in other frameworks",
+        "",
+        "Made by `benchmarks/nir_frameworks.py` (its docstring has the commands; each framework in its own",
+        "venv from `benchmarks/nir_venvs.sh`). Action errors: largest |framework - torch policy| over",
+        f"{next(iter(r['actions']['normalized']['observations'] for r in records.values() if r.get('actions')), 0)} "
+        "task observations x 7 actions, both clipped to [-1, 1], the torch policy being `model.predict`",
+        f"(float32). Lift: {episodes} episodes, `examples/evaluate.py`'s seeds, driven by the framework's",
+        "simulation of the normalised-input graph, and by the torch policy. Reproduced: action error",
+        f"<= {FLOAT32_TOLERANCE:g}, lift within {LIFT_TOLERANCE:.0%} of the torch policy's, same task software.",
+        "",
+        *rows,
+        "",
+        "Versions, machine and every figure: `<framework>.json` beside this file.",
+        "",
+    ])
+    (args.out / "README.md").write_text(text)
+    return text
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
