@@ -1,30 +1,36 @@
-"""The committed policy's NIR graph in other frameworks, each through its own NIR importer and simulator.
+"""The committed policy's NIR graphs in other frameworks, each through its own NIR importer and simulator.
 
-    bash benchmarks/nir_venvs.sh                                   # one venv per framework
-    /work/nirvenvs/snntorch/bin/python benchmarks/nir_frameworks.py --framework snntorch
-    ...                                                            # (one run per framework, its venv)
-    python benchmarks/nir_frameworks.py --summarize                # the table: results/nir/frameworks/
+    bash benchmarks/nir_venvs.sh                                   # /work/nirvenvs/<framework>, one each
+    /work/nirvenvs/snntorch/bin/python benchmarks/nir_frameworks.py --framework torch   # the torch policy
+    for fw in snntorch norse sinabs spikingjelly spyx rockpool; do
+      /work/nirvenvs/$fw/bin/python benchmarks/nir_frameworks.py --framework $fw
+    done
+    python benchmarks/nir_frameworks.py --summarize                # results/nir/frameworks/README.md
 
-For one framework: the graph ``results/nir/actor*.nir`` in the form that framework imports
-(``--readout-node``, :data:`FRAMEWORKS`) goes through the framework's own importer; its network,
-run by the framework for ``num_steps`` steps from rest per observation, gives actions for 2,000
-observations of the task (4 envs x 500 steps of the torch policy acting on the drifting cube,
-seed 2024: the observations of ``tests/test_export.py``), compared with the torch policy's
-(``model.predict``, float32, clipped to [-1, 1]). Then the framework's network drives the task for
-``examples/evaluate.py``'s 100 episodes (10 trials x 10 envs, seeds 1,000,000 + 10 k ...), and
-the torch policy drives the same episodes in the same process: both lift rates are recorded.
+For one framework: the committed graphs (``results/nir/actor*.nir``) in the form that framework
+imports (:data:`FRAMEWORKS`: the readout node, ``unit_r``), each in two kinds (:data:`INPUTS`:
+raw observations with the normalisation folded in, or ``VecNormalize``'s output), go through the
+framework's own importer; the framework runs each for ``num_steps`` steps from rest per
+observation on 2,000 observations of the task (4 envs x 500 steps of the torch policy acting on
+the drifting cube, seed 2024: the observations of ``tests/test_export.py``), and its actions are
+compared with the torch policy's (``model.predict``, float32, both clipped to [-1, 1]). Then the
+framework's network (normalised-input graph) drives ``examples/evaluate.py``'s 100 episodes
+(10 trials x 10 envs, seeds 1,000,000 + 10 k ..., the same envs). ``--framework torch`` drives the
+same episodes with the torch policy; ``--summarize`` checks that every record was made with the
+same task software as that one.
 
 What each framework needs beyond its importer (the "workarounds", also in ``docs/nir.md``):
 
-* every framework: the input clamp to the graph's ``metadata["input_low"/"input_high"]`` (NIR has
-  no clip node; the clamp is ``VecNormalize``'s clip) is applied before the imported network, the
-  observation is presented at each of the ``num_steps`` steps, the states are reset to rest before
-  each observation, and with a LIF / CubaLIF readout the action is that node's membrane, read
-  from the framework's neuron state (its spikes are all zero: the threshold is unreachable).
+* every framework: the states are reset to rest before each observation, the observation is
+  presented at each of the ``num_steps`` steps, the raw-input graph's clamp to
+  ``metadata["input_low"/"input_high"]`` (``VecNormalize``'s clip; NIR has no clip node) is
+  applied before the network, and with a LIF / CubaLIF readout the action is that node's membrane,
+  read from the framework's neuron state (its spikes are all zero: the threshold is unreachable).
 * framework-specific ones are stated in each adapter's docstring.
 
-Writes ``<out>/<framework>.json`` (errors, lift rates, versions, or the exact error where the
-framework cannot be installed or imported); ``--summarize`` writes ``<out>/README.md``'s table.
+Writes ``<out>/<framework>.json`` (errors, lift rate, versions, machine; or the framework's exact
+error where it refuses the graph); ``--summarize`` adds the pip error of a framework that did not
+install (from ``--venvs``) and this package's own ``NIRActor`` measured alike, and writes the table.
 """
 
 from __future__ import annotations
@@ -67,38 +73,36 @@ def graph_file(readout_node: str, inputs: str, unit_r: bool = False) -> str:
 
 @dataclass
 class Args:
-    framework: str = ""
-    """the framework to check (one of FRAMEWORKS); empty with --summarize"""
-    readout_node: str = ""
-    """the graph form to import (li, lif, cubalif); default: the framework's entry in FRAMEWORKS"""
-    model_dir: Path = ROOT / "results" / "nir"
-    """the folder with final_model.zip, final_vecnormalize.pkl and the actor*.nir graphs"""
-    observations: int = 2000
-    """task observations the actions are compared on (4 envs x observations/4 steps, seed 2024)"""
-    trials: int = 10
-    """closed-loop trials of n_envs episodes each (examples/evaluate.py: 10)"""
-    n_envs: int = 10
-    """envs per trial (examples/evaluate.py: 10)"""
-    seed: int = 1_000_000
-    """seed of the first env of the first trial (examples/evaluate.py: 1,000,000)"""
-    variant: str = "drifting"
-    """the task variant (examples/evaluate.py's default)"""
-    out: Path = ROOT / "results" / "nir" / "frameworks"
-    """where <framework>.json and README.md go"""
-    venvs: Path = Path("/work/nirvenvs")
-    """where benchmarks/nir_venvs.sh made the venvs (--summarize reads install logs there)"""
-    summarize: bool = False
-    """write the table of every <framework>.json in out into out/README.md and stop"""
+    framework: str = field(default="", metadata={"help": "the framework to check (one of FRAMEWORKS, or torch: the "
+                                                         "torch policy's episodes); empty with --summarize"})
+    readout_node: str = field(default="", metadata={"help": "the graph form to import (li, lif, cubalif); default: "
+                                                            "the framework's entry in FRAMEWORKS"})
+    model_dir: Path = field(default=ROOT / "results" / "nir", metadata={
+        "help": "the folder with final_model.zip, final_vecnormalize.pkl and the actor*.nir graphs"})
+    observations: int = field(default=2000, metadata={
+        "help": "task observations the actions are compared on (4 envs x observations/4 steps, seed 2024)"})
+    trials: int = field(default=10, metadata={"help": "closed-loop trials of n_envs episodes (examples/evaluate.py: 10)"})
+    n_envs: int = field(default=10, metadata={"help": "envs per trial (examples/evaluate.py: 10)"})
+    seed: int = field(default=1_000_000, metadata={
+        "help": "seed of the first env of the first trial (examples/evaluate.py: 1,000,000)"})
+    variant: str = field(default="drifting", metadata={"help": "the task variant (examples/evaluate.py's default)"})
+    out: Path = field(default=ROOT / "results" / "nir" / "frameworks", metadata={
+        "help": "where <framework>.json and README.md go"})
+    venvs: Path = field(default=Path("/work/nirvenvs"), metadata={
+        "help": "where benchmarks/nir_venvs.sh made the venvs (--summarize reads install logs there)"})
+    summarize: bool = field(default=False, metadata={
+        "help": "write the table of every <framework>.json in --out into its README.md and stop"})
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     for f in Args.__dataclass_fields__.values():
-        default = f.default
+        default, flag = f.default, f"--{f.name.replace('_', '-')}"
         if isinstance(default, bool):
-            parser.add_argument(f"--{f.name.replace('_', '-')}", action="store_true")
+            parser.add_argument(flag, action="store_true", help=f.metadata["help"])
         else:
-            parser.add_argument(f"--{f.name.replace('_', '-')}", type=type(default), default=default)
+            parser.add_argument(flag, type=Path if isinstance(default, Path) else type(default), default=default,
+                                help=f.metadata["help"] + " (default: %(default)s)")
     args = Args(**vars(parser.parse_args(argv)))
     if not args.summarize and args.framework not in (*FRAMEWORKS, "torch"):
         parser.error(f"--framework must be one of {[*FRAMEWORKS, 'torch']}, got {args.framework!r}")
@@ -285,6 +289,32 @@ def spyx_runner(graph) -> Runner:
     return run
 
 
+def spikingjelly_runner(graph) -> Runner:
+    """SpikingJelly (``spikingjelly.activation_based.nir_exchange.import_from_nir``, through
+    ``nirtorch``): ``LIF`` -> ``LIFNode(tau=tau/dt, decay_input=False, v_reset)`` (hard reset,
+    ``H = V - V/tau + X``: the graph's update where ``r = tau/dt``), ``CubaLIF`` -> ``CUBALIFNode``;
+    no ``LI``; one ``tau`` and threshold per layer; ``dt`` given: the graph's ``metadata["dt"]``.
+    Float32. The module's forward returns ``(output, state)``, a dict by node name: the state is
+    fed back at each step, and the readout membrane is ``state[readout]``'s ``v`` (the functional
+    forward leaves the neuron module's own ``v`` at its initial value)."""
+    from spikingjelly.activation_based import functional
+    from spikingjelly.activation_based.nir_exchange import import_from_nir
+
+    steps, readout = int(graph.metadata["num_steps"]), _readout_name(graph)
+    net = import_from_nir(graph, dt=float(graph.metadata["dt"]))
+
+    def run(x: np.ndarray) -> np.ndarray:
+        x, state = th.as_tensor(x), None
+        functional.reset_net(net)
+        with th.no_grad():
+            for _ in range(steps):
+                _, state = net(x, state)
+        (v,) = state[readout]
+        return v.detach().to(th.float64).numpy().copy()
+
+    return run
+
+
 def rockpool_runner(graph) -> Runner:
     """Rockpool (``rockpool.nn.modules.torch.nir.from_nir``, through ``nirtorch``): ``LI`` ->
     ``ExpSynTorch``, ``LIF`` -> ``LIFNeuronTorch``, ``CubaLIF`` -> ``LIFTorch``, each with
@@ -328,6 +358,7 @@ FRAMEWORKS: dict[str, Framework] = {
     "norse": Framework("norse", "lif", norse_runner, unit_r=True),
     "sinabs": Framework("sinabs", "li", sinabs_runner, reader=read_for_nir_1_0_4),
     "spyx": Framework("spyx", "lif", spyx_runner, ("jax", "flax")),
+    "spikingjelly": Framework("spikingjelly", "lif", spikingjelly_runner),
     "rockpool": Framework("rockpool", "li", rockpool_runner),
 }
 
@@ -496,15 +527,42 @@ def install_record(name: str, venvs: Path) -> dict | None:
             "command": f"pip install -c torch-pin.txt {name}  (benchmarks/nir_venvs.sh)"}
 
 
+def nir_actor_record(args: Args) -> dict:
+    """This package's own :class:`~sb3_snn.export.NIRActor` on the ``li`` graphs, in float32 and
+    float64: the same action errors as a framework's, as the reference for the raw-input graph."""
+    from sb3_snn.export import NIRActor
+
+    model = PPO.load(args.model_dir / "final_model.zip", device="cpu")
+    stats_path = args.model_dir / "final_vecnormalize.pkl"
+    stats = load_vec_normalize(stats_path, model.observation_space, model.action_space)
+    obs = task_observations(model, stats_path, args.observations)
+    normalized = stats.normalize_obs(obs)
+    deployed = model.predict(normalized.astype(np.float32), deterministic=True)[0]
+    record: dict = {"framework": "sb3_snn.export.NIRActor", "versions": versions(None), "actions": {}}
+    for kind in INPUTS:
+        graph = nir.read(str(args.model_dir / graph_file("li", kind)))
+        x = obs if kind == "raw" else normalized  # NIRActor clamps the raw graph's input itself
+        for dtype in (th.float32, th.float64):
+            got = NIRActor(graph).to(dtype)(th.as_tensor(x, dtype=dtype)).to(th.float64).numpy()
+            errors = np.abs(np.clip(got, -1, 1) - deployed).max(1)
+            record["actions"][f"{kind}_{str(dtype).split('.')[-1]}"] = {
+                "max_abs_error_vs_policy": float(errors.max()), "observations_over_1e-5": int((errors > 1e-5).sum())}
+    return record
+
+
 def summarize(args: Args) -> str:
     """The table of every ``<out>/*.json`` (and, for a framework that did not install, its pip error
-    from ``--venvs``, written to ``<out>/<name>.json``), written to ``<out>/README.md`` and returned."""
+    from ``--venvs``, written to ``<out>/<name>.json``), with this package's ``NIRActor`` measured
+    alike (``<out>/nir_actor.json``), written to ``<out>/README.md`` and returned."""
+    reference = nir_actor_record(args)
+    (args.out / "nir_actor.json").write_text(json.dumps(reference, indent=2) + "\n")
     for name in (*FRAMEWORKS, *INSTALL_ONLY):
         path = args.out / f"{name}.json"
         record = None if path.is_file() else install_record(name, args.venvs)
         if record is not None:
             path.write_text(json.dumps(record, indent=2) + "\n")
     records = {p.stem: json.loads(p.read_text()) for p in sorted(args.out.glob("*.json"))}
+    records.pop("nir_actor")
     torch_record = records.pop("torch", None)
     torch_lift = torch_record["closed_loop"]["framework"]["lifted_rate"] if torch_record else float("nan")
     task_versions = ("mujoco", "gymnasium", "numpy", "stable-baselines3", "torch")
@@ -514,7 +572,7 @@ def summarize(args: Args) -> str:
     for name, rec in sorted(records.items(), key=lambda kv: ("install_error" in kv[1], "import_error" in kv[1], kv[0])):
         version = rec.get("versions", {}).get(FRAMEWORKS[name].distribution if name in FRAMEWORKS else name, "")
         if "install_error" in rec:
-            rows.append(f"| {name} | not installed | | `{rec['install_error'].splitlines()[-1]}` | | | | no |")
+            rows.append(f"| {name} | not installed | | `{' '.join(rec['install_error'].splitlines())}` | | | | no |")
             continue
         nodes = " -> ".join(rec["nodes"][1:-1])
         graphs = ", ".join(f"`{g}`" for g in rec["graphs"].values())
@@ -544,6 +602,12 @@ def summarize(args: Args) -> str:
         f"<= {FLOAT32_TOLERANCE:g}, lift within {LIFT_TOLERANCE:.0%} of the torch policy's, same task software.",
         "",
         *rows,
+        "",
+        "This package's own `NIRActor` measured alike (`nir_actor.json`): normalised-input graph "
+        + ", ".join(f"{k.split('_')[1]} {v['max_abs_error_vs_policy']:.2g}" for k, v in reference["actions"].items()
+                    if k.startswith("normalized")) + "; raw-input graph "
+        + ", ".join(f"{k.split('_')[1]} {v['max_abs_error_vs_policy']:.2g} ({v['observations_over_1e-5']} obs. > 1e-5)"
+                    for k, v in reference["actions"].items() if k.startswith("raw")) + ".",
         "",
         "Versions, machine and every figure: `<framework>.json` beside this file.",
         "",

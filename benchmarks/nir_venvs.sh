@@ -23,8 +23,9 @@ for fw in "${FRAMEWORKS[@]}"; do
     "$venv/bin/pip" install -q "$TORCH" &&
     "$venv/bin/pip" install -q -c "$venv/torch-pin.txt" -e "$REPO" &&
     "$venv/bin/pip" install -c "$venv/torch-pin.txt" "$fw" &&
-    # snnTorch 1.0.0 and Rockpool 3.1.0 import nirtorch for their NIR importers without declaring it
-    case "$fw" in snntorch|rockpool) "$venv/bin/pip" install -q -c "$venv/torch-pin.txt" nirtorch ;; esac
+    # snnTorch 1.0.0, Rockpool 3.1.0 and SpikingJelly 2.0.0 import nirtorch for their NIR importers
+    # without declaring it
+    case "$fw" in snntorch|rockpool|spikingjelly) "$venv/bin/pip" install -q -c "$venv/torch-pin.txt" nirtorch ;; esac
   } > "$log" 2>&1
   status=$?
   if "$venv/bin/pip" show triton > /dev/null 2>&1; then

@@ -27,10 +27,13 @@ Lava, SpiNNaker2 or Spyx; ``LIF`` and ``CubaLIF`` import almost everywhere):
   and the same unreachable threshold: again exactly the LI.
 
 With ``"lif"`` / ``"cubalif"`` the output is the readout node's membrane ``v`` (its spikes are
-all zero), which an importer exposes as that node's state. The observation is presented unchanged at each of the ``num_steps``
-time steps, every state starting from zero (one inference per observation, no state across
-observations); the output is the LI membrane reduced over the steps by the policy's readout
-(``"last"``: the last step's membrane). For a Gaussian policy it is the mean action (clip it to
+all zero), which an importer exposes as that node's state. ``unit_r`` writes ``r = 1``, folded
+into the affine layers, for importers that ignore ``r``.
+
+The observation is presented unchanged at each of the ``num_steps`` time steps, every state
+starting from zero (one inference per observation, no state across observations); the output is
+the readout membrane reduced over the steps by the policy's readout (``"last"``: the last step's
+membrane). For a Gaussian policy it is the mean action (clip it to
 the action bounds, as SB3's ``predict`` does); for a discrete one, the logits.
 
 Exactness. The policy's LIF with ``reset_mechanism="zero"`` is NIR's LIF with ``v_reset = 0``
