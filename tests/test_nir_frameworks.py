@@ -40,7 +40,7 @@ def test_the_docs_table_is_the_committed_results_and_four_frameworks_reproduce_t
     reproduced = []
     for path in sorted(RESULTS.glob("*.json")):
         record = json.loads(path.read_text())
-        if path.stem == "torch" or not record.get("actions"):
+        if path.stem in ("torch", "nir_actor") or not record.get("actions"):
             continue
         loop = record["closed_loop"]["framework"]
         same = all(record["versions"][k] == torch_record["versions"][k] for k in ("mujoco", "numpy", "torch"))
