@@ -3,7 +3,8 @@
     bash benchmarks/nir_venvs.sh                                   # /work/nirvenvs/<framework>, one each
     /work/nirvenvs/snntorch/bin/python benchmarks/nir_frameworks.py --framework torch   # the torch policy
     for fw in snntorch norse sinabs spikingjelly spyx rockpool; do
-      /work/nirvenvs/$fw/bin/python benchmarks/nir_frameworks.py --framework $fw
+      /work/nirvenvs/$fw/bin/python benchmarks/nir_frameworks.py --framework $fw           # the check
+      /work/nirvenvs/$fw/bin/python benchmarks/nir_frameworks.py --framework $fw --forms   # every readout form
     done
     python benchmarks/nir_frameworks.py --summarize                # results/nir/frameworks/README.md
 
@@ -92,6 +93,9 @@ class Args:
         "help": "where benchmarks/nir_venvs.sh made the venvs (--summarize reads install logs there)"})
     summarize: bool = field(default=False, metadata={
         "help": "write the table of every <framework>.json in --out into its README.md and stop"})
+    forms: bool = field(default=False, metadata={
+        "help": "instead of the check: try every readout form's normalised-input graph (li, lif, cubalif, as "
+                "committed) on the first 400 task observations; writes <framework>_forms.json"})
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
@@ -167,8 +171,10 @@ def norse_runner(graph) -> Runner:
         with th.no_grad():
             for _ in range(steps):
                 _, state = net(x, state)
-        (lif_state,) = state.state[readout]
-        return lif_state.v.detach().to(th.float64).numpy().copy()
+        if readout not in state.state:
+            raise ValueError(f"Norse dropped the readout node {readout!r} (no module mapped to it; the graph's "
+                             "output became the node before it)")
+        return _last_membrane(state.state[readout]).to(th.float64).numpy().copy()
 
     return run
 
@@ -190,7 +196,7 @@ def read_for_nir_1_0_4(path: Path):
         for name, group in root["nodes"].items():
             fields = {key: value(group[key]) for key in group if key != "type"}
             kind = value(group["type"])
-            if kind == "LIF" and "v_reset" not in nir.LIF.__dataclass_fields__:
+            if kind in ("LIF", "CubaLIF") and "v_reset" not in getattr(nir, kind).__dataclass_fields__:
                 reset = fields.pop("v_reset")
                 if np.any(reset != 0):
                     raise ValueError(f"{name}: v_reset must be 0 to be restored by MembraneReset(), got {reset}")
@@ -202,6 +208,19 @@ def read_for_nir_1_0_4(path: Path):
         metadata = {key: value(item) for key, item in root["metadata"].items()}
     metadata = {k: v.item() if isinstance(v, np.ndarray) and v.ndim == 0 else v for k, v in metadata.items()}
     return nir.NIRGraph(nodes=nodes, edges=edges, metadata=metadata)
+
+
+def _last_membrane(entry) -> th.Tensor:
+    """The last ``.v`` in a (nested) state tuple: a ``LIF``'s state, or a ``CubaLIF``'s membrane part
+    (Norse's ``CubaLIF`` state is ``(synapse state, LIF state)``)."""
+    if isinstance(getattr(entry, "v", None), th.Tensor):  # a state record (a NamedTuple is a tuple too)
+        return entry.v.detach()
+    for item in reversed(entry) if isinstance(entry, (tuple, list)) else ():
+        try:
+            return _last_membrane(item)
+        except ValueError:
+            continue
+    raise ValueError(f"no membrane v in the readout's state {type(entry).__name__}")
 
 
 def sinabs_graph(graph):
@@ -241,11 +260,12 @@ def sinabs_runner(graph) -> Runner:
     import sinabs.layers as sl
     from sinabs.activation import MembraneReset, SingleSpike
 
-    steps = int(graph.metadata["num_steps"])
+    steps, readout = int(graph.metadata["num_steps"]), _readout_name(graph)
     net = sinabs.from_nir(sinabs_graph(graph), num_timesteps=steps)
     for module in net.modules():
         if type(module) is sl.LIFSqueeze:
             module.spike_fn, module.reset_fn = SingleSpike, MembraneReset()
+    membrane = net.get_submodule(readout) if isinstance(graph.nodes[readout], nir.LIF) else None
 
     def run(x: np.ndarray) -> np.ndarray:
         x = th.as_tensor(x)
@@ -254,6 +274,8 @@ def sinabs_runner(graph) -> Runner:
                 module.reset_states()
         with th.no_grad():
             out = net(x.repeat_interleave(steps, dim=0))
+        if membrane is not None:  # a LIF readout: its v_mem after the last step, not its (zero) spikes
+            return membrane.v_mem.detach().to(th.float64).numpy().copy()
         out = out[0] if isinstance(out, tuple) else out
         return out.reshape(x.shape[0], steps, -1)[:, -1].to(th.float64).numpy().copy()
 
@@ -278,13 +300,15 @@ def spyx_runner(graph) -> Runner:
     steps = int(graph.metadata["num_steps"])
     n_in = int(np.asarray(graph.nodes["input"].input_type["input"])[0])
     model, _ = spyx.nir.from_nir(graph, jnp.zeros((steps, 1, n_in), jnp.float32), dt=float(graph.metadata["dt"]))
+    cuba = isinstance(graph.nodes[_readout_name(graph)], nir.CubaLIF)
 
     def run(x: np.ndarray) -> np.ndarray:
         x = jnp.asarray(x)
         state = model.initial_state(x.shape[0])
         for _ in range(steps):
             _, state = model(x, state)
-        return np.asarray(state[-1], dtype=np.float64).copy()
+        readout_state = np.asarray(state[-1], dtype=np.float64)
+        return np.split(readout_state, 2, -1)[0].copy() if cuba else readout_state.copy()  # CuBaLIF: [V, I]
 
     return run
 
@@ -295,13 +319,14 @@ def spikingjelly_runner(graph) -> Runner:
     ``H = V - V/tau + X``: the graph's update where ``r = tau/dt``), ``CubaLIF`` -> ``CUBALIFNode``;
     no ``LI``; one ``tau`` and threshold per layer; ``dt`` given: the graph's ``metadata["dt"]``.
     Float32. The module's forward returns ``(output, state)``, a dict by node name: the state is
-    fed back at each step, and the readout membrane is ``state[readout]``'s ``v`` (the functional
-    forward leaves the neuron module's own ``v`` at its initial value)."""
+    fed back at each step, and the readout membrane is ``state[readout]``'s ``v`` (its memories in
+    the module's order; the functional forward leaves the module's own ``v`` at its initial value)."""
     from spikingjelly.activation_based import functional
     from spikingjelly.activation_based.nir_exchange import import_from_nir
 
     steps, readout = int(graph.metadata["num_steps"]), _readout_name(graph)
     net = import_from_nir(graph, dt=float(graph.metadata["dt"]))
+    memories = list(net.get_submodule(readout).module._memories)  # the state's order: ("v",) or ("v", "c")
 
     def run(x: np.ndarray) -> np.ndarray:
         x, state = th.as_tensor(x), None
@@ -309,7 +334,7 @@ def spikingjelly_runner(graph) -> Runner:
         with th.no_grad():
             for _ in range(steps):
                 _, state = net(x, state)
-        (v,) = state[readout]
+        v = state[readout][memories.index("v")]
         return v.detach().to(th.float64).numpy().copy()
 
     return run
@@ -474,6 +499,32 @@ def check(args: Args) -> dict:
     return record
 
 
+#: Observations the readout forms are tried on (``--forms``).
+FORMS_OBSERVATIONS = 400
+
+
+def forms_record(args: Args) -> dict:
+    """``--forms``: each readout form's committed normalised-input graph (``li``, ``lif``, ``cubalif``;
+    ``r = tau/dt``) through the framework's importer, its largest action error on the first
+    :data:`FORMS_OBSERVATIONS` task observations, or the framework's refusal verbatim."""
+    framework = FRAMEWORKS[args.framework]
+    model = PPO.load(args.model_dir / "final_model.zip", device="cpu")
+    stats_path = args.model_dir / "final_vecnormalize.pkl"
+    stats = load_vec_normalize(stats_path, model.observation_space, model.action_space)
+    obs = task_observations(model, stats_path, FORMS_OBSERVATIONS)
+    x = stats.normalize_obs(obs).astype(np.float32)
+    deployed = model.predict(x, deterministic=True)[0]
+    forms = {}
+    for form in READOUT_NODES:
+        name = graph_file(form, "normalized")
+        try:
+            got = framework.runner(framework.reader(args.model_dir / name))(x)
+            forms[form] = {"graph": name, "max_abs_error_vs_policy": float(np.abs(np.clip(got, -1, 1) - deployed).max())}
+        except Exception as error:  # the framework's own refusal, recorded verbatim
+            forms[form] = {"graph": name, "error": f"{type(error).__name__}: {error}".splitlines()[0][:300]}
+    return {"framework": args.framework, "observations": len(obs), "versions": versions(framework), "forms": forms}
+
+
 def torch_policy_record(args: Args) -> dict:
     """``--framework torch``: the torch policy itself (``model.predict``, float32) on the same episodes."""
     model = PPO.load(args.model_dir / "final_model.zip", device="cpu")
@@ -498,6 +549,11 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     if args.summarize:
         print(summarize(args))
+        return 0
+    if args.forms:
+        record = forms_record(args)
+        (args.out / f"{args.framework}_forms.json").write_text(json.dumps(record, indent=2) + "\n")
+        print(json.dumps(record["forms"], indent=1))
         return 0
     record = check(args)
     path = args.out / f"{args.framework}.json"
@@ -550,6 +606,26 @@ def nir_actor_record(args: Args) -> dict:
     return record
 
 
+def forms_table(forms: dict[str, dict]) -> list[str]:
+    """The ``--forms`` records as a table: per framework, what each readout form's graph gives."""
+    if not forms:
+        return []
+
+    def cell(entry: dict) -> str:
+        if "error" in entry:
+            return f"fails: `{entry['error']}`"
+        error = entry["max_abs_error_vs_policy"]
+        return f"{error:.2g}" + (" (runs, not the policy)" if error > FLOAT32_TOLERANCE else "")
+
+    n = next(iter(forms.values()))["observations"]
+    rows = [f"Readout forms (`--forms`): each form's normalised-input graph as committed (`r = tau/dt`), max action "
+            f"error on {n} task observations, or the importer's refusal.", "",
+            "| Framework | `li` | `lif` | `cubalif` |", "|---|---|---|---|"]
+    for name, record in sorted(forms.items()):
+        rows.append(f"| {name} | " + " | ".join(cell(record["forms"][form]) for form in READOUT_NODES) + " |")
+    return [*rows, ""]
+
+
 def summarize(args: Args) -> str:
     """The table of every ``<out>/*.json`` (and, for a framework that did not install, its pip error
     from ``--venvs``, written to ``<out>/<name>.json``), with this package's ``NIRActor`` measured
@@ -563,6 +639,7 @@ def summarize(args: Args) -> str:
             path.write_text(json.dumps(record, indent=2) + "\n")
     records = {p.stem: json.loads(p.read_text()) for p in sorted(args.out.glob("*.json"))}
     records.pop("nir_actor")
+    forms = {name[: -len("_forms")]: records.pop(name) for name in list(records) if name.endswith("_forms")}
     torch_record = records.pop("torch", None)
     torch_lift = torch_record["closed_loop"]["framework"]["lifted_rate"] if torch_record else float("nan")
     task_versions = ("mujoco", "gymnasium", "numpy", "stable-baselines3", "torch")
@@ -604,6 +681,7 @@ def summarize(args: Args) -> str:
         "",
         *rows,
         "",
+        *forms_table(forms),
         "This package's own `NIRActor` measured alike (`nir_actor.json`): normalised-input graph "
         + ", ".join(f"{k.split('_')[1]} {v['max_abs_error_vs_policy']:.2g}" for k, v in reference["actions"].items()
                     if k.startswith("normalized")) + "; raw-input graph "
