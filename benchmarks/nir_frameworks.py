@@ -53,12 +53,12 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
 import gym_spacearm
-from gym_spacearm.evaluation import evaluate_success
 from gym_spacearm.vector import SpaceArmGraspVectorEnv
 from sb3_snn.checkpoints import load_vec_normalize
 from sb3_snn.export import READOUT_NODES, policy_actions
 from sb3_snn.provenance import machine, software_versions
 from sb3_snn.vec_env import VectorEnvAdapter
+from spacearm_lab.evaluation import evaluate_success
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The graphs' inputs: raw observations (the normalisation folded in) or VecNormalize's output.

@@ -236,6 +236,24 @@ def _readout_node(kind: str, tau: np.ndarray, r: np.ndarray, threshold: float, d
                        v_threshold=np.full(n, threshold), v_reset=np.zeros(n), w_in=np.ones(n))
 
 
+def _export_arguments(model_or_policy: Any, vec_normalize: Any, dt: Any, allow_subtract_reset: bool,
+                      readout_node: Any, unit_r: Any) -> tuple[Any, ObservationNormalization | None]:
+    """:func:`export_actor`'s arguments checked: the policy and the normalisation; a ``ValueError`` names a bad one."""
+    if not isinstance(readout_node, str) or readout_node not in READOUT_NODES:
+        raise ValueError(f"readout_node must be one of {list(READOUT_NODES)}, got {readout_node!r}")
+    if not isinstance(unit_r, bool):
+        raise ValueError(f"unit_r must be True or False, got {unit_r!r}")
+    policy = _policy_of(model_or_policy)
+    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be a finite number of seconds > 0, got {dt!r}")
+    check_exportable(policy, allow_subtract_reset)
+    norm = ObservationNormalization.of(vec_normalize)
+    obs_dim = policy.observation_space.shape[0]
+    if norm is not None and norm.mean.shape != (obs_dim,):
+        raise ValueError(f"vec_normalize has statistics of shape {norm.mean.shape}, the policy takes ({obs_dim},)")
+    return policy, norm
+
+
 def export_actor(model_or_policy: Any, vec_normalize: Any = None, dt: float = DEFAULT_DT,
                  allow_subtract_reset: bool = False, readout_node: str = "li", unit_r: bool = False) -> Any:
     """The actor's deterministic action path as a ``nir.NIRGraph`` (module doc for the convention).
@@ -256,19 +274,8 @@ def export_actor(model_or_policy: Any, vec_normalize: Any = None, dt: float = DE
     """
     import nir
 
-    if not isinstance(readout_node, str) or readout_node not in READOUT_NODES:
-        raise ValueError(f"readout_node must be one of {list(READOUT_NODES)}, got {readout_node!r}")
-    if not isinstance(unit_r, bool):
-        raise ValueError(f"unit_r must be True or False, got {unit_r!r}")
-    policy = _policy_of(model_or_policy)
-    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (np.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt must be a finite number of seconds > 0, got {dt!r}")
-    check_exportable(policy, allow_subtract_reset)
-    norm = ObservationNormalization.of(vec_normalize)
+    policy, norm = _export_arguments(model_or_policy, vec_normalize, dt, allow_subtract_reset, readout_node, unit_r)
     obs_dim = policy.observation_space.shape[0]
-    if norm is not None and norm.mean.shape != (obs_dim,):
-        raise ValueError(f"vec_normalize has statistics of shape {norm.mean.shape}, the policy takes ({obs_dim},)")
-
     layers = list(policy.mlp_extractor.actor.layers)
     resets = sorted({layer.neuron.reset_mechanism for layer in layers})
     if "subtract" in resets:
@@ -345,6 +352,22 @@ def save_graph(path: str | os.PathLike, graph: Any) -> Path:
     return atomic_write(path, lambda tmp: nir.write(tmp, graph))
 
 
+def _run_settings(meta: dict[str, Any], dt: Any, num_steps: Any, readout: Any) -> tuple[float, int, str]:
+    """``(dt, num_steps, readout)`` of a graph's run: the arguments, else its metadata's; checked."""
+    dt = meta.get("dt") if dt is None else dt
+    num_steps = meta.get("num_steps") if num_steps is None else num_steps
+    readout = meta.get("readout", "last") if readout is None else readout
+    if dt is None or num_steps is None:
+        raise ValueError("the graph's metadata has no dt / num_steps: pass dt= and num_steps=")
+    if not float(dt) > 0:
+        raise ValueError(f"dt must be > 0, got {dt!r}")
+    if int(num_steps) < 1:
+        raise ValueError(f"num_steps must be >= 1, got {num_steps!r}")
+    if readout not in READOUTS:
+        raise ValueError(f"readout must be one of {list(READOUTS)}, got {readout!r}")
+    return float(dt), int(num_steps), str(readout)
+
+
 class NIRActor(nn.Module):
     """Runs an exported actor graph (``Input -> Affine -> LIF ... -> Affine -> LI | LIF | CubaLIF -> Output``)
     in torch.
@@ -366,18 +389,7 @@ class NIRActor(nn.Module):
         import nir
 
         meta = dict(getattr(graph, "metadata", {}) or {})
-        dt = meta.get("dt") if dt is None else dt
-        num_steps = meta.get("num_steps") if num_steps is None else num_steps
-        readout = meta.get("readout", "last") if readout is None else readout
-        if dt is None or num_steps is None:
-            raise ValueError("the graph's metadata has no dt / num_steps: pass dt= and num_steps=")
-        if not float(dt) > 0:
-            raise ValueError(f"dt must be > 0, got {dt!r}")
-        if int(num_steps) < 1:
-            raise ValueError(f"num_steps must be >= 1, got {num_steps!r}")
-        if readout not in READOUTS:
-            raise ValueError(f"readout must be one of {list(READOUTS)}, got {readout!r}")
-        self.dt, self.num_steps, self.readout = float(dt), int(num_steps), str(readout)
+        self.dt, self.num_steps, self.readout = _run_settings(meta, dt, num_steps, readout)
         self.metadata = meta
         order = _chain(graph)
         kinds = [type(graph.nodes[name]) for name in order]
