@@ -236,10 +236,11 @@ def _tensorboard_steps(out: Path, tag: str = "time/fps") -> list[int]:
 @pytest.mark.slow
 def test_training_survives_twenty_kills_without_losing_or_repeating_steps(tmp_path):
     """Fault injection: a run is killed (SIGINT or SIGKILL, at a random moment) 20 times and resumed
-    each time. Each resume starts from the newest complete checkpoint; a SIGINT loses no step (its
-    checkpoint is at the step it stopped); complete checkpoints are never more than one interval
-    apart (what a SIGKILL can cost); the curriculum stage and the normalisation statistics only move
-    forward across resumes; TensorBoard holds each step once; the final model loads."""
+    each time. Each resume starts from the newest complete checkpoint; a SIGINT loses no trained step
+    (its checkpoint is at its last update); complete checkpoints sit at rollout boundaries (the steps
+    they count were trained on), never more than one rollout apart here (what a SIGKILL can cost);
+    the curriculum stage and the normalisation statistics only move forward across resumes;
+    TensorBoard holds each step once; the final model loads."""
     import random
     import re
     import signal
@@ -251,6 +252,7 @@ def test_training_survives_twenty_kills_without_losing_or_repeating_steps(tmp_pa
 
     rng = random.Random(0)
     out, interval = tmp_path / "run", 64
+    rollout = 64 * 2   # the tiny hyperparameters' n_steps x --n-envs: checkpoints are due every rollout
     base = [sys.executable, str(TRAIN), "--no-progress", "--total-timesteps", "1000000", "--n-envs", "2",
             "--checkpoint-every", str(interval), "--demo-episodes", "0", "--hyperparams", str(_tiny_hyperparams(tmp_path)),
             "--out", str(out)]
@@ -275,7 +277,7 @@ def test_training_survives_twenty_kills_without_losing_or_repeating_steps(tmp_pa
     final = checkpoints.complete(out / "checkpoints")
     assert len(final) > 20 and {"SIGINT", "SIGKILL"} <= set(signals)
     gaps = [b.steps - a.steps for a, b in itertools.pairwise(final)]
-    assert max(gaps) <= interval + 2, gaps
+    assert all(gap % rollout == 0 for gap in gaps) and max(gaps) <= max(interval, rollout), gaps
     model = PPO.load(final[-1].model, device="cpu")
     assert model.num_timesteps == final[-1].steps
     stages = [c.manifest["curriculum"]["stage"] for c in final]
