@@ -24,6 +24,7 @@ from test_train_script import _tiny_hyperparams
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow   # about 2.5 min on 2 cores: four tiny runs, twelve evaluations, the statistics, an export
 def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
     out = tmp_path / "study"
     command = [sys.executable, str(ROOT / "examples" / "study.py"), "--models", "snn_multimodal", "ann_multimodal",
