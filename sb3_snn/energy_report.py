@@ -257,16 +257,22 @@ def breakdown_markdown(rows: list[EnergyRow]) -> str:
 
 
 def load_model_spec(spec: str) -> tuple[str, SNNPolicy | ANNPolicy, Callable[[np.ndarray], np.ndarray]]:
-    """``NAME=MODEL.zip[:VECNORMALIZE.pkl]`` as ``(name, policy, normalize)``: the PPO model's policy
-    and its observation normalisation (the identity without statistics)."""
-    from stable_baselines3 import PPO
-
-    import sb3_snn  # noqa: F401  (policy aliases for loading)
-
+    """``NAME=MODEL.zip[:VECNORMALIZE.pkl]`` as ``(name, policy, normalize)`` (:func:`load_model`)."""
     name, _, paths = spec.partition("=")
     if not paths:
         raise ValueError(f"model spec must be NAME=MODEL.zip[:VECNORMALIZE.pkl], got {spec!r}")
     model_path, _, stats_path = paths.partition(":")
+    return load_model(name, model_path, stats_path or None)
+
+
+def load_model(name: str, model_path: str | Path, stats_path: str | Path | None = None
+               ) -> tuple[str, SNNPolicy | ANNPolicy, Callable[[np.ndarray], np.ndarray]]:
+    """``(name, policy, normalize)``: the saved PPO model's policy and its observation normalisation
+    (``stats_path``'s ``VecNormalize`` statistics; the identity without them)."""
+    from stable_baselines3 import PPO
+
+    import sb3_snn  # noqa: F401  (policy aliases for loading)
+
     model = PPO.load(model_path, device="cpu")
     normalize = lambda x: x  # noqa: E731
     if stats_path:

@@ -56,7 +56,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from gym_spacearm import MAX_EPISODE_STEPS  # noqa: E402
 from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS  # noqa: E402
 from sb3_snn import checkpoints  # noqa: E402
-from sb3_snn.energy_report import load_model_spec, to_csv, to_markdown  # noqa: E402
+from sb3_snn.energy_report import load_model, to_csv, to_markdown  # noqa: E402
 from sb3_snn.outcomes import OUTCOME_WINDOW  # noqa: E402
 from spacearm_lab import evaluate, recipe, train  # noqa: E402
 from spacearm_lab import stats as study_stats  # noqa: E402
@@ -356,8 +356,8 @@ def write_energy_table(rows: list[dict], out: Path) -> None:
     mode, on the same scripted observations (:func:`spacearm_lab.energy_report.scripted_energy_table`)."""
     first_seed = rows[0]["seed"]
     for mode in ("multimodal", "unimodal"):
-        models = [load_model_spec(f"{r['model']}={Path(r['run_dir']) / 'final_model.zip'}:"
-                                  f"{Path(r['run_dir']) / 'final_vecnormalize.pkl'}")
+        models = [load_model(r["model"], Path(r["run_dir"]) / "final_model.zip",
+                             Path(r["run_dir"]) / "final_vecnormalize.pkl")
                   for r in rows if r["seed"] == first_seed and r["obs_mode"] == mode]
         if not models:
             continue
