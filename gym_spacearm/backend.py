@@ -15,7 +15,7 @@ forward pass for some worlds. These backends implement it:
   extra), the same methods over device arrays (torch tensors with ``arrays="torch"``).
 
 Fields: *state* fields (``qpos``, ``qvel``, ``ctrl``, ``xfrc_applied``) are writable and are the
-world's state at its next call; *output* fields (``site_xpos``, ``xmat``, ``cvel``, ``cdof``,
+world's state at its next call; *output* fields (``site_xpos``, ``xquat``, ``cvel``, ``cdof``,
 ``sensordata``, ...) are what the last call computed, as with ``mj_step``: one substep behind the
 state after a step. *Model* fields (``body_mass``, ``geom_size``, ...) are per world and
 writable; after writing mass or inertia, call :meth:`set_const` for those worlds.
@@ -32,8 +32,9 @@ import numpy as np
 
 #: The MjData fields the engine reads (outputs); the state fields it writes are ``qpos``, ``qvel``,
 #: ``ctrl`` and ``xfrc_applied``.
-OUTPUT_FIELDS: tuple[str, ...] = ("xpos", "xmat", "xipos", "site_xpos", "site_xmat", "cvel", "cdof", "subtree_com",
-                                  "sensordata")
+#: Orientations are read as quaternions (``xquat``, ``site_xquat``), which MuJoCo and MuJoCo Warp both keep.
+OUTPUT_FIELDS: tuple[str, ...] = ("xpos", "xquat", "xipos", "site_xpos", "site_xquat", "cvel", "cdof",
+                                  "subtree_com", "sensordata")
 
 
 class SimulationBackend(Protocol):

@@ -250,8 +250,8 @@ class GraspEngine:
         self._qpos, self._qvel, self._ctrl = (backend.state(k) for k in ("qpos", "qvel", "ctrl"))
         #: The arrays' namespace (numpy, or torch on the backend's device).
         self.xp = namespace(self._qpos)
-        self._site_xpos, self._site_xmat = backend.output("site_xpos"), backend.output("site_xmat")
-        self._xpos, self._xmat, self._xipos = (backend.output(k) for k in ("xpos", "xmat", "xipos"))
+        self._site_xpos, self._site_xquat = backend.output("site_xpos"), backend.output("site_xquat")
+        self._xpos, self._xquat, self._xipos = (backend.output(k) for k in ("xpos", "xquat", "xipos"))
         self._cvel, self._cdof = backend.output("cvel"), backend.output("cdof")
         self._subtree_com, self._sensordata = backend.output("subtree_com"), backend.output("sensordata")
         self._body_mass = backend.model_field("body_mass")
@@ -502,8 +502,8 @@ class GraspEngine:
         ix = self.index
         obj = ix.obj_body
         return Readings(
-            tips=self._site_xpos[:, self._tip_sites], grip_xmat=self._site_xmat[:, ix.grip_site],
-            obj_pos=self._xpos[:, obj], obj_xmat=self._xmat[:, obj],
+            tips=self._site_xpos[:, self._tip_sites], grip_quat=self._site_xquat[:, ix.grip_site],
+            obj_pos=self._xpos[:, obj], obj_quat=self._xquat[:, obj],
             obj_vel=self._velocity(obj, ix.obj_root, self._xipos[:, obj]),
             grip_vel=self._velocity(ix.grip_body, ix.grip_root, self._site_xpos[:, ix.grip_site]),
             arm_qpos=self._qpos[:, self._arm_qadr], pad_forces=self._sensordata[:, self._pad_force_idx],

@@ -20,7 +20,7 @@ from gym_spacearm import rewards as R
 from gym_spacearm.layout import LAYOUTS, Layout
 from gym_spacearm.ops import namespace
 from gym_spacearm.tactile import pad_feature_pieces
-from gym_spacearm.vecmath import TINY, unit
+from gym_spacearm.vecmath import TINY, quat_axes, unit
 
 
 @dataclass
@@ -28,9 +28,9 @@ class Readings:
     """One step's raw simulator readings, leading batch shape ``B``.
 
     :param tips: ``(B, 3, 3)`` positions of the gripper centre, left and right fingertip sites.
-    :param grip_xmat: ``(B, 9)`` the gripper-centre site's rotation matrix, row-major.
+    :param grip_quat: ``(B, 4)`` the gripper-centre site's orientation, ``(w, x, y, z)``.
     :param obj_pos: ``(B, 3)`` the object's position (its centre).
-    :param obj_xmat: ``(B, 9)`` the object's rotation matrix, row-major.
+    :param obj_quat: ``(B, 4)`` the object's orientation, ``(w, x, y, z)``.
     :param obj_vel: ``(B, 6)`` the object's velocity, ``[angular, linear]``, world frame.
     :param grip_vel: ``(B, 6)`` the gripper-centre site's velocity, ``[angular, linear]``.
     :param arm_qpos: ``(B, 7)`` the arm's joint positions (rad).
@@ -39,9 +39,9 @@ class Readings:
     """
 
     tips: np.ndarray
-    grip_xmat: np.ndarray
+    grip_quat: np.ndarray
     obj_pos: np.ndarray
-    obj_xmat: np.ndarray
+    obj_quat: np.ndarray
     obj_vel: np.ndarray
     grip_vel: np.ndarray
     arm_qpos: np.ndarray
@@ -91,13 +91,14 @@ def measure(r: Readings, object_start: np.ndarray, hold_origin: np.ndarray, side
     carry = xp.where(held, height - hold_origin, 0.0)
     relative = tips - p_obj[..., None, :]                         # mid, left, right relative to the object
     grip_linvel = r.grip_vel[..., 3:]
+    obj_x_axis, obj_z_axis = quat_axes(r.obj_quat)
     geometry = {
         "mid_rel_obj": relative[..., 0, :], "lf_rel_obj": relative[..., 1, :], "rf_rel_obj": relative[..., 2, :],
-        "approach_axis": r.grip_xmat[..., 2::3],                  # the site's z column
+        "approach_axis": quat_axes(r.grip_quat)[1],               # the site's z axis
         "closing_axis": closing / xp.maximum(gap, TINY)[..., None],
         "gap": gap,
         "obj_linvel": r.obj_vel[..., 3:], "obj_angvel": r.obj_vel[..., :3],
-        "obj_x_axis": r.obj_xmat[..., 0::3], "obj_z_axis": r.obj_xmat[..., 2::3],
+        "obj_x_axis": obj_x_axis, "obj_z_axis": obj_z_axis,
         "grip_linvel": grip_linvel,
         "carry": carry,
         "arm_qpos": (r.arm_qpos - arm_low) * arm_scale - 1.0,

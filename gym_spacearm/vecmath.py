@@ -35,3 +35,14 @@ def unit(vector: np.ndarray) -> np.ndarray:
     """``vector / ||vector||`` along the last axis; zero where the norm is (numerically) zero."""
     xp = namespace(vector)
     return vector / xp.maximum(xp.sqrt((vector * vector).sum(-1, keepdims=True)), TINY)
+
+
+def quat_axes(quat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The x and z axes (columns 0 and 2 of the rotation matrix) of unit quaternions ``quat``
+    ``(..., 4)`` in MuJoCo's order ``(w, x, y, z)``: two ``(..., 3)`` arrays, in the frame the
+    quaternion is expressed in (world for ``xquat`` and ``site_xquat``)."""
+    xp = namespace(quat)
+    w, x, y, z = quat[..., 0], quat[..., 1], quat[..., 2], quat[..., 3]
+    x_axis = xp.stack([1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)], axis=-1)
+    z_axis = xp.stack([2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)], axis=-1)
+    return x_axis, z_axis
