@@ -33,7 +33,7 @@ import numpy as np
 #: The MjData fields the engine reads (outputs); the state fields it writes are ``qpos``, ``qvel``,
 #: ``ctrl`` and ``xfrc_applied``.
 #: Orientations are read as quaternions (``xquat``, ``site_xquat``), which MuJoCo and MuJoCo Warp both keep.
-OUTPUT_FIELDS: tuple[str, ...] = ("xpos", "xquat", "xipos", "site_xpos", "site_xquat", "cvel", "cdof",
+OUTPUT_FIELDS: tuple[str, ...] = ("xpos", "xquat", "xipos", "xiquat", "site_xpos", "site_xquat", "cvel", "cdof",
                                   "subtree_com", "sensordata")
 
 

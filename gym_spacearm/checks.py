@@ -56,22 +56,29 @@ def check_range(where: str, value: Any, kind: str = "finite",
     return low, high
 
 
-def check_fields(config: Any, bounds: Mapping[str, tuple[float, float]] | None = None, **kinds: tuple[str, ...]) -> None:
+def check_fields(config: Any, bounds: Mapping[str, tuple[float, float]] | None = None,
+                 choices: Mapping[str, tuple[Any, ...]] | None = None, **kinds: tuple[str, ...]) -> None:
     """Check every field of the dataclass instance ``config``.
 
     :param bounds: field -> closed interval, for the fields of kind ``"bounded_range"``.
+    :param choices: field -> its allowed values (each such field is checked against them).
     :param kinds: kind -> field names; the kinds are those of :data:`KINDS`, plus ``"flag"`` (a
         bool), ``"<kind>_range"`` (a ``(low, high)`` pair of that kind) and ``"bounded_range"`` (a
         pair inside ``bounds[field]``). Every field must be named.
     """
     owner = type(config).__name__
+    choices = dict(choices or {})
     named = {name: kind for kind, names in kinds.items() for name in names}
+    named.update({name: "choice" for name in choices})
     unchecked = [f.name for f in fields(config) if f.name not in named]
     if unchecked:
         raise TypeError(f"{owner}: fields {unchecked} have no validation rule")  # a programming error
     for name, kind in named.items():
         value, where = getattr(config, name), f"{owner}.{name}"
-        if kind == "flag":
+        if kind == "choice":
+            if value not in choices[name]:
+                raise ValueError(f"{where} must be one of {list(choices[name])}, got {value!r}")
+        elif kind == "flag":
             if not isinstance(value, (bool, np.bool_)):
                 raise ValueError(f"{where} must be True or False, got {value!r}")
         elif kind == "bounded_range":

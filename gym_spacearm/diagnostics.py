@@ -30,18 +30,25 @@ def place_object(env, pos: np.ndarray, linvel: np.ndarray, angvel: np.ndarray) -
     d.qvel[v:v + 3] = linvel
     d.qvel[v + 3:v + 6] = angvel
     mujoco.mj_forward(base.model, d)
+    base.remeasure()
 
 
 def drag_time_constants(env, kind: str, speed: float = 0.05, spin: float = 1.0,
                         seconds: float = 8.0) -> tuple[float, float]:
     """Effective linear and angular time constants (s) of a free cube of ``kind`` in the cabin air
     of ``env``: the ``tau`` of ``v(T) = v(0) exp(-T / tau)`` over ``seconds``, starting from
-    ``speed`` (m/s) and ``spin`` (rad/s), in mid-air with nothing to touch. 8 s: one episode."""
+    ``speed`` (m/s) and ``spin`` (rad/s), in mid-air with nothing to touch, the arm holding still
+    (stepped through the env, so the air acts wherever the env's ``air_drag`` puts it). 8 s: one episode."""
     env.reset(seed=0, options={"object_kind": kind, "variant": "floating"})
     place_object(env, CLEAR_OF_EVERYTHING, np.array([speed, 0.0, 0.0]), np.array([0.0, 0.0, spin]))
     base = env.unwrapped
-    m, d, v = base.model, base.data, base.index.obj_dadr
-    mujoco.mj_step(m, d, nstep=round(seconds / m.opt.timestep))
+    d, v = base.data, base.index.obj_dadr
+    hold = np.zeros(env.action_space.shape, dtype=np.float32)
+    hold[-1] = 1.0    # gripper open
+    steps = round(seconds / base.control_dt)
+    for _ in range(steps):
+        base.step(hold)
+    seconds = steps * base.control_dt
     if d.ncon:
         raise RuntimeError("the cube touched something during the drag measurement")
     return (-seconds / math.log(d.qvel[v] / speed), -seconds / math.log(d.qvel[v + 5] / spin))

@@ -27,6 +27,7 @@ import numpy as np
 
 from gym_spacearm import rewards as R
 from gym_spacearm.backend import SimulationBackend
+from gym_spacearm.cabin_air import inertia_box, object_air_wrench, wrench_coefficients
 from gym_spacearm.control import CONTROL_MODES, HOME_ARM_QPOS, N_ARM_JOINTS, ControlConfig, finger_servo_targets, joint_targets
 from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, SUCCESS_KEYS, Stage, check_stage
 from gym_spacearm.layout import LAYOUTS, MODALITIES, Layout
@@ -127,9 +128,13 @@ class TaskSettings:
         return 7 if self.control_mode == "ee_delta" else N_ARM_JOINTS + 1
 
     def apply_to_model(self, model: mujoco.MjModel) -> None:
-        """Write the settings' global model options (cabin air) into ``model``, before a backend copies it."""
-        model.opt.density = self.microgravity_config.air_density
-        model.opt.viscosity = self.microgravity_config.air_viscosity
+        """Write the settings' global model options into ``model``, before a backend copies it: MuJoCo's
+        own fluid model on every body for ``air_drag="all"``, else none (the engine applies the air to
+        the object, :mod:`gym_spacearm.cabin_air`)."""
+        air = self.microgravity_config
+        everywhere = air.air_drag == "all"
+        model.opt.density = air.air_density if everywhere else 0.0
+        model.opt.viscosity = air.air_viscosity if everywhere else 0.0
 
 
 class ModelIndex:
@@ -252,6 +257,7 @@ class GraspEngine:
         self.xp = namespace(self._qpos)
         self._site_xpos, self._site_xquat = backend.output("site_xpos"), backend.output("site_xquat")
         self._xpos, self._xquat, self._xipos = (backend.output(k) for k in ("xpos", "xquat", "xipos"))
+        self._xiquat, self._xfrc_applied = backend.output("xiquat"), backend.state("xfrc_applied")
         self._cvel, self._cdof = backend.output("cvel"), backend.output("cdof")
         self._subtree_com, self._sensordata = backend.output("subtree_com"), backend.output("sensordata")
         self._body_mass = backend.model_field("body_mass")
@@ -284,6 +290,9 @@ class GraspEngine:
         self.stage = dev(np.full(n, settings.stage))
         self.conditions: list[Conditions] = [Conditions(settings.variant[0], 0)] * n
         self.side = dev(np.zeros(n))
+        # The constants of the air's wrench on each world's object (cabin_air.wrench_coefficients).
+        self.air_coefficients = tuple(dev(c) for c in wrench_coefficients(np.ones((n, 3)), 0.0, 0.0))
+        self.air_wrench = dev(np.zeros((n, 6)))  # the air's [force N, torque N m] in xfrc_applied now
         self.object_start = dev(np.zeros((n, 3)))
         self.hold_origin = dev(np.full(n, np.nan))
         self.previous_action = dev(np.zeros((n, settings.action_dim)))
@@ -376,8 +385,14 @@ class GraspEngine:
         for i, c in zip(ids.tolist(), conditions, strict=True):
             self.conditions[i] = c
         put(self.side, ids, side)
+        air = s.microgravity_config
+        box = inertia_box(mass, np.repeat((mass * side ** 2 / 6.0)[:, None], 3, axis=1))
+        for target, values in zip(self.air_coefficients, wrench_coefficients(box, air.air_density, air.air_viscosity),
+                                  strict=True):
+            put(target, ids, values)
         self.object_start[ids] = self._xpos[ids, body]
         self.hold_origin[ids] = np.nan
+        self.air_wrench[ids] = 0.0                # the reset cleared xfrc_applied
         self.previous_action[ids] = 0.0
         self.success_latched[ids] = False
         self.peak_gripper_speed[ids] = 0.0
@@ -397,6 +412,7 @@ class GraspEngine:
         """Advance every world by one control step with ``actions`` ``(N, action_dim)`` (checked, clipped)."""
         s, xp = self.settings, self.xp
         self.apply_controls(actions)
+        self.apply_cabin_air()
         self.backend.step(s.frame_skip)
         diverged, errors = self._divergence()
         with xp.errstate(invalid="ignore", over="ignore"):  # a diverged world may hold NaN: it is masked
@@ -446,6 +462,18 @@ class GraspEngine:
         self._ctrl[:, self._arm_act] = arm_target
         self._ctrl[:, self._finger_act] = finger_servo_targets(self._ctrl[:, self._finger_act], finger_target,
                                                                s.control_config, self.control_dt)
+
+    def apply_cabin_air(self) -> None:
+        """Add the air's wrench on the object (at the last frame's velocity) to its ``xfrc_applied``, in
+        place of the last step's, where ``air_drag="object"``; held over the control step's substeps
+        (:mod:`gym_spacearm.cabin_air`). A force a user applies there is kept."""
+        air = self.settings.microgravity_config
+        if air.air_drag != "object" or not self.frame:
+            return
+        f, body = self.frame, self.index.obj_body
+        wrench = object_air_wrench(self._xiquat[:, body], f["obj_angvel"], f["obj_linvel"], self.air_coefficients)
+        self._xfrc_applied[:, body] += wrench - self.air_wrench
+        self.air_wrench[:] = wrench
 
     def _commit_frame(self, f: dict[str, Any], live: np.ndarray) -> None:
         """Carry frame ``f`` into the episode state and observations of the ``live`` worlds."""

@@ -16,8 +16,9 @@ sequence of them to draw one per reset, or ``reset(options={"variant": ...})``):
     drawn from :attr:`MicrogravityConfig.tumble_rate`, rad/s): the paper's "unexpected drift and
     rotation of target objects".
 
-Cabin air is MuJoCo's fluid model (``opt.density``, ``opt.viscosity``; the inertia-based model, whose
-equivalent box is the cube itself), so drag comes from physics and takes minutes to stop a drift
+Cabin air is MuJoCo's inertia-box fluid model (whose equivalent box is the cube itself), applied to
+the free object only (:mod:`gym_spacearm.cabin_air`; ``air_drag="all"`` gives MuJoCo's own model on
+every body, at twice the physics cost), so drag comes from physics and takes minutes to stop a drift
 (docs/environment.md states the time constants; ``tests/test_physics.py`` measures them).
 
 Domain randomisation: the object's mass and friction are scaled by factors drawn per reset from
@@ -32,6 +33,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from gym_spacearm.cabin_air import AIR_DRAG_MODES
 from gym_spacearm.checks import check_fields, check_number
 from gym_spacearm.objects import OBJECT_KIND_NAMES, object_kind_index
 
@@ -57,8 +59,9 @@ class MicrogravityConfig:
     viscosity of 1.8e-5 Pa s.
     """
 
-    air_density: float = 1.2        # kg/m^3: cabin air (MuJoCo opt.density)
-    air_viscosity: float = 1.8e-5   # Pa s: cabin air (MuJoCo opt.viscosity)
+    air_density: float = 1.2        # kg/m^3: cabin air
+    air_viscosity: float = 1.8e-5   # Pa s: cabin air
+    air_drag: str = "object"        # where the air acts: one of AIR_DRAG_MODES
     # The velcro patch is sized as stowage restraints are: to hold any item against the same
     # acceleration. 15 m/s^2 gives 2.25 / 6.0 / 12.0 N for the 0.15 / 0.40 / 0.80 kg kinds; the
     # heaviest stays well below what the pads can pull (2 pads x 20 N x friction 1.2 = 48 N).
@@ -71,7 +74,7 @@ class MicrogravityConfig:
 
     def __post_init__(self) -> None:
         check_fields(self, bounds=BOUNDS, nonnegative=("air_density", "air_viscosity", "velcro_hold_acceleration"),
-                     bounded_range=tuple(BOUNDS))
+                     bounded_range=tuple(BOUNDS), choices={"air_drag": AIR_DRAG_MODES})
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,7 @@ PER_WORLD_FIELDS: tuple[str, ...] = ("body_mass", "body_inertia", "geom_size", "
                                      "geom_friction", "geom_rgba", "actuator_gainprm", "body_invweight0",
                                      "dof_invweight0", "body_subtreemass")
 #: How each Warp array is viewed as the C engine's layout (a flat trailing axis where MuJoCo has one).
-_FLAT = {"xquat": 4, "site_xquat": 4, "geom_aabb": 6}
+_FLAT = {"xquat": 4, "xiquat": 4, "site_xquat": 4, "geom_aabb": 6}
 
 
 #: The kinds of arrays a :class:`WarpBackend` hands the engine.

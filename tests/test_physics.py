@@ -21,13 +21,43 @@ def _hold(env, steps):
         env.step(action)
 
 
-def test_gravity_is_zero_and_the_cabin_has_air(make_env):
+def test_gravity_is_zero_and_the_cabin_air_acts_on_the_object_alone(make_env):
     env = make_env()
     m = env.unwrapped.model
     np.testing.assert_array_equal(m.opt.gravity, 0.0)
-    assert (m.opt.density, m.opt.viscosity) == (1.2, 1.8e-5)
+    assert (m.opt.density, m.opt.viscosity) == (0.0, 0.0)      # MuJoCo's model (every body) is off
+    assert env.unwrapped.settings.microgravity_config.air_drag == "object"
     obj = env.unwrapped.index.obj_dadr
     np.testing.assert_array_equal(m.dof_damping[obj:obj + 6], 0.0)   # drag is the fluid model's alone
+    everywhere = make_env(microgravity_config=MicrogravityConfig(air_drag="all")).unwrapped.model
+    assert (everywhere.opt.density, everywhere.opt.viscosity) == (1.2, 1.8e-5)
+
+
+@pytest.mark.parametrize("kind", OBJECT_KIND_NAMES)
+def test_the_object_feels_the_wrench_of_mujocos_own_fluid_model(make_env, kind):
+    """The engine's air on the object is MuJoCo's inertia-box model on that body: the generalized
+    force its ``xfrc_applied`` makes equals ``qfrc_fluid`` of MuJoCo's model at the same state."""
+    env = make_env(obs_mode="dict", variant="floating", object_kind=kind,
+                   microgravity_config=MicrogravityConfig(air_density=120.0, air_viscosity=1e-3))
+    env.reset(seed=1)
+    base = env.unwrapped
+    place_object(env, CLEAR_OF_EVERYTHING, np.array([0.3, -0.2, 0.1]), np.array([2.0, -1.0, 3.0]))
+    m, d, body, v = base.model, base.data, base.index.obj_body, base.index.obj_dadr
+    a = base.index.obj_qadr
+    d.qpos[a + 3:a + 7] = (0.8, 0.2, -0.4, 0.4) / np.linalg.norm((0.8, 0.2, -0.4, 0.4))   # tilted
+    mujoco.mj_forward(m, d)
+    base.remeasure()
+    d.xfrc_applied[body] = (0.0, 0.0, 0.5, 0.0, 0.0, 0.0)      # a user's push stays as it is
+    base.engine.apply_cabin_air()
+    base.engine.apply_cabin_air()                               # the air's share replaced, not added up
+    ours = np.zeros(m.nv)
+    d.xfrc_applied[body, 2] -= 0.5
+    mujoco.mj_applyFT(m, d, d.xfrc_applied[body, :3].copy(), d.xfrc_applied[body, 3:].copy(), d.xipos[body].copy(),
+                      body, ours)
+    m.opt.density, m.opt.viscosity = 120.0, 1e-3
+    mujoco.mj_forward(m, d)
+    assert np.abs(d.qfrc_fluid[v:v + 6]).min() > 1e-8          # every component is felt
+    np.testing.assert_allclose(ours[v:v + 6], d.qfrc_fluid[v:v + 6], rtol=1e-9, atol=1e-15)
 
 
 def test_without_air_a_free_object_keeps_its_velocity_exactly(make_env):

@@ -1,0 +1,97 @@
+"""Cabin air on the free object: MuJoCo's inertia-box fluid model, applied to that one body.
+
+MuJoCo's fluid model (``opt.density``, ``opt.viscosity`` > 0) acts on every body of the model, the
+arm's links included, and costs half of ``mj_step``'s throughput on this scene. The only body whose
+motion the air shapes is the free-floating object (the position-servoed arm does not feel it), so
+the engine applies the same model to the object alone: :func:`object_air_wrench` is the arithmetic
+of MuJoCo's ``mj_inertiaBoxFluidModel`` (engine_passive.c; no wind): Stokes drag of the box's
+mean-side sphere (viscosity) and quadratic drag per inertial axis (density). The engine adds the
+resulting force and torque to the object's ``xfrc_applied`` before each control step's physics
+substeps. ``tests/test_physics.py`` checks it against MuJoCo's own ``qfrc_fluid`` on the scene.
+
+The difference from MuJoCo's model: the wrench is evaluated once per control step (20 ms, at the
+velocity the step starts with) instead of at every substep. Over a step the object's speed changes
+by a fraction ``dt / tau`` of itself, with drag time constants ``tau`` of thousands of seconds
+(docs/environment.md), so the two agree to about 1e-5 of the wrench.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gym_spacearm.ops import namespace
+
+#: Where cabin air acts: ``"object"`` (the free object only, applied by the engine: the default),
+#: ``"all"`` (MuJoCo's fluid model on every body, ``opt.density`` / ``opt.viscosity``), ``"none"``.
+AIR_DRAG_MODES: tuple[str, ...] = ("object", "all", "none")
+
+#: MuJoCo's ``mjMINVAL``: the floor under an equivalent-box dimension's square.
+_MINVAL = 1e-15
+
+
+def inertia_box(mass: np.ndarray, inertia: np.ndarray) -> np.ndarray:
+    """``(..., 3)`` m: the sides of the box with a body's ``mass`` ``(...)`` (kg) and principal
+    ``inertia`` ``(..., 3)`` (kg m^2), as MuJoCo's inertia-box model sizes it (a cube's own side
+    for a uniform cube)."""
+    xp = namespace(inertia)
+    i0, i1, i2 = inertia[..., 0], inertia[..., 1], inertia[..., 2]
+    sums = xp.stack([i1 + i2 - i0, i0 + i2 - i1, i0 + i1 - i2], axis=-1)
+    return xp.sqrt(xp.maximum(sums, _MINVAL) / mass[..., None] * 6.0)
+
+
+def wrench_coefficients(box: np.ndarray, density: float, viscosity: float) -> tuple[np.ndarray, np.ndarray]:
+    """The constants of the air's wrench on bodies of equivalent ``box`` ``(..., 3)`` (m), in air of
+    ``density`` (kg/m^3) and ``viscosity`` (Pa s):
+    ``linear`` ``(..., 2, 1)`` (the Stokes terms of force and torque) and ``quadratic`` ``(..., 2, 3)``
+    (the drag terms per inertial axis), so that ``[force; torque] = -linear * u - quadratic * |u| u``
+    for ``u = [linear; angular]`` velocity ``(..., 2, 3)`` in the inertial frame."""
+    xp = namespace(box)
+    b0, b1, b2 = box[..., 0], box[..., 1], box[..., 2]
+    diameter = (b0 + b1 + b2) / 3.0
+    linear = xp.stack([3.0 * np.pi * diameter * viscosity, np.pi * diameter * diameter * diameter * viscosity],
+                      axis=-1)[..., None]
+    fourth = box * box * box * box
+    lever = xp.stack([b0 * (fourth[..., 1] + fourth[..., 2]), b1 * (fourth[..., 0] + fourth[..., 2]),
+                      b2 * (fourth[..., 0] + fourth[..., 1])], axis=-1)
+    areas = xp.stack([b1 * b2, b0 * b2, b0 * b1], axis=-1)
+    return linear, xp.stack([0.5 * density * areas, density * lever / 64.0], axis=-2)
+
+
+def _quat_to_matrix_map() -> np.ndarray:
+    """``(16, 9)``: the rotation matrix (row-major) of a unit quaternion ``q`` as ``outer(q, q)``
+    (flattened) times this; MuJoCo's ``mju_quat2Mat`` formula (``q00 + q11 - q22 - q33``, ...)."""
+    entries = {0: {(0, 0): 1, (1, 1): 1, (2, 2): -1, (3, 3): -1}, 4: {(0, 0): 1, (1, 1): -1, (2, 2): 1, (3, 3): -1},
+               8: {(0, 0): 1, (1, 1): -1, (2, 2): -1, (3, 3): 1},
+               1: {(1, 2): 2, (0, 3): -2}, 2: {(1, 3): 2, (0, 2): 2}, 3: {(1, 2): 2, (0, 3): 2},
+               5: {(2, 3): 2, (0, 1): -2}, 6: {(1, 3): 2, (0, 2): -2}, 7: {(2, 3): 2, (0, 1): 2}}
+    table = np.zeros((16, 9))
+    for entry, terms in entries.items():
+        for (i, j), weight in terms.items():
+            table[4 * i + j, entry] = weight
+    return table
+
+
+#: ``outer(q, q).reshape(16) @ QUAT_TO_MATRIX`` is the row-major rotation matrix of unit ``q``.
+QUAT_TO_MATRIX = _quat_to_matrix_map()
+
+
+def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
+    """``(..., 3, 3)`` the rotation matrices of unit quaternions ``quat`` ``(..., 4)`` ``(w, x, y, z)``:
+    one product and one matrix product, whatever the batch (few array calls for one world)."""
+    batch = tuple(quat.shape[:-1])
+    products = (quat[..., :, None] * quat[..., None, :]).reshape(batch + (16,))
+    return (products @ namespace(quat).asarray(QUAT_TO_MATRIX, quat)).reshape(batch + (3, 3))
+
+
+def object_air_wrench(quat: np.ndarray, angular: np.ndarray, linear: np.ndarray,
+                      coefficients: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """``(..., 6)`` the world-frame ``[force, torque]`` (``xfrc_applied``'s layout) of the air on a
+    body whose inertial frame has orientation ``quat`` ``(..., 4)``, moving at world-frame ``angular``
+    and ``linear`` centre-of-mass velocities ``(..., 3)``; ``coefficients`` of
+    :func:`wrench_coefficients`."""
+    xp = namespace(quat)
+    rotation = quat_to_matrix(quat)                                       # (..., 3, 3), body -> world
+    local = xp.stack([linear, angular], axis=-2) @ rotation                # (..., 2, 3): rows R^T v
+    stokes, drag = coefficients
+    wrench = (-(stokes * local) - drag * xp.abs(local) * local) @ xp.swapaxes(rotation, -1, -2)   # rows R w
+    return wrench.reshape(tuple(quat.shape[:-1]) + (6,))
