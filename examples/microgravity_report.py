@@ -5,7 +5,7 @@
 
 Every figure is measured on the real environment by :mod:`gym_spacearm.diagnostics`: the cabin
 air's drag time constants per object kind, the velcro pull-off force per kind, and the scripted
-expert's approach / grasp / lift rates, median step of the lift, peak gripper speed and median peak
+expert's approach / grasp / lift rates, median step of the lift, peak contact-point speed and median peak
 pad force in each variant (seeds 1000, 1001, ...).
 """
 
@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
         rate = {k: np.mean([k in o.first for o in outcomes]) for k in ("approached", "grasped", "lifted")}
         held = np.mean([bool(o.info["lifted"]) for o in outcomes])
         steps = [o.first["lifted"] for o in outcomes if "lifted" in o.first]
-        speed = max(o.info["peak_gripper_speed"] for o in outcomes)
+        speed = max(o.info["peak_contact_speed"] for o in outcomes)
         force = np.median([o.info["peak_pad_force"] for o in outcomes])
         print(f"| {variant} | {rate['approached']:.0%} | {rate['grasped']:.0%} | {rate['lifted']:.0%} "
               f"| {held:.0%} | {np.median(steps) if steps else float('nan'):.0f} | {speed:.3f} | {force:.1f} |")

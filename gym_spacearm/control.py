@@ -15,7 +15,7 @@ import numpy as np
 from gym_spacearm.checks import check_fields
 from gym_spacearm.ik import damped_least_squares
 from gym_spacearm.ops import namespace
-from gym_spacearm.vecmath import clip, norm
+from gym_spacearm.vecmath import clip, cross, norm
 
 CONTROL_MODES: tuple[str, ...] = ("ee_delta", "joint")
 N_ARM_JOINTS = 7
@@ -29,11 +29,13 @@ FINGER_RANGE = 0.06
 class ControlConfig:
     """Scales and gains of the two control modes, and the cabin-safe speed limit.
 
-    The gripper-centre speed is limited to ``max_speed`` = 250 mm/s, the reduced speed of
+    The speed of every point of the gripper that can touch the object (its centre, the fingertip
+    pads and ends, the palm's corners) is limited to ``max_speed`` = 250 mm/s, the reduced speed of
     ISO 10218-1:2011 (5.6), the industrial-robot standard for an arm that shares space with people:
     a crewed cabin is such a space, and a free-floating object struck faster flies off. The limit
-    holds in both control modes: the commanded joint displacement is scaled down until the
-    gripper centre's predicted displacement ``||J_p dq||`` is at most ``max_speed * dt``.
+    holds in both control modes: the commanded joint displacement is scaled down until each point's
+    predicted displacement (the hand's motion there, ``J_p dq + (J_r dq) x r``, plus its finger's
+    slide) is at most ``max_speed * dt``.
     """
 
     max_speed: float = 0.25          # m/s: gripper-centre speed at ||action[0:3]|| >= 1 (and its limit)
@@ -54,7 +56,7 @@ class ControlConfig:
     # 20 ms step (about 1.4 m/s per finger).
     max_finger_speed: float = 0.1
     max_target_lead: float = 0.15   # rad: joint targets stay within this of the measured joints
-    # m: and their lead moves the gripper centre at most this far. A position servo (kp 2500,
+    # m: and their lead moves every point of the gripper at most this far. A position servo (kp 2500,
     # kv 120) runs at about (kp / kv) * lead, so 0.012 m caps a catch-up after a blocked motion at
     # about the speed limit instead of the 0.5 m/s a 0.15 rad lead allowed (measured).
     max_gripper_lead: float = 0.012
@@ -89,10 +91,38 @@ def separation_speed_limit(velocity: np.ndarray, target_offset: np.ndarray, targ
     return target_velocity + _clip_norm(relative, allowed)
 
 
+def point_displacements(jacobian: np.ndarray, dq: np.ndarray, point_offsets: np.ndarray) -> np.ndarray:
+    """``(B, P, 3)`` m: the displacement of points rigidly attached to the hand, at offsets
+    ``point_offsets`` ``(B, P, 3)`` from the gripper centre, for joint displacements ``dq`` ``(B, 7)``
+    (``J_p dq + (J_r dq) x r``, with ``jacobian`` ``(B, 6, 7)`` of the gripper centre)."""
+    centre = (jacobian[..., :3, :] @ dq[..., None])[..., 0]
+    turn = (jacobian[..., 3:, :] @ dq[..., None])[..., 0]
+    return centre[..., None, :] + cross(turn[..., None, :], point_offsets)
+
+
+def speed_limit_scale(displacement: np.ndarray, extra: np.ndarray, limit: float) -> np.ndarray:
+    """``(B,)`` the largest ``s`` in [0, 1] with ``s ||a_k|| + b_k <= limit`` for every point ``k``, so
+    that ``||s a_k + d_k|| <= limit`` whatever the direction of a motion ``d_k`` of length at most
+    ``b_k``: ``a = displacement`` ``(B, P, 3)`` (scaled by ``s``), ``b = extra`` ``(B, P)`` (the
+    fingers' own slide, not scaled)."""
+    xp = namespace(displacement)
+    room = xp.maximum(limit - extra, 0.0)
+    return xp.amin(xp.minimum(1.0, room / xp.maximum(norm(displacement), 1e-12)), axis=-1)
+
+
+def finger_command(action: np.ndarray, cc: ControlConfig) -> np.ndarray:
+    """``(B,)`` m: the finger opening ``action[..., -1]`` asks for. The gripper is open unless commanded
+    closed: commands in [0, 1] open it fully, [-1, 0) close it in proportion (-1: closed). A policy
+    that has not learned the gripper yet meets an object with open fingers, as a binary gripper's
+    "open" default does; a continuous close stays gentle."""
+    return (1.0 + namespace(action).minimum(action[..., -1], 0.0)) * cc.finger_opening
+
+
 def joint_targets(action: np.ndarray, q: np.ndarray, ctrl: np.ndarray, jacobian: np.ndarray,
                   cc: ControlConfig, arm_range: np.ndarray, dt: float,
                   control_mode: str = "ee_delta", target_offset: np.ndarray | None = None,
-                  target_velocity: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                  target_velocity: np.ndarray | None = None, point_offsets: np.ndarray | None = None,
+                  point_motion: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Position-actuator targets for a normalised action; broadcasts over a leading batch shape ``B``.
 
     :param action: ``(B, n_act)`` clipped action.
@@ -106,7 +136,11 @@ def joint_targets(action: np.ndarray, q: np.ndarray, ctrl: np.ndarray, jacobian:
     :param target_offset: ``(B, 3)`` ``p_obj - p_mid`` (m) and ``target_velocity`` ``(B, 3)`` the
         object's velocity (m/s): with both, speed and separation monitoring
         (:func:`separation_speed_limit`) applies (in ``joint`` mode by scaling the whole joint step).
-    :return: arm joint targets ``(B, 7)`` (rad) and the finger target ``(B,)`` (m).
+    :param point_offsets: ``(B, P, 3)`` m, the points the speed limit holds at, from the gripper
+        centre (default: the centre alone); ``point_motion`` ``(B, P)`` m, how far each point may move
+        this step by what the arm does not drive (its finger's slide; default 0).
+    :return: arm joint targets ``(B, 7)`` (rad) and the finger opening asked for ``(B,)`` (m,
+        :func:`finger_command`).
     """
     step = cc.max_speed * dt
     xp = namespace(action)
@@ -123,12 +157,16 @@ def joint_targets(action: np.ndarray, q: np.ndarray, ctrl: np.ndarray, jacobian:
     else:
         dq = action[..., :N_ARM_JOINTS] * cc.max_joint_step
     low, high = arm_range[:, 0], arm_range[:, 1]
-    # The speed limit: scale dq so that the gripper centre moves at most max_speed * dt (a joint at
-    # its limit does not move, so the prediction leaves it out).
+    if point_offsets is None:
+        point_offsets = xp.zeros_like(q[..., None, :3])
+    if point_motion is None:
+        point_motion = 0.0
+    # The speed limit: scale dq so that every point moves at most max_speed * dt (a joint at its
+    # limit does not move, so the prediction leaves it out).
     dq = clip(q + dq, low, high) - q
-    displacement = (jacobian[..., :3, :] @ dq[..., None])[..., 0]
-    scale = xp.minimum(1.0, step / xp.maximum(norm(displacement), 1e-12))
+    scale = speed_limit_scale(point_displacements(jacobian, dq, point_offsets), point_motion, step)
     if monitored and control_mode != "ee_delta":
+        displacement = (jacobian[..., :3, :] @ dq[..., None])[..., 0]
         wanted = displacement * scale[..., None] / dt
         limited = separation_speed_limit(wanted, target_offset, target_velocity, cc)
         scale = scale * xp.minimum(1.0, norm(limited) / xp.maximum(norm(wanted), 1e-12))
@@ -136,13 +174,9 @@ def joint_targets(action: np.ndarray, q: np.ndarray, ctrl: np.ndarray, jacobian:
     # Joint targets integrate the deltas (so the arm moves by the commanded amount despite the
     # position servo's lag), bounded to a lead over the measured joints (no wind-up on contact).
     lead = clip(clip(ctrl + dq, low, high) - q, -cc.max_target_lead, cc.max_target_lead)
-    ahead = norm((jacobian[..., :3, :] @ lead[..., None])[..., 0])
+    ahead = xp.amax(norm(point_displacements(jacobian, lead, point_offsets)), axis=-1)
     lead = lead * xp.minimum(1.0, cc.max_gripper_lead / xp.maximum(ahead, 1e-12))[..., None]
-    target = clip(q + lead, low, high)
-    # The gripper is open unless commanded closed: commands in [0, 1] open it fully, [-1, 0) close
-    # it in proportion (-1: closed). A policy that has not learned the gripper yet meets an object
-    # with open fingers, as a binary gripper's "open" default does; a continuous close stays gentle.
-    return target, (1.0 + xp.minimum(action[..., -1], 0.0)) * cc.finger_opening
+    return clip(q + lead, low, high), finger_command(action, cc)
 
 
 def finger_servo_targets(current: np.ndarray, wanted: np.ndarray, cc: ControlConfig, dt: float) -> np.ndarray:

@@ -28,7 +28,15 @@ import numpy as np
 from gym_spacearm import rewards as R
 from gym_spacearm.backend import SimulationBackend
 from gym_spacearm.cabin_air import inertia_box, object_air_wrench, wrench_coefficients
-from gym_spacearm.control import CONTROL_MODES, HOME_ARM_QPOS, N_ARM_JOINTS, ControlConfig, finger_servo_targets, joint_targets
+from gym_spacearm.control import (
+    CONTROL_MODES,
+    HOME_ARM_QPOS,
+    N_ARM_JOINTS,
+    ControlConfig,
+    finger_command,
+    finger_servo_targets,
+    joint_targets,
+)
 from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, SUCCESS_KEYS, Stage, check_stage
 from gym_spacearm.layout import LAYOUTS, MODALITIES, Layout
 from gym_spacearm.measure import Readings, measure
@@ -137,6 +145,14 @@ class TaskSettings:
         model.opt.viscosity = air.air_viscosity if everywhere else 0.0
 
 
+#: The sites of the gripper's points that can touch the object, where the speed limit holds: the
+#: gripper centre (first), the fingertip pads' centres and ends, the palm face's corners.
+CONTACT_POINT_SITES: tuple[str, ...] = ("grip_site", "left_tip", "right_tip", "left_end", "right_end",
+                                        "palm_corner_1", "palm_corner_2", "palm_corner_3", "palm_corner_4")
+#: The contact sensors of the gripper's parts (net force of each on the object).
+GRIPPER_PART_SENSORS: tuple[str, ...] = ("left_finger_contact", "right_finger_contact", "hand_contact")
+
+
 class ModelIndex:
     """Every id and address the engine needs, looked up by name once."""
 
@@ -150,10 +166,16 @@ class ModelIndex:
         self.arm_act = np.array([m.actuator(f"act_joint{i}").id for i in range(1, N_ARM_JOINTS + 1)])
         self.finger_act = np.array([m.actuator("act_finger_left").id, m.actuator("act_finger_right").id])
         self.finger_qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in ("finger_left", "finger_right")])
+        self.finger_dadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in ("finger_left", "finger_right")])
         self.adhesion_act = m.actuator("velcro_adhesion").id
         self.grip_site = m.site("grip_site").id
         self.tip_sites = np.array([self.grip_site, m.site("left_tip").id, m.site("right_tip").id])
         self.grip_body = int(m.site_bodyid[self.grip_site])
+        self.contact_sites = np.array([m.site(n).id for n in CONTACT_POINT_SITES])
+        self.contact_bodies = m.site_bodyid[self.contact_sites].copy()
+        # (2, P): 1 where a point moves with the finger's slide (left, right), else 0.
+        fingers = [m.body(n).id for n in ("left_finger", "right_finger")]
+        self.finger_points = np.stack([self.contact_bodies == f for f in fingers]).astype(float)
         self.grip_root = int(m.body_rootid[self.grip_body])
         self.obj_body = m.body("object").id
         self.obj_root = int(m.body_rootid[self.obj_body])
@@ -165,6 +187,8 @@ class ModelIndex:
         left, right = (m.sensor_adr[m.sensor(n).id] for n in ("left_pad_contact", "right_pad_contact"))
         # A contact sensor's netforce reading is (found, fx, fy, fz, ...): both pads' forces, (2, 3).
         self.pad_force_idx = np.array([left, right])[:, None] + np.arange(1, 4)
+        self.gripper_force_idx = np.array([m.sensor_adr[m.sensor(n).id] for n in GRIPPER_PART_SENSORS])[:, None] \
+            + np.arange(1, 4)
         self.cabin_sensor = int(m.sensor_adr[m.sensor("arm_cabin_contact").id])
         # mj_jac's chain: the arm's dofs must be exactly the gripper's ancestors (as they are here).
         chain, dof = [], m.body_dofadr[self.grip_body] + m.body_dofnum[self.grip_body] - 1
@@ -204,14 +228,16 @@ class StepResult:
     stage: np.ndarray
     lift: np.ndarray
     carry: np.ndarray
-    peak_gripper_speed: np.ndarray
+    peak_contact_speed: np.ndarray
     peak_pad_force: np.ndarray
+    peak_contact_force: np.ndarray
     #: The reward terms' names, in the order of the columns of ``weighted`` and ``raw``.
     terms: tuple[str, ...] = R.REWARD_TERMS
 
     def info_columns(self) -> dict[str, np.ndarray]:
         """The step's info keys (``reward_<term>``, ``raw_<term>``, the success flags, ``is_success``,
-        ``stage``, ``lift``, ``carry``, the peaks), each an ``(N,)`` array; ``physics_error`` is in
+        ``stage``, ``lift``, ``carry``, the episode's peaks of contact-point speed, pad force and
+        contact force), each an ``(N,)`` array; ``physics_error`` is in
         :attr:`errors`. The single env takes row 0, the vector env the columns."""
         columns: dict[str, np.ndarray] = {}
         for j, term in enumerate(self.terms):
@@ -221,7 +247,8 @@ class StepResult:
         for j, key in enumerate(SUCCESS_KEYS):
             columns[key] = self.flags[:, j]
         columns.update(is_success=self.is_success, stage=self.stage, lift=self.lift, carry=self.carry,
-                       peak_gripper_speed=self.peak_gripper_speed, peak_pad_force=self.peak_pad_force)
+                       peak_contact_speed=self.peak_contact_speed, peak_pad_force=self.peak_pad_force,
+                       peak_contact_force=self.peak_contact_force)
         return columns
 
 
@@ -282,9 +309,11 @@ class GraspEngine:
         self._arm_range, self._arm_low, self._qpos_scale = dev(ix.arm_range), dev(ix.arm_low), dev(ix.qpos_scale)
         self._divergence_ids = dev(_DIVERGENCE_IDS)
         # The index arrays a step reads with, on the device (the model's ids, :class:`ModelIndex`).
-        self._tip_sites, self._arm_qadr, self._arm_dadr, self._pad_force_idx, self._arm_act, self._finger_act = (
+        (self._tip_sites, self._arm_qadr, self._arm_dadr, self._pad_force_idx, self._arm_act, self._finger_act,
+         self._contact_sites, self._contact_bodies, self._finger_points, self._gripper_force_idx, self._finger_dadr) = (
             dev(getattr(ix, name)) for name in ("tip_sites", "arm_qadr", "arm_dadr", "pad_force_idx", "arm_act",
-                                                "finger_act"))
+                                                "finger_act", "contact_sites", "contact_bodies", "finger_points",
+                                                "gripper_force_idx", "finger_dadr"))
         # The one episode state.
         self.pending_stage = np.full(n, settings.stage)   # host: read only at a reset
         self.stage = dev(np.full(n, settings.stage))
@@ -297,8 +326,9 @@ class GraspEngine:
         self.hold_origin = dev(np.full(n, np.nan))
         self.previous_action = dev(np.zeros((n, settings.action_dim)))
         self.success_latched = dev(np.zeros(n, dtype=bool))
-        self.peak_gripper_speed = dev(np.zeros(n))
+        self.peak_contact_speed = dev(np.zeros(n))
         self.peak_pad_force = dev(np.zeros(n))
+        self.peak_contact_force = dev(np.zeros(n))
         self.observations = {m: dev(np.zeros((n, len(self.layouts[m])), dtype=np.float32)) for m in MODALITIES}
         self.frame: dict[str, Any] = {}
         # What each world's speed and separation monitor uses: the last frame's p_obj - p_mid (m) and
@@ -395,8 +425,9 @@ class GraspEngine:
         self.air_wrench[ids] = 0.0                # the reset cleared xfrc_applied
         self.previous_action[ids] = 0.0
         self.success_latched[ids] = False
-        self.peak_gripper_speed[ids] = 0.0
+        self.peak_contact_speed[ids] = 0.0
         self.peak_pad_force[ids] = 0.0
+        self.peak_contact_force[ids] = 0.0
         put(self.observations["semantic"], ids, self.layouts["semantic"].pack(
             {"kind_onehot": np.eye(len(OBJECT_KINDS))[kind], "side": side, "mass": mass, "attached": attached},
             (len(ids),)))
@@ -441,7 +472,8 @@ class GraspEngine:
             weighted=weighted, raw=raw_terms, flags=flags, is_success=self.success_latched & live,
             stage=xp.copy(self.stage), lift=xp.where(diverged, 0.0, f["lift"]),
             carry=xp.where(diverged, 0.0, f["carry"]),
-            peak_gripper_speed=xp.copy(self.peak_gripper_speed), peak_pad_force=xp.copy(self.peak_pad_force),
+            peak_contact_speed=xp.copy(self.peak_contact_speed), peak_pad_force=xp.copy(self.peak_pad_force),
+            peak_contact_force=xp.copy(self.peak_contact_force),
             terms=self._term_names)
 
     def _term_column(self, term: R.RewardTerm, context: R.RewardContext) -> Any:
@@ -455,13 +487,20 @@ class GraspEngine:
     def apply_controls(self, actions: np.ndarray) -> None:
         """Write the servo targets of ``actions`` ``(N, action_dim)`` (clipped) into every world's
         controls: the control law on the last frame and the current Jacobian; physics is not stepped."""
-        s = self.settings
-        arm_target, finger_target = joint_targets(
-            actions, self._qpos[:, self._arm_qadr], self._ctrl[:, self._arm_act], self._jacobian(), s.control_config,
-            self._arm_range, self.control_dt, s.control_mode, self._target_offset, self._target_velocity)
+        s, cc, xp = self.settings, self.settings.control_config, self.xp
+        fingers_now = self._ctrl[:, self._finger_act]
+        fingers = finger_servo_targets(fingers_now, finger_command(actions, cc), cc, self.control_dt)
+        # How far each contact point may slide with its finger this step: the commanded step or the
+        # finger's current speed (the servo's lag or catch-up), whichever is larger.
+        moving = xp.maximum(xp.abs(fingers - fingers_now), xp.abs(self._qvel[:, self._finger_dadr]) * self.control_dt)
+        slide = moving @ self._finger_points
+        points = self._site_xpos[:, self._contact_sites]
+        arm_target, _ = joint_targets(
+            actions, self._qpos[:, self._arm_qadr], self._ctrl[:, self._arm_act], self._jacobian(), cc,
+            self._arm_range, self.control_dt, s.control_mode, self._target_offset, self._target_velocity,
+            point_offsets=points - points[:, :1], point_motion=slide)
         self._ctrl[:, self._arm_act] = arm_target
-        self._ctrl[:, self._finger_act] = finger_servo_targets(self._ctrl[:, self._finger_act], finger_target,
-                                                               s.control_config, self.control_dt)
+        self._ctrl[:, self._finger_act] = fingers
 
     def apply_cabin_air(self) -> None:
         """Add the air's wrench on the object (at the last frame's velocity) to its ``xfrc_applied``, in
@@ -482,8 +521,9 @@ class GraspEngine:
         self.hold_origin[rows] = f["hold_origin"][rows]
         self._target_offset[rows] = (f["p_obj"] - f["p_mid"])[rows]
         self._target_velocity[rows] = f["obj_linvel"][rows]
-        self.peak_gripper_speed[rows] = xp.maximum(self.peak_gripper_speed, f["grip_speed"])[rows]
+        self.peak_contact_speed[rows] = xp.maximum(self.peak_contact_speed, f["contact_speed"])[rows]
         self.peak_pad_force[rows] = xp.maximum(self.peak_pad_force, f["pad_force_max"])[rows]
+        self.peak_contact_force[rows] = xp.maximum(self.peak_contact_force, f["contact_force_max"])[rows]
         for m in ("geometry", "tactile"):
             layout, observation = self.layouts[m], self.observations[m]
             value = clip(f[m], layout.low, layout.high)[rows]
@@ -529,11 +569,15 @@ class GraspEngine:
     def _read(self) -> Readings:
         ix = self.index
         obj = ix.obj_body
+        points, point_cvel = self._site_xpos[:, self._contact_sites], self._cvel[:, self._contact_bodies]
+        point_linvel = point_cvel[..., 3:] - cross(points - self._subtree_com[:, ix.grip_root][:, None],
+                                                   point_cvel[..., :3])
         return Readings(
             tips=self._site_xpos[:, self._tip_sites], grip_quat=self._site_xquat[:, ix.grip_site],
             obj_pos=self._xpos[:, obj], obj_quat=self._xquat[:, obj],
             obj_vel=self._velocity(obj, ix.obj_root, self._xipos[:, obj]),
             grip_vel=self._velocity(ix.grip_body, ix.grip_root, self._site_xpos[:, ix.grip_site]),
+            contact_point_vel=point_linvel, gripper_forces=self._sensordata[:, self._gripper_force_idx],
             arm_qpos=self._qpos[:, self._arm_qadr], pad_forces=self._sensordata[:, self._pad_force_idx],
             cabin_force=self._sensordata[:, ix.cabin_sensor])
 

@@ -59,8 +59,9 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     ``"floating"`` floats free at rest; ``"velcro"`` sits on the locker's velcro pad, held by a
     pull-off force of 15 m/s^2 times its mass. A free cube keeps its momentum: cabin air (MuJoCo's
     fluid model, 1.2 kg/m^3, 1.8e-5 Pa s) takes minutes to slow it, and a touch sets it moving.
-    The arm moves at cabin-safe speed: the gripper centre at most 0.25 m/s (ISO 10218-1's reduced
-    speed), and pad forces above 25 N are penalised.
+    The arm moves at cabin-safe speed: every point of the gripper that can touch the object at most
+    0.25 m/s (ISO 10218-1's reduced speed), and a finger's or the hand's force on the object above
+    25 N is penalised.
 
     Axes: MuJoCo's world z is the normal of the wall panel and of the locker top; it is the paper's
     Y ("up", lift) axis. The paper's X-Z plane is MuJoCo's x-y plane.
@@ -157,8 +158,9 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     Terminates when the object drifts more than ``workspace_radius`` (0.45 m) from its start.
     Truncated after 400 steps (8 s) by ``TimeLimit``, and at once on a physics divergence (MuJoCo
     warning or non-finite state), with ``info["physics_error"]`` saying what happened. Every step's
-    ``info`` carries ``peak_gripper_speed`` (m/s) and ``peak_pad_force`` (N), the episode's maxima
-    so far.
+    ``info`` carries the episode's maxima so far: ``peak_contact_speed`` (m/s, the fastest of the
+    gripper's points that can touch the object), ``peak_pad_force`` (N, the larger pad force) and
+    ``peak_contact_force`` (N, the largest net force of a finger or the hand on the object).
 
     ## Arguments
     ``control_mode`` ("ee_delta", "joint"), ``stage`` (1, 2, 3; default 3, the full task),

@@ -20,7 +20,7 @@ from gym_spacearm import rewards as R
 from gym_spacearm.layout import LAYOUTS, Layout
 from gym_spacearm.ops import namespace
 from gym_spacearm.tactile import pad_feature_pieces
-from gym_spacearm.vecmath import TINY, quat_axes, unit
+from gym_spacearm.vecmath import TINY, norm, quat_axes, unit
 
 
 @dataclass
@@ -33,6 +33,10 @@ class Readings:
     :param obj_quat: ``(B, 4)`` the object's orientation, ``(w, x, y, z)``.
     :param obj_vel: ``(B, 6)`` the object's velocity, ``[angular, linear]``, world frame.
     :param grip_vel: ``(B, 6)`` the gripper-centre site's velocity, ``[angular, linear]``.
+    :param contact_point_vel: ``(B, P, 3)`` m/s, the linear velocity of each gripper point that can
+        touch the object (``gym_spacearm.engine.CONTACT_POINT_SITES``; the centre first).
+    :param gripper_forces: ``(B, 3, 3)`` N, the net force of each gripper part (left finger, right
+        finger, hand) on the object.
     :param arm_qpos: ``(B, 7)`` the arm's joint positions (rad).
     :param pad_forces: ``(B, 2, 3)`` the force each pad (left, right) applies to the object.
     :param cabin_force: ``(B,)`` the arm-cabin contact sensor's reading (> 0 while touching).
@@ -44,6 +48,8 @@ class Readings:
     obj_quat: np.ndarray
     obj_vel: np.ndarray
     grip_vel: np.ndarray
+    contact_point_vel: np.ndarray
+    gripper_forces: np.ndarray
     arm_qpos: np.ndarray
     pad_forces: np.ndarray
     cabin_force: np.ndarray
@@ -69,7 +75,8 @@ def measure(r: Readings, object_start: np.ndarray, hold_origin: np.ndarray, side
         ``lifted``, ``collision`` and ``out_of_workspace``; ``lift`` is the displacement along the
         lift axis since reset, ``carry`` (``h``) the displacement since both pads closed on the
         object (0 while they do not both touch it), ``grip_speed`` the gripper-centre speed (m/s),
-        ``pad_force_max`` the larger pad force (N).
+        ``contact_speed`` the fastest contact point's speed (m/s), ``pad_force_max`` the larger pad
+        force (N), ``contact_force_max`` the largest net force of a gripper part on the object (N).
     """
     tips, p_obj = r.tips, r.obj_pos
     xp = namespace(p_obj)
@@ -115,7 +122,9 @@ def measure(r: Readings, object_start: np.ndarray, hold_origin: np.ndarray, side
         "p_mid": p_mid, "p_lf": p_lf, "p_rf": p_rf, "p_obj": p_obj,
         "lift": lift, "hold_origin": hold_origin, "side": side,
         "grip_speed": xp.sqrt((grip_linvel * grip_linvel).sum(-1)),
+        "contact_speed": xp.amax(norm(r.contact_point_vel), axis=-1),
         "pad_force_max": xp.maximum(n_lf, n_rf),
+        "contact_force_max": xp.amax(norm(r.gripper_forces), axis=-1),
         "dir_lf": tip_to_com[..., 0, :], "dir_rf": tip_to_com[..., 1, :],
         "approached": approached,
         "grasped": grasped,

@@ -40,6 +40,9 @@ class NumpyOps:
     cumsum = staticmethod(np.cumsum)
     solve = staticmethod(np.linalg.solve)
     copy = staticmethod(np.copy)
+    zeros_like = staticmethod(np.zeros_like)
+    amax = staticmethod(np.amax)
+    amin = staticmethod(np.amin)
     ascontiguousarray = staticmethod(np.ascontiguousarray)
     errstate = staticmethod(np.errstate)
 
@@ -116,6 +119,15 @@ class TorchOps:
 
     def copy(self, x):
         return x.clone()
+
+    def zeros_like(self, x):
+        return self.torch.zeros_like(x)
+
+    def amax(self, x, axis: int):
+        return self.torch.amax(x, dim=axis)
+
+    def amin(self, x, axis: int):
+        return self.torch.amin(x, dim=axis)
 
     def ascontiguousarray(self, x):
         return x.contiguous()

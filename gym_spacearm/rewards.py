@@ -85,7 +85,7 @@ class RewardConfig:
     grasp_gap_tolerance: float = 0.004  # m: |gap - (s_obj + offset)| allowed in a grasp
     lift_height: float = 0.10        # m: h, the carry along the lift axis that counts as lifted
     # --- penalties
-    safe_pad_force: float = 25.0     # N: pad forces above this are penalised (the squeeze is <= 20 N)
+    safe_contact_force: float = 25.0  # N: a finger or the hand pressing harder is penalised (the squeeze is <= 20 N)
     workspace_radius: float = 0.45   # m: object farther than this from its start ends the episode
 
     def __post_init__(self) -> None:
@@ -96,7 +96,7 @@ class RewardConfig:
                     "lift_progress_offset", "grasp_gap_offset", "hover_max_exponent"),
             positive=("geo_mean_width", "geo_centre_width", "geo_plane_width", "sym_level_width", "hover_rate",
                       "tactile_gap_width", "tactile_balance_width", "tactile_force_scale", "approach_distance",
-                      "contact_force", "grasp_gap_tolerance", "lift_height", "safe_pad_force", "workspace_radius"),
+                      "contact_force", "grasp_gap_tolerance", "lift_height", "safe_contact_force", "workspace_radius"),
             nonnegative=("sym_band_half_width", "hover_offset", "tactile_gap_margin"),
             fraction=("balance_tolerance",),
             flag=("gate_symmetry_on_contact",),
@@ -239,10 +239,11 @@ def is_lifted(grasped: np.ndarray, carry: np.ndarray, cfg: RewardConfig) -> np.n
     return grasped & (carry >= cfg.lift_height)
 
 
-def contact_force_penalty(pad_force_max: np.ndarray, cfg: RewardConfig) -> np.ndarray:
-    """``-min(max(0, F - F_safe) / F_safe, 1)`` with ``F`` the larger pad force (N): 0 up to
-    ``safe_pad_force``, -1 at twice it; ``(...) -> (...)``."""
-    return -clip((pad_force_max - cfg.safe_pad_force) / cfg.safe_pad_force, 0.0, 1.0)
+def contact_force_penalty(contact_force_max: np.ndarray, cfg: RewardConfig) -> np.ndarray:
+    """``-min(max(0, F - F_safe) / F_safe, 1)`` with ``F`` the largest net force of a gripper part
+    (either finger, pad included, or the hand) on the object (N): 0 up to ``safe_contact_force``,
+    -1 at twice it; ``(...) -> (...)``."""
+    return -clip((contact_force_max - cfg.safe_contact_force) / cfg.safe_contact_force, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -352,8 +353,8 @@ def collision_term(c: RewardContext) -> Any:
 
 
 def contact_force_term(c: RewardContext) -> Any:
-    """:func:`contact_force_penalty` of the larger pad force."""
-    return contact_force_penalty(c.frame["pad_force_max"], c.config)
+    """:func:`contact_force_penalty` of the largest force of a gripper part on the object."""
+    return contact_force_penalty(c.frame["contact_force_max"], c.config)
 
 
 def workspace_term(c: RewardContext) -> Any:
@@ -373,7 +374,7 @@ DEFAULT_REWARD_TERMS: tuple[RewardTerm, ...] = (
     RewardTerm("action_rate", action_rate_term, description="-mean squared change of the action"),
     RewardTerm("collision", collision_term, description="-1 on every step an arm link touches the cabin"),
     RewardTerm("contact_force", contact_force_term,
-               description="-(F - F_safe) / F_safe, clipped to [-1, 0]: pad forces above safe_pad_force"),
+               description="-(F - F_safe) / F_safe, clipped to [-1, 0]: a gripper part's force above safe_contact_force"),
     RewardTerm("workspace", workspace_term, description="-1 on the step the object leaves the workspace"),
 )
 #: The names of :data:`DEFAULT_REWARD_TERMS`, in order.

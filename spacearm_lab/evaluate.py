@@ -263,7 +263,7 @@ def evaluate(args: EvalArgs) -> int:
         writer.writerows(rows)
     summary = {"model": str(args.model), "obs_mode": obs_mode, "variant": args.variant, "trials": args.trials,
                "n_envs": args.n_envs, "episodes": args.trials * args.n_envs, "held_features": held}
-    summary["max_peak_gripper_speed"] = max(r["max_peak_gripper_speed"] for r in rows)
+    summary["max_peak_contact_speed"] = max(r["max_peak_contact_speed"] for r in rows)
     summary["median_peak_pad_force"] = float(np.median(peak_forces))
     for key in ("approached_rate", "grasped_rate", "lifted_rate", "held_at_end_rate", "mean_return"):
         values = [r[key] for r in rows]
@@ -286,7 +286,7 @@ def evaluate(args: EvalArgs) -> int:
           + "".join(f", {name} held at {value:g}" for name, value in held.items()))
     for key, name in (("approached_rate", "approach"), ("grasped_rate", "grasp"), ("lifted_rate", "lift")):
         print(f"  {name:8s} success {summary[key]:6.1%} +- {summary[key + '_std']:.1%} (std over trials)")
-    print(f"  peak gripper speed {summary['max_peak_gripper_speed']:.3f} m/s (max over episodes), median peak "
+    print(f"  peak contact-point speed {summary['max_peak_contact_speed']:.3f} m/s (max over episodes), median peak "
           f"pad force {summary['median_peak_pad_force']:.1f} N")
     print(f"  energy of one inference on these episodes' states, executed: {summary['energy/executed_nJ']:.1f} nJ "
           f"float32, {summary['energy/executed_int8_nJ']:.1f} nJ int8 (its T time steps or one pass, memory included); "

@@ -26,8 +26,11 @@ class SuccessReport:
     :param counts: episodes in which each of ``approached``, ``grasped``, ``lifted`` fired.
     :param held_at_end: episodes whose last step was still ``lifted`` (a lift that did not slip).
     :param returns: the episodes' undiscounted returns.
-    :param peak_speeds: each episode's peak gripper-centre speed (m/s, ``info["peak_gripper_speed"]``).
+    :param peak_speeds: each episode's peak speed of a gripper point that can touch the object (m/s,
+        ``info["peak_contact_speed"]``).
     :param peak_forces: each episode's peak pad force (N, ``info["peak_pad_force"]``).
+    :param peak_contact_forces: each episode's peak force of a gripper part on the object (N,
+        ``info["peak_contact_force"]``).
     """
 
     episodes: int = 0
@@ -36,6 +39,7 @@ class SuccessReport:
     returns: list[float] = field(default_factory=list)
     peak_speeds: list[float] = field(default_factory=list)
     peak_forces: list[float] = field(default_factory=list)
+    peak_contact_forces: list[float] = field(default_factory=list)
 
     def rate(self, flag: str) -> float:
         """Fraction of episodes in which ``flag`` fired."""
@@ -46,8 +50,10 @@ class SuccessReport:
         out.update({f"{k}_rate": self.rate(k) for k in SUCCESS_FLAGS})
         out["held_at_end_rate"] = self.held_at_end / self.episodes if self.episodes else float("nan")
         out["mean_return"] = float(np.mean(self.returns)) if self.returns else float("nan")
-        out["max_peak_gripper_speed"] = max(self.peak_speeds) if self.peak_speeds else float("nan")
+        out["max_peak_contact_speed"] = max(self.peak_speeds) if self.peak_speeds else float("nan")
         out["median_peak_pad_force"] = float(np.median(self.peak_forces)) if self.peak_forces else float("nan")
+        out["median_peak_contact_force"] = (float(np.median(self.peak_contact_forces)) if self.peak_contact_forces
+                                            else float("nan"))
         return out
 
 
@@ -79,9 +85,10 @@ def evaluate_success(predict: Callable[[np.ndarray], np.ndarray], venv, n_episod
                     report.counts[k] += bool(achieved[k][i])
                 report.held_at_end += bool(info.get("lifted"))
                 report.returns.append(float(returns[i]))
-                if "peak_gripper_speed" in info:
-                    report.peak_speeds.append(float(info["peak_gripper_speed"]))
+                if "peak_contact_speed" in info:
+                    report.peak_speeds.append(float(info["peak_contact_speed"]))
                     report.peak_forces.append(float(info["peak_pad_force"]))
+                    report.peak_contact_forces.append(float(info["peak_contact_force"]))
             if done:
                 returns[i] = 0.0
     return report

@@ -43,7 +43,38 @@ def test_bang_bang_actions_never_exceed_the_speed_limit(make_env, control_mode):
             *_, terminated, truncated, info = env.step(action)
             if terminated or truncated:
                 break
-        assert 0.05 < info["peak_gripper_speed"] <= CC.max_speed
+        assert 0.05 < info["peak_contact_speed"] <= CC.max_speed
+
+
+def test_the_speed_limit_holds_at_every_point_that_can_touch_the_object(make_env):
+    """Full-rate turns with the gripper opening and closing: the fingertips and palm corners, far
+    from the gripper centre, move faster than it, and none passes the limit."""
+    env = make_env(obs_mode="dict", variant="floating")
+    base = env.unwrapped
+    rng = np.random.default_rng(1)
+    centre, fastest = 0.0, 0.0
+    for seed in range(2):
+        env.reset(seed=seed)
+        for t in range(100):
+            if t % 8 == 0:
+                action = np.concatenate([0.3 * rng.normal(size=3), np.sign(rng.normal(size=4))]).astype(np.float32)
+            *_, terminated, truncated, info = env.step(action)
+            frame = base.last_frame
+            centre, fastest = max(centre, frame["grip_speed"]), max(fastest, frame["contact_speed"])
+            if terminated or truncated:
+                break
+    assert fastest > centre + 0.05                       # the limit at the centre alone would not do
+    assert info["peak_contact_speed"] <= CC.max_speed
+
+
+def test_speed_limit_scale_leaves_room_for_the_fingers_slide():
+    """A point whose finger slides 2 mm this step may move 3 mm by the arm under a 5 mm limit."""
+    from gym_spacearm.control import speed_limit_scale
+
+    displacement = np.array([[[0.004, 0.0, 0.0], [0.0, 0.006, 0.0]]])     # (1, 2, 3) m
+    np.testing.assert_allclose(speed_limit_scale(displacement, np.array([[0.0, 0.0]]), 0.005), [0.005 / 0.006])
+    np.testing.assert_allclose(speed_limit_scale(displacement, np.array([[0.002, 0.0]]), 0.005), [0.003 / 0.004])
+    np.testing.assert_allclose(speed_limit_scale(displacement, np.array([[0.006, 0.0]]), 0.005), [0.0])
 
 
 def test_a_lunge_at_a_floating_object_only_nudges_it(make_env):

@@ -372,8 +372,8 @@ def test_info_reports_the_episode_peaks(make_env):
     peaks = []
     for _ in range(30):
         *_, info = env.step(np.array([1, 0, 0, 0, 0, 0, 1], dtype=np.float32))
-        peaks.append((info["peak_gripper_speed"], info["peak_pad_force"]))
-        assert info["peak_gripper_speed"] >= np.linalg.norm(env.unwrapped.last_frame["grip_linvel"]) - 1e-12
+        peaks.append((info["peak_contact_speed"], info["peak_pad_force"]))
+        assert info["peak_contact_speed"] >= np.linalg.norm(env.unwrapped.last_frame["grip_linvel"]) - 1e-12
     assert peaks == sorted(peaks, key=lambda p: p[0]) and 0.1 < peaks[-1][0] <= 0.25
 
 

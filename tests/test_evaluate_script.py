@@ -42,7 +42,7 @@ def test_evaluate_writes_every_output(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["episodes"] == 4 and 0.0 <= summary["lifted_rate"] <= 1.0
     assert summary["variant"] == "velcro,floating" and summary["held_features"] == {"geometry/gap": 0.05}
-    assert 0.0 < summary["max_peak_gripper_speed"] <= 0.25 and summary["median_peak_pad_force"] >= 0.0
+    assert 0.0 < summary["max_peak_contact_speed"] <= 0.25 and summary["median_peak_pad_force"] >= 0.0
     assert summary["energy_nJ_per_inference"] > 0
     assert summary["versions"]["mujoco"] == mujoco.__version__ and "torch" in summary["versions"]
     assert summary["machine"] == machine()

@@ -135,6 +135,31 @@ def test_success_criteria():
 
 
 def test_contact_force_penalty():
-    f = CFG.safe_pad_force
+    f = CFG.safe_contact_force
     np.testing.assert_allclose(R.contact_force_penalty(np.array([0.0, f, 1.5 * f, 2 * f, 10 * f]), CFG),
                                [0.0, 0.0, -0.5, -1.0, -1.0])
+
+
+def test_the_contact_force_term_counts_every_part_of_the_gripper_not_only_the_pads():
+    """A finger's side or the palm pressing the object past the safe force is penalised although
+    the pads feel nothing."""
+    term = {t.name: t for t in R.DEFAULT_REWARD_TERMS}["contact_force"]
+    frame = {"pad_force_max": np.array([0.0, 0.0]), "contact_force_max": np.array([10.0, 2.0 * CFG.safe_contact_force])}
+    context = R.RewardContext(frame, np.zeros((2, 7)), np.zeros((2, 7)), np.zeros(2, dtype=bool), CFG)
+    np.testing.assert_allclose(term(context), [0.0, -1.0])
+
+
+def test_the_gripper_parts_forces_include_the_pads(make_env):
+    """The scripted grasp squeezes with the pads: the largest part's force is at least the pad's."""
+    from gym_spacearm.scripted import ScriptedGraspPolicy
+
+    env = make_env(variant="floating", object_kind="tool_box")
+    policy = ScriptedGraspPolicy(env)
+    env.reset(seed=0)
+    squeezed = 0
+    for _ in range(300):
+        env.step(policy())
+        frame = env.unwrapped.last_frame
+        assert frame["contact_force_max"] >= frame["pad_force_max"] - 1e-9
+        squeezed += frame["pad_force_max"] > 1.0
+    assert squeezed > 10

@@ -29,7 +29,7 @@ def test_scripted_controller_approaches_grasps_and_lifts(make_env, variant, kind
     assert info["carry"] >= env.unwrapped.reward_config.lift_height
     assert "physics_error" not in info
     # Cabin-safe: under the speed limit, the squeeze within the finger actuators' 20 N (+ impact).
-    assert info["peak_gripper_speed"] <= env.unwrapped.control_config.max_speed
+    assert info["peak_contact_speed"] <= env.unwrapped.control_config.max_speed
     assert info["peak_pad_force"] < 40.0
 
 

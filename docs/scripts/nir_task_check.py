@@ -39,7 +39,7 @@ def main() -> None:
                               venv, args.episodes)
     s = report.as_dict()
     print(f"{args.graph.name} on {args.variant}, {report.episodes} episodes: approach {s['approached_rate']:.0%}, "
-          f"grasp {s['grasped_rate']:.0%}, lift {s['lifted_rate']:.0%}; peak speed {s['max_peak_gripper_speed']:.3f} m/s")
+          f"grasp {s['grasped_rate']:.0%}, lift {s['lifted_rate']:.0%}; peak speed {s['max_peak_contact_speed']:.3f} m/s")
 
 
 if __name__ == "__main__":

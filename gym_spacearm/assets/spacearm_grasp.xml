@@ -130,17 +130,25 @@
                     <body name="hand" pos="0 0 0.107" quat="0.9238795 0 0 -0.3826834">
                       <geom name="hand_col" type="box" size="0.025 0.095 0.028" pos="0 0 0.028"/>
                       <site name="grip_site" pos="0 0 0.1014" size="0.006" rgba="1 0 0 0.6" group="3"/>
+                      <!-- The palm face's corners: with the fingertip ends, the points farthest from the
+                           gripper centre that can touch the object (the speed limit holds at each). -->
+                      <site name="palm_corner_1" pos="0.025 0.095 0.056" size="0.003" rgba="1 1 0 0.6" group="4"/>
+                      <site name="palm_corner_2" pos="-0.025 0.095 0.056" size="0.003" rgba="1 1 0 0.6" group="4"/>
+                      <site name="palm_corner_3" pos="0.025 -0.095 0.056" size="0.003" rgba="1 1 0 0.6" group="4"/>
+                      <site name="palm_corner_4" pos="-0.025 -0.095 0.056" size="0.003" rgba="1 1 0 0.6" group="4"/>
                       <body name="left_finger" pos="0 0 0.0584">
                         <joint name="finger_left" class="finger"/>
                         <geom name="left_finger_col" class="finger" size="0.01 0.005 0.027" pos="0 0.009 0.027"/>
                         <geom name="left_pad" class="fingertip_pad" size="0.009 0.002 0.012" pos="0 0.002 0.043"/>
                         <site name="left_tip" pos="0 0 0.043" size="0.004" rgba="0 1 0 0.6" group="3"/>
+                        <site name="left_end" pos="0 0.002 0.055" size="0.003" rgba="1 1 0 0.6" group="4"/>
                       </body>
                       <body name="right_finger" pos="0 0 0.0584" quat="0 0 0 1">
                         <joint name="finger_right" class="finger"/>
                         <geom name="right_finger_col" class="finger" size="0.01 0.005 0.027" pos="0 0.009 0.027"/>
                         <geom name="right_pad" class="fingertip_pad" size="0.009 0.002 0.012" pos="0 0.002 0.043"/>
                         <site name="right_tip" pos="0 0 0.043" size="0.004" rgba="0 1 0 0.6" group="3"/>
+                        <site name="right_end" pos="0 0.002 0.055" size="0.003" rgba="1 1 0 0.6" group="4"/>
                       </body>
                     </body>
                   </body>
@@ -180,6 +188,10 @@
   <sensor>
     <contact name="left_pad_contact" geom1="left_pad" body2="object" data="found force" reduce="netforce" num="1"/>
     <contact name="right_pad_contact" geom1="right_pad" body2="object" data="found force" reduce="netforce" num="1"/>
+    <!-- The net force of each part of the gripper on the object (a finger: its pad and its side). -->
+    <contact name="left_finger_contact" body1="left_finger" body2="object" data="found force" reduce="netforce" num="1"/>
+    <contact name="right_finger_contact" body1="right_finger" body2="object" data="found force" reduce="netforce" num="1"/>
+    <contact name="hand_contact" body1="hand" body2="object" data="found force" reduce="netforce" num="1"/>
     <contact name="arm_cabin_contact" subtree1="link1" body2="cabin" data="found" reduce="mindist" num="1"/>
   </sensor>
 
