@@ -6,7 +6,7 @@
 # converted. The tutorial pages include their scripts with pymdownx.snippets: the code shown is the
 # code the tests run. Install: `pip install -e ".[dev]"` (or `.[docs]`).
 site_name: spacearm-snn
-site_description: SpaceArmGrasp-v0, a microgravity approach-grasp-lift MuJoCo task, and sb3_snn, spiking actor-critic policies for Stable-Baselines3
+site_description: SpaceArmGrasp-v1, a microgravity approach-grasp-lift MuJoCo task, and sb3_snn, spiking actor-critic policies for Stable-Baselines3
 docs_dir: docs
 site_dir: site
 # Every warning (a broken link, a missing anchor, a docstring griffe cannot parse, a page left out
@@ -145,6 +145,8 @@ nav:
           - start: api/gym_spacearm.start.md
           - measure: api/gym_spacearm.measure.md
           - microgravity: api/gym_spacearm.microgravity.md
+          - conditions: api/gym_spacearm.conditions.md
+          - cabin_air: api/gym_spacearm.cabin_air.md
           - rewards: api/gym_spacearm.rewards.md
           - curriculum: api/gym_spacearm.curriculum.md
           - tactile: api/gym_spacearm.tactile.md
@@ -167,6 +169,7 @@ nav:
           - energy: api/sb3_snn.energy.md
           - energy_report: api/sb3_snn.energy_report.md
           - quantization: api/sb3_snn.quantization.md
+          - normalization: api/sb3_snn.normalization.md
           - export: api/sb3_snn.export.md
           - checkpoints: api/sb3_snn.checkpoints.md
           - provenance: api/sb3_snn.provenance.md

@@ -28,7 +28,7 @@ import sb3_snn  # noqa: F401
 
 def physics_rates(worlds: int, steps: int, seed: int = 0) -> dict[str, float]:
     """Control steps/s (summed over worlds) of the batch API and of a loop of ``mj_step``."""
-    env = gym.make("SpaceArmGrasp-v0").unwrapped
+    env = gym.make("SpaceArmGrasp-v1").unwrapped
     env.reset(seed=seed)
     m, d0 = env.model, env.data
     rng = np.random.default_rng(seed)
@@ -61,7 +61,7 @@ def physics_rates(worlds: int, steps: int, seed: int = 0) -> dict[str, float]:
 def forward_times(calls: int) -> dict[str, float]:
     """Microseconds per ``SNNPolicy`` forward, eager and compiled, and the compile seconds."""
     th.set_num_threads(1)
-    policy = PPO("SNNPolicy", gym.make("SpaceArmGrasp-v0"), device="cpu",
+    policy = PPO("SNNPolicy", gym.make("SpaceArmGrasp-v1"), device="cpu",
                  policy_kwargs={"hidden_sizes": [256], "num_steps": 5}).policy
     out = {}
     for batch_size in (8, 256):
@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
 
     rates = physics_rates(args.worlds, args.steps)
-    print(f"1. {args.worlds} worlds of SpaceArmGrasp-v0, control steps/s (5 substeps each)\n")
+    print(f"1. {args.worlds} worlds of SpaceArmGrasp-v1, control steps/s (5 substeps each)\n")
     for name, rate in rates.items():
         print(f"| {name} | {rate:,.0f} |")
     loop = rates["Python loop of mj_step"]

@@ -122,12 +122,12 @@ def main(argv: list[str] | None = None) -> dict[str, Measurement]:
     physics_us = 120.0          # about one world's control step of physics here: sizes the runs
     single_steps = int(args.seconds * 1e6 / (2.0 * physics_us))
 
-    single = gym.make("SpaceArmGrasp-v0")
+    single = gym.make("SpaceArmGrasp-v1")
     pusher = gym.make("Pusher-v5")
     engine = getattr(single.unwrapped, "engine", None)
     single_clock = (engine.backend, "step") if engine is not None else (mujoco, "mj_step")
     fns: dict[str, Callable[[], Measurement]] = {
-        "SpaceArmGrasp-v0 (single env)": lambda: measure_single(single, single_steps, *single_clock),
+        "SpaceArmGrasp-v1 (single env)": lambda: measure_single(single, single_steps, *single_clock),
         "Pusher-v5": lambda: measure_single(pusher, single_steps * 4, mujoco, "mj_step"),
     }
     vectors = {}
@@ -149,7 +149,7 @@ def main(argv: list[str] | None = None) -> dict[str, Measurement]:
           f"({gym_spacearm.__file__}); best of {args.repeats} interleaved repeats")
     print("\n1. Step time over its own in-situ physics\n")
     print("| what | env steps/s | step / in-situ physics | non-physics us per env step |\n|---|---|---|---|")
-    rows = [name for name in ["SpaceArmGrasp-v0 (single env)", "Pusher-v5"] + [
+    rows = [name for name in ["SpaceArmGrasp-v1 (single env)", "Pusher-v5"] + [
         f"SpaceArmGraspVectorEnv N={args.ratio_worlds}, {t} thread(s)" for t in (1, 2)] if name in results]
     for name in rows:
         m = results[name]

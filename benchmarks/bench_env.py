@@ -1,4 +1,4 @@
-"""Environment speed: SpaceArmGrasp-v0 (single and batched) against its own physics and the peers.
+"""Environment speed: SpaceArmGrasp-v1 (single and batched) against its own physics and the peers.
 
     python benchmarks/bench_env.py [--steps 3000] [--repeats 3] [--num-envs 16]
 
@@ -35,7 +35,7 @@ from gym_spacearm.vector import SpaceArmGraspVectorEnv
 
 def measure_env(env: gym.Env, n: int, seed: int = 0) -> Measurement:
     """Random-action ``env.step`` calls, resets excluded; the physics is the engine's backend step
-    for SpaceArmGrasp-v0 and ``mj_step`` for a peer."""
+    for SpaceArmGrasp-v1 and ``mj_step`` for a peer."""
     engine = getattr(env.unwrapped, "engine", None)
     owner, name = (engine.backend, "step") if engine is not None else (mujoco, "mj_step")
     return measure_single(env, n, owner, name, seed)
@@ -58,13 +58,13 @@ def main(argv: list[str] | None = None) -> dict[str, Measurement]:
     args = parser.parse_args(argv)
 
     envs: dict[str, tuple[Callable[[], Measurement], float]] = {}
-    multimodal = gym.make("SpaceArmGrasp-v0", obs_mode="multimodal")
-    unimodal = gym.make("SpaceArmGrasp-v0", obs_mode="unimodal")
+    multimodal = gym.make("SpaceArmGrasp-v1", obs_mode="multimodal")
+    unimodal = gym.make("SpaceArmGrasp-v1", obs_mode="unimodal")
     batched = SpaceArmGraspVectorEnv(args.num_envs, obs_mode="multimodal")
     dt = multimodal.unwrapped.dt
     pusher = gym.make("Pusher-v5")
-    envs["SpaceArmGrasp-v0 multimodal"] = (lambda: measure_env(multimodal, args.steps), dt)
-    envs["SpaceArmGrasp-v0 unimodal"] = (lambda: measure_env(unimodal, args.steps), dt)
+    envs["SpaceArmGrasp-v1 multimodal"] = (lambda: measure_env(multimodal, args.steps), dt)
+    envs["SpaceArmGrasp-v1 unimodal"] = (lambda: measure_env(unimodal, args.steps), dt)
     envs[f"SpaceArmGraspVectorEnv x{args.num_envs} multimodal"] = (
         lambda: measure_vector_env(batched, args.steps), dt)
     envs["Pusher-v5"] = (lambda: measure_env(pusher, args.steps), pusher.unwrapped.dt)
@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> dict[str, Measurement]:
     for name, m in results.items():
         python_us = (m.wall_s - m.physics_s) / m.steps * 1e6
         print(f"| {name} | {m.rate:,.0f} | {m.rate * envs[name][1]:,.0f} | {m.overhead:.2f}x | {python_us:.0f} |")
-    single = results["SpaceArmGrasp-v0 multimodal"]
+    single = results["SpaceArmGrasp-v1 multimodal"]
     vector = results[f"SpaceArmGraspVectorEnv x{args.num_envs} multimodal"]
     print(f"\nbatched / single env steps/s: {vector.rate / single.rate:.2f}x")
     if "FetchPickAndPlace-v4" in results:

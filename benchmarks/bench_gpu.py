@@ -3,7 +3,7 @@
     python benchmarks/bench_gpu.py --device cuda --envs 1024,4096,8192,16384      # on a GPU (MuJoCo Warp)
     python benchmarks/bench_gpu.py --device cpu --backend batch --envs 16,64       # the same code on the CPU
 
-For each N it builds ``gymnasium.make_vec("SpaceArmGrasp-v0", num_envs=N, backend=..., device=...)``,
+For each N it builds ``gymnasium.make_vec("SpaceArmGrasp-v1", num_envs=N, backend=..., device=...)``,
 takes ``--warmup`` random-action steps (Warp compiles its kernels and captures its CUDA graph
 there), then times ``--steps`` steps with the device synchronised before and after: the env alone.
 Then ``TorchPPO`` with ``SNNPolicy`` (the study's ``snn`` block, ``n_steps`` ``--ppo-steps``) on
@@ -86,14 +86,14 @@ def main(argv: list[str] | None = None) -> int:
         f"{os.cpu_count()} cores)"
     print(f"device: {name}; backend {args.backend}; torch {torch.__version__}")
 
-    baseline = env_steps_per_s(gym.make_vec("SpaceArmGrasp-v0", num_envs=args.cpu_envs), args.steps, args.warmup,
+    baseline = env_steps_per_s(gym.make_vec("SpaceArmGrasp-v1", num_envs=args.cpu_envs), args.steps, args.warmup,
                                torch.device("cpu"))
     print(f"baseline: numpy vector env (mujoco.batch, {os.cpu_count()} threads), N = {args.cpu_envs}: "
           f"{baseline:,.0f} env steps/s")
     sizes = [int(n) for n in args.envs.split(",")]
     env = None
     for n in sizes:
-        env = gym.make_vec("SpaceArmGrasp-v0", num_envs=n, backend=args.backend, device=args.device)
+        env = gym.make_vec("SpaceArmGrasp-v1", num_envs=n, backend=args.backend, device=args.device)
         rate = env_steps_per_s(env, args.steps, args.warmup, device)
         print(f"tensor env, N = {n:>6}: {rate:>12,.0f} env steps/s  ({rate / baseline:.2f}x the baseline)")
     ppo = ppo_steps_per_s(env, args.ppo_rollouts, args.ppo_steps, device)

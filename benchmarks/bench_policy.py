@@ -79,7 +79,7 @@ def make_model(policy: str, env_id: str, n_steps: int, seed: int, num_steps: int
 
 def main(argv: list[str] | None = None) -> dict[str, float]:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--env-id", default="Pendulum-v1", help="gymnasium env id (e.g. SpaceArmGrasp-v0)")
+    parser.add_argument("--env-id", default="Pendulum-v1", help="gymnasium env id (e.g. SpaceArmGrasp-v1)")
     parser.add_argument("--total-timesteps", type=int, default=4096, help="env steps per PPO learn() trial")
     parser.add_argument("--n-steps", type=int, default=1024, help="PPO rollout length")
     parser.add_argument("--num-steps", type=int, default=None, help="SNN time steps (default: SNNPolicy's)")

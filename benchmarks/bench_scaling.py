@@ -40,7 +40,7 @@ from gym_spacearm.vector import SpaceArmGraspVectorEnv
 from spacearm_lab import train  # the envs as the main job builds them
 
 ROOT = Path(__file__).resolve().parents[1]
-ENV_ID = "SpaceArmGrasp-v0"
+ENV_ID = "SpaceArmGrasp-v1"
 
 
 def env_rate(venv, steps: int, seed: int = 0) -> float:

@@ -24,7 +24,7 @@ SETTINGS = {
 
 
 def held_lifts(seeds: int, impratio: float, iterations: int) -> tuple[int, int]:
-    env = gym.make("SpaceArmGrasp-v0", obs_mode="dict")
+    env = gym.make("SpaceArmGrasp-v1", obs_mode="dict")
     env.unwrapped.model.opt.impratio = impratio
     env.unwrapped.model.opt.iterations = iterations
     policy = ScriptedGraspPolicy(env)

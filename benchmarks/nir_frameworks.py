@@ -409,7 +409,7 @@ def task_observations(model, stats_path: Path, n: int, seed: int = 2024) -> np.n
 def evaluation_venv(n_envs: int, seed: int, variant: str, stats_path: Path | None):
     """``examples/evaluate.py``'s trial: ``n_envs`` envs of the full task seeded ``seed, seed + 1, ...``
     (normalised like in training with ``stats_path``; raw observations without it)."""
-    venv = DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v0", obs_mode="multimodal", stage=3,
+    venv = DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v1", obs_mode="multimodal", stage=3,
                                          variant=tuple(variant.split(",")))] * n_envs)
     venv.seed(seed)
     if stats_path is not None:

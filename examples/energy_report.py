@@ -1,4 +1,4 @@
-"""The energy table for trained SpaceArmGrasp-v0 models, on scripted evaluation states.
+"""The energy table for trained SpaceArmGrasp-v1 models, on scripted evaluation states.
 ``--help`` lists the options.
 
 The command line of :mod:`spacearm_lab.energy_report` (``python -m spacearm_lab.energy_report`` runs the same).

@@ -1,4 +1,4 @@
-"""Evaluate a trained SpaceArmGrasp-v0 policy: grasp and lift success, energy, figures and a video.
+"""Evaluate a trained SpaceArmGrasp-v1 policy: grasp and lift success, energy, figures and a video.
 ``--help`` lists the options.
 
 The command line of :mod:`spacearm_lab.evaluate` (``python -m spacearm_lab.evaluate`` runs the same).

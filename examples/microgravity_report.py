@@ -17,7 +17,7 @@ import sys
 import gymnasium as gym
 import numpy as np
 
-import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
+import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v1)
 from gym_spacearm.diagnostics import drag_time_constants, pull_off_force, run_scripted
 from gym_spacearm.env import MAX_EPISODE_STEPS
 from gym_spacearm.microgravity import VARIANTS, MicrogravityConfig
@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
     cfg = MicrogravityConfig()
 
-    env = gym.make("SpaceArmGrasp-v0", obs_mode="dict")
+    env = gym.make("SpaceArmGrasp-v1", obs_mode="dict")
     seconds = MAX_EPISODE_STEPS * env.unwrapped.control_dt      # one episode
     print(f"| kind | mass (kg) | drift tau at 0.05 m/s (s) | spin tau at 1 rad/s (s) | kept over {seconds:g} s "
           f"| velcro pull-off (N) | mass x {cfg.velcro_hold_acceleration:g} m/s^2 (N) |")
@@ -50,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
           "| max peak speed (m/s) | median peak pad force (N) |")
     print("|---|---|---|---|---|---|---|---|")
     for variant in VARIANTS:
-        env = gym.make("SpaceArmGrasp-v0", obs_mode="dict", variant=variant)
+        env = gym.make("SpaceArmGrasp-v1", obs_mode="dict", variant=variant)
         outcomes = [run_scripted(env, 1000 + i) for i in range(args.episodes)]
         env.close()
         rate = {k: np.mean([k in o.first for o in outcomes]) for k in ("approached", "grasped", "lifted")}

@@ -1,4 +1,4 @@
-"""Task success of a trained SpaceArmGrasp-v0 policy after int8 post-training quantization, against its float self.
+"""Task success of a trained SpaceArmGrasp-v1 policy after int8 post-training quantization, against its float self.
 ``--help`` lists the options.
 
 The command line of :mod:`spacearm_lab.quantize` (``python -m spacearm_lab.quantize`` runs the same).

@@ -1,4 +1,4 @@
-"""Render pictures of SpaceArmGrasp-v0 for the README and docs (``docs/images/``).
+"""Render pictures of SpaceArmGrasp-v1 for the README and docs (``docs/images/``).
 
 Run: ``MUJOCO_GL=osmesa python examples/render_scene.py``. It renders the start of an episode and a
 scripted grasp-and-lift at its key moments, from the default camera.
@@ -30,7 +30,7 @@ def main() -> None:
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
 
-    env = gym.make("SpaceArmGrasp-v0", obs_mode="dict", render_mode="rgb_array", width=640, height=480)
+    env = gym.make("SpaceArmGrasp-v1", obs_mode="dict", render_mode="rgb_array", width=640, height=480)
     policy = ScriptedGraspPolicy(env)
     env.reset(seed=args.seed)
     frames = {"start": env.render()}

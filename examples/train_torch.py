@@ -1,4 +1,4 @@
-"""Train on SpaceArmGrasp-v0 with PPO on device tensors (the path for GPU engines).
+"""Train on SpaceArmGrasp-v1 with PPO on device tensors (the path for GPU engines).
 ``--help`` lists the options.
 
 The command line of :mod:`spacearm_lab.train_torch` (``python -m spacearm_lab.train_torch`` runs the same).

@@ -1,7 +1,7 @@
-"""gym_spacearm: ``SpaceArmGrasp-v0``, a microgravity approach-grasp-lift task on MuJoCo.
+"""gym_spacearm: ``SpaceArmGrasp-v1``, a microgravity approach-grasp-lift task on MuJoCo.
 
-``import gym_spacearm`` registers the environment; ``gymnasium.make("gym_spacearm:SpaceArmGrasp-v0")``
-works without the import. ``gymnasium.make_vec("SpaceArmGrasp-v0", num_envs=N)`` gives
+``import gym_spacearm`` registers the environment; ``gymnasium.make("gym_spacearm:SpaceArmGrasp-v1")``
+works without the import. ``gymnasium.make_vec("SpaceArmGrasp-v1", num_envs=N)`` gives
 :class:`gym_spacearm.vector.SpaceArmGraspVectorEnv` (N worlds, one batched step, numpy); with
 ``device="cuda"`` (and ``backend="warp"``, the default there) the same class on torch tensors on
 the device; pass ``vectorization_mode="sync"`` or ``"async"`` for Gymnasium's own vector envs of
@@ -20,11 +20,11 @@ from gym_spacearm.wrappers import OBS_MODES, FlattenModalities, HoldFeatures, ap
 
 __version__ = "0.5.0"
 
-ENV_ID = "SpaceArmGrasp-v0"
+ENV_ID = "SpaceArmGrasp-v1"
 
 
 def make_spacearm_env(obs_mode: str = "multimodal", **kwargs) -> gymnasium.Env:
-    """Entry point of ``SpaceArmGrasp-v0``: the base env wrapped for ``obs_mode``.
+    """Entry point of ``SpaceArmGrasp-v1``: the base env wrapped for ``obs_mode``.
 
     :param obs_mode: "multimodal" (flat geometry+tactile+semantic), "unimodal" (flat geometry) or
         "dict" (the raw three modalities).
@@ -37,7 +37,7 @@ def make_spacearm_env(obs_mode: str = "multimodal", **kwargs) -> gymnasium.Env:
 
 
 def make_spacearm_vector_env(num_envs: int, **kwargs) -> gymnasium.vector.VectorEnv:
-    """Vector entry point of ``SpaceArmGrasp-v0`` (``gymnasium.make_vec``):
+    """Vector entry point of ``SpaceArmGrasp-v1`` (``gymnasium.make_vec``):
     :class:`~gym_spacearm.vector.SpaceArmGraspVectorEnv`.
 
     :param kwargs: the vector env's arguments (``obs_mode``, ``backend``, ``device``, ``variant``, ...;

@@ -95,3 +95,51 @@ def run_scripted(env, seed: int, options: dict | None = None) -> ScriptedOutcome
         if terminated or truncated:
             break
     return out
+
+
+@dataclass
+class ExpertRates:
+    """The scripted expert in one named condition: episodes run, lifted, and the peaks over them.
+
+    :param peak_contact_speed: m/s, the fastest contact point over every episode.
+    :param median_peak_pad_force: N, the median over episodes of each one's peak pad force.
+    """
+
+    condition: str
+    episodes: int
+    lifted: int
+    peak_contact_speed: float
+    median_peak_pad_force: float
+
+    @property
+    def lift_rate(self) -> float:
+        return self.lifted / self.episodes
+
+
+def expert_rates(condition: str, episodes: int, seed: int = 0, batch: int = 32) -> ExpertRates:
+    """Run :class:`~gym_spacearm.scripted.ScriptedGraspPolicy` for ``episodes`` episodes of a named
+    condition (:data:`gym_spacearm.conditions.CONDITIONS`), one episode per world of a vector env of
+    up to ``batch`` worlds, seeded ``seed, seed + 1, ...``; an episode counts as lifted when its
+    ``lifted`` flag held at some step."""
+    from gym_spacearm.conditions import CONDITIONS
+    from gym_spacearm.vector import SpaceArmGraspVectorEnv
+
+    lifted, speeds, pad_forces = 0, [], []
+    for start in range(0, episodes, batch):
+        n = min(batch, episodes - start)
+        env = SpaceArmGraspVectorEnv(n, obs_mode="dict", **CONDITIONS[condition].env_kwargs())
+        experts = [ScriptedGraspPolicy(world) for world in env.worlds]
+        env.reset(seed=seed + start)
+        active, got = np.ones(n, dtype=bool), np.zeros(n, dtype=bool)
+        while active.any():       # each world's first episode (a world that ends resets: not counted)
+            _, _, terminated, truncated, info = env.step(np.stack([expert() for expert in experts]))
+            ending = (terminated | truncated) & active
+            last = info.get("final_info", info) if ending.any() else info
+            got |= np.where(ending, last["lifted"], info["lifted"]) & active
+            for i in np.flatnonzero(ending):
+                speeds.append(float(last["peak_contact_speed"][i]))
+                pad_forces.append(float(last["peak_pad_force"][i]))
+            active &= ~ending
+        lifted += int(got.sum())
+        env.close()
+    return ExpertRates(condition, episodes, lifted, max(speeds), float(np.median(pad_forces)))

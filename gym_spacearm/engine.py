@@ -40,10 +40,10 @@ from gym_spacearm.control import (
 from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, SUCCESS_KEYS, Stage, check_stage
 from gym_spacearm.layout import LAYOUTS, MODALITIES, Layout
 from gym_spacearm.measure import Readings, measure
-from gym_spacearm.microgravity import DEFAULT_VARIANT, Conditions, MicrogravityConfig, check_variants
+from gym_spacearm.microgravity import DEFAULT_VARIANTS, Conditions, MicrogravityConfig, check_variants
 from gym_spacearm.objects import OBJECT_KINDS, object_kind_index
 from gym_spacearm.ops import NUMPY, namespace
-from gym_spacearm.start import PAD_TOP, ResetConfig, StartDraw, draw_start
+from gym_spacearm.start import PAD_TOP, ResetConfig, StartDraw, draw_start, half_height
 from gym_spacearm.vecmath import clip, cross
 
 #: Physics steps of 4 ms (the MJCF's timestep) per control step: 5, so the controller runs at 50 Hz
@@ -61,7 +61,7 @@ _DIVERGENCE_IDS = np.array([int(w) for w in DIVERGENCE_WARNINGS])
 
 @dataclass(frozen=True)
 class TaskSettings:
-    """The task's settings: the arguments of ``SpaceArmGrasp-v0`` (of the single env and the vector env
+    """The task's settings: the arguments of ``SpaceArmGrasp-v1`` (of the single env and the vector env
     alike, the one place they are written), validated and normalised when built; a ``ValueError``
     names a bad one. The reference is :class:`~gym_spacearm.env.SpaceArmGraspEnv`'s Arguments section.
 
@@ -81,7 +81,7 @@ class TaskSettings:
     control_mode: str = "ee_delta"
     stage: int = DEFAULT_STAGE
     object_kind: str | None = None
-    variant: str | Sequence[str] = DEFAULT_VARIANT
+    variant: str | Sequence[str] = DEFAULT_VARIANTS
     microgravity_config: MicrogravityConfig | None = None
     reward_config: R.RewardConfig | None = None
     stages: tuple[Stage, ...] = DEFAULT_STAGES
@@ -398,7 +398,7 @@ class GraspEngine:
         qpos[:, ix.finger_qadr] = s.control_config.finger_opening
         a = ix.obj_qadr
         qpos[:, a:a + 2] = [d.object_xy for d in draws]
-        qpos[:, a + 2] = PAD_TOP + side / 2.0 + float_height
+        qpos[:, a + 2] = PAD_TOP + float_height + [half_height(d.object_quat, k) for d, k in zip(draws, side, strict=True)]
         qpos[:, a + 3:a + 7] = [d.object_quat for d in draws]
         qvel = np.zeros((len(ids), self._qvel.shape[1]))
         qvel[:, ix.obj_dadr:ix.obj_dadr + 6] = [d.object_velocity for d in draws]

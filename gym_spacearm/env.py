@@ -1,4 +1,4 @@
-"""``SpaceArmGrasp-v0``: approach, grasp and lift a cube with a wall-mounted arm in microgravity.
+"""``SpaceArmGrasp-v1``: approach, grasp and lift a cube with a wall-mounted arm in microgravity.
 
 The environment is the step engine (:class:`gym_spacearm.engine.GraspEngine`) with one world, on
 this env's own ``MjModel`` / ``MjData`` (:class:`gym_spacearm.backend.DataBackend`), behind the

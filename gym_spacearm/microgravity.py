@@ -39,8 +39,9 @@ from gym_spacearm.objects import OBJECT_KIND_NAMES, object_kind_index
 
 #: Every task variant, in the order of ``info["variant_index"]``.
 VARIANTS: tuple[str, ...] = ("velcro", "floating", "drifting")
-#: The variant of ``gymnasium.make("SpaceArmGrasp-v0")``: the one that shows microgravity.
-DEFAULT_VARIANT = "drifting"
+#: The variants of ``gymnasium.make("SpaceArmGrasp-v1")``: all three, one drawn per reset, so that a
+#: policy meets every state of the object (and every value of ``semantic/attached``) in training.
+DEFAULT_VARIANTS: tuple[str, ...] = VARIANTS
 
 
 #: The physically sensible bounds of every drawn quantity, for the config's ranges and the reset's
@@ -66,11 +67,13 @@ class MicrogravityConfig:
     # acceleration. 15 m/s^2 gives 2.25 / 6.0 / 12.0 N for the 0.15 / 0.40 / 0.80 kg kinds; the
     # heaviest stays well below what the pads can pull (2 pads x 20 N x friction 1.2 = 48 N).
     velcro_hold_acceleration: float = 15.0        # m/s^2: pull-off force = mass * this
+    # The training distribution: each range as wide as the scripted expert lifts at >= 95 % at its
+    # ends (tests/test_scripted.py); gym_spacearm.conditions names its ends and what lies beyond.
     float_height: tuple[float, float] = (0.01, 0.06)  # m: gap between a free object and the locker
-    drift_speed: tuple[float, float] = (0.005, 0.02)  # m/s: "drifting" start speed (random direction)
-    tumble_rate: tuple[float, float] = (0.05, 0.3)    # rad/s: "drifting" start spin (random axis)
-    mass_scale: tuple[float, float] = (1.0, 1.0)      # factor on the kind's mass (and inertia)
-    friction_scale: tuple[float, float] = (1.0, 1.0)  # factor on the object's sliding friction
+    drift_speed: tuple[float, float] = (0.0, 0.03)    # m/s: "drifting" start speed (random direction)
+    tumble_rate: tuple[float, float] = (0.0, 0.5)     # rad/s: "drifting" start spin (random axis)
+    mass_scale: tuple[float, float] = (0.5, 2.0)      # factor on the kind's mass (and inertia)
+    friction_scale: tuple[float, float] = (0.7, 1.3)  # factor on the object's sliding friction
 
     def __post_init__(self) -> None:
         check_fields(self, bounds=BOUNDS, nonnegative=("air_density", "air_viscosity", "velcro_hold_acceleration"),

@@ -278,7 +278,7 @@ class RewardTerm:
             return -scale * np.linalg.norm(context.frame["obj_linvel"], axis=-1)   # m/s
 
         terms = (*DEFAULT_REWARD_TERMS, RewardTerm("cube_speed", cube_speed, {"scale": 1.0}))
-        gym.make("SpaceArmGrasp-v0", reward_terms=terms,
+        gym.make("SpaceArmGrasp-v1", reward_terms=terms,
                  stages=tuple(s.with_weights(cube_speed=0.2) for s in DEFAULT_STAGES))
 
     :param name: the term's name (an identifier: it becomes ``info`` keys and ``reward/<name>`` in logs).

@@ -117,11 +117,11 @@ def scripted_observations(episodes: int, seed: int = 0, **env_kwargs) -> list[di
     """The raw ``Dict`` observations of ``episodes`` scripted approach-grasp-lift episodes (seeds
     ``seed, seed + 1, ...``): the same states for every model that is measured on them.
 
-    :param env_kwargs: arguments of ``SpaceArmGrasp-v0`` (``variant``, ...).
+    :param env_kwargs: arguments of ``SpaceArmGrasp-v1`` (``variant``, ...).
     """
     import gymnasium as gym
 
-    env = gym.make("SpaceArmGrasp-v0", obs_mode="dict", **env_kwargs)
+    env = gym.make("SpaceArmGrasp-v1", obs_mode="dict", **env_kwargs)
     policy = ScriptedGraspPolicy(env)
     observations = []
     for episode in range(episodes):

@@ -1,4 +1,4 @@
-"""``SpaceArmGraspVectorEnv``: N worlds of ``SpaceArmGrasp-v0`` in one batched step engine, on numpy
+"""``SpaceArmGraspVectorEnv``: N worlds of ``SpaceArmGrasp-v1`` in one batched step engine, on numpy
 arrays or on torch tensors on a device.
 
 The worlds live on one simulator of N worlds (:mod:`gym_spacearm.backend`): ``mujoco.batch``
@@ -6,13 +6,13 @@ The worlds live on one simulator of N worlds (:mod:`gym_spacearm.backend`): ``mu
 optional ``gpu`` extra). Everything else (the IK, the read-out, the frame, rewards, success flags,
 observations, resets) runs once on ``(N, ...)`` arrays in :class:`gym_spacearm.engine.GraspEngine`,
 the same engine the single env runs with N = 1. World ``i`` seeded ``s`` gives bit-identical
-observations, rewards and infos to ``gymnasium.make("SpaceArmGrasp-v0")`` seeded ``s``
+observations, rewards and infos to ``gymnasium.make("SpaceArmGrasp-v1")`` seeded ``s``
 (``tests/test_engine.py``).
 
-    envs = gymnasium.make_vec("SpaceArmGrasp-v0", num_envs=16)   # numpy arrays
+    envs = gymnasium.make_vec("SpaceArmGrasp-v1", num_envs=16)   # numpy arrays
     obs, infos = envs.reset(seed=0)                              # world i is seeded 0 + i
     obs, rewards, terminations, truncations, infos = envs.step(envs.action_space.sample())
-    envs = gymnasium.make_vec("SpaceArmGrasp-v0", num_envs=4096, device="cuda")   # torch tensors (Warp)
+    envs = gymnasium.make_vec("SpaceArmGrasp-v1", num_envs=4096, device="cuda")   # torch tensors (Warp)
 
 The array kind is the only difference: with ``device`` the actions, observations, rewards, flags
 and info columns are torch tensors on it, and the engine's arithmetic runs as torch ops where the
@@ -126,7 +126,7 @@ def checked_actions(actions, shape: tuple[int, ...]):
 
 def vector_task(owner: str, num_envs: object, max_episode_steps: object, backend: object,
                 env_kwargs: dict[str, Any]) -> tuple[TaskSettings, mujoco.MjModel]:
-    """The checked arguments of a vector env of ``SpaceArmGrasp-v0``: its task settings (from
+    """The checked arguments of a vector env of ``SpaceArmGrasp-v1``: its task settings (from
     ``env_kwargs``, the single env's arguments; rendering ones dropped, a ``render_mode`` refused)
     and the model they were applied to.
 
@@ -151,7 +151,7 @@ def vector_task(owner: str, num_envs: object, max_episode_steps: object, backend
 
 
 class SpaceArmGraspVectorEnv(VectorEnv):
-    """``num_envs`` worlds of ``SpaceArmGrasp-v0`` in one :class:`~gym_spacearm.engine.GraspEngine`.
+    """``num_envs`` worlds of ``SpaceArmGrasp-v1`` in one :class:`~gym_spacearm.engine.GraspEngine`.
 
     :param num_envs: number of worlds N (>= 1).
     :param obs_mode: "multimodal" (``(N, 58)``), "unimodal" (``(N, 39)``) or "dict" (a ``Dict`` of

@@ -73,7 +73,7 @@ def flatten_observations(observations: list[dict[str, np.ndarray]], n_inputs: in
         if modalities and sum(observations[0][m].size for m in modalities) == n_inputs:
             return np.stack([np.concatenate([o[m] for m in modalities]) for o in observations])
     sizes = {mode: sum(observations[0][m].size for m in mods) for mode, mods in OBS_MODES.items() if mods}
-    raise ValueError(f"n_inputs must be the size of an obs_mode of SpaceArmGrasp-v0 {sizes}, got {n_inputs}")
+    raise ValueError(f"n_inputs must be the size of an obs_mode of SpaceArmGrasp-v1 {sizes}, got {n_inputs}")
 
 
 class HoldFeatures(gym.ObservationWrapper):
@@ -84,7 +84,7 @@ class HoldFeatures(gym.ObservationWrapper):
     only on the velcro variant, held at 0 for a policy trained on free cubes).
 
     :param env: an environment with a flat ``Box`` observation and its ``feature_names`` (the
-        ``multimodal`` or ``unimodal`` obs_mode of SpaceArmGrasp-v0, :class:`FlattenModalities`).
+        ``multimodal`` or ``unimodal`` obs_mode of SpaceArmGrasp-v1, :class:`FlattenModalities`).
     :param values: ``feature name -> value`` in the observation's own units, e.g.
         ``{"semantic/attached": 0.0}``; a name is an entry of ``feature_names``.
     :raises ValueError: for a name not among the env's features (the message lists them), or a

@@ -129,7 +129,7 @@ class EpisodeOutcomeCallback(BaseCallback):
     """Log the rolling rate of boolean ``info`` flags at episode ends: ``<prefix><key>`` per key.
 
     SB3 logs ``rollout/success_rate`` from ``info["is_success"]``, which under a curriculum means
-    the current stage's success; this logs fixed outcomes (for SpaceArmGrasp-v0 ``approached``,
+    the current stage's success; this logs fixed outcomes (for SpaceArmGrasp-v1 ``approached``,
     ``grasped``, ``lifted``) over the last ``window`` finished episodes, so learning curves of
     different runs compare whatever stage each is in. An episode achieved a key when the flag was
     true at any of its steps (:class:`sb3_snn.outcomes.EpisodeFlagLatch`, as an evaluation counts

@@ -11,7 +11,7 @@ spirit of SB3's own ``info["is_success"]`` convention:
 
 :class:`CurriculumSchedule` is the rule, a pure function of the recent successes and step counts;
 :class:`CurriculumTracker` is a run's state under it; the callback feeds it and switches the
-environments. ``gym_spacearm`` (SpaceArmGrasp-v0) follows
+environments. ``gym_spacearm`` (SpaceArmGrasp-v1) follows
 the protocol with its three stages; any other environment that does can use the callback.
 """
 

@@ -30,6 +30,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 
 from sb3_snn.checkpoints import atomic_write
+from sb3_snn.normalization import vec_normalize
 
 
 @dataclass
@@ -95,7 +96,7 @@ def collect(make_env: Callable[[], gym.Env] | None, make_expert: Callable[[Any],
     elif targets is None or len(targets) != vec_env.num_envs or vec_env.num_envs != n_envs:
         raise ValueError(f"vec_env needs n_envs ({n_envs}) per-env targets for its experts, got "
                          f"{None if targets is None else len(targets)} for {vec_env.num_envs} envs")
-    venv = VecNormalize(vec_env, norm_obs=True, norm_reward=True, gamma=gamma)
+    venv = vec_normalize(vec_env, norm_obs=True, norm_reward=True, gamma=gamma)
     venv.seed(seed)
     experts = [make_expert(target) for target in targets]
     raw_obs, actions, rewards, episode_of = [], [], [], []

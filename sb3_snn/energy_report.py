@@ -16,7 +16,7 @@ normalise them), so every model sees the same states::
     python -m sb3_snn.energy_report snn=runs/snn/final_model.zip:runs/snn/final_vecnormalize.pkl \\
         ann=runs/ann/final_model.zip:runs/ann/final_vecnormalize.pkl --observations obs.npy --breakdown
 
-For SpaceArmGrasp-v0, ``examples/energy_report.py`` takes the observations from scripted
+For SpaceArmGrasp-v1, ``examples/energy_report.py`` takes the observations from scripted
 approach-grasp-lift episodes instead (and flattens them for each model's observation mode).
 """
 

@@ -17,7 +17,7 @@ callbacks of :mod:`sb3_snn.callbacks` work unchanged::
 ``worlds`` (:class:`gym_spacearm.vector.World` views) or, for Gymnasium's own vector envs, its
 ``envs`` (as they reach the sub-environments of a ``DummyVecEnv``).
 
-A vector env whose arrays are torch tensors (``gymnasium.make_vec("SpaceArmGrasp-v0", num_envs=N,
+A vector env whose arrays are torch tensors (``gymnasium.make_vec("SpaceArmGrasp-v1", num_envs=N,
 device="cuda")``: its ``device`` attribute is a torch device) is adapted the same way, its arrays
 crossing to the host at this boundary each step (SB3's buffers are numpy): the compatible path, not
 the fast one (:class:`sb3_snn.torch_ppo.TorchPPO` keeps them on the device).

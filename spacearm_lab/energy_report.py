@@ -1,4 +1,4 @@
-"""The energy table for trained SpaceArmGrasp-v0 models, on scripted evaluation states.
+"""The energy table for trained SpaceArmGrasp-v1 models, on scripted evaluation states.
 
     python examples/energy_report.py snn=runs/snn/final_model.zip:runs/snn/final_vecnormalize.pkl \\
         ann=runs/ann/final_model.zip:runs/ann/final_vecnormalize.pkl [--episodes 4] [--csv energy.csv]
@@ -20,7 +20,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
-import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
+import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v1)
 from gym_spacearm.scripted import scripted_observations
 from gym_spacearm.wrappers import flatten_observations
 from sb3_snn.energy_report import EnergyRow, add_table_arguments, energy_table, load_model_spec, print_and_write

@@ -1,18 +1,23 @@
-"""Evaluate a trained SpaceArmGrasp-v0 policy: grasp and lift success, energy, figures and a video.
+"""Evaluate a trained SpaceArmGrasp-v1 policy: grasp and lift success, energy, figures and a video.
 
 The paper's protocol: K independent trials, each a batch of N environments with randomised object
 positions; a trial's success rate is the fraction of its envs whose episode grasped (lifted) the cube.
+Episodes are drawn from a named condition of :mod:`gym_spacearm.conditions` (``--condition``: the
+training distribution ``default``, one end of a training range, or beyond training).
 
     python examples/evaluate.py runs/snn_multimodal/final_model.zip            # 10 trials x 10 envs
     python examples/evaluate.py MODEL.zip --trials 10 --n-envs 10 --out runs/eval
-    (without --out: eval_<variant>/ beside the model)
-    python examples/evaluate.py MODEL.zip --variant velcro --hold-feature semantic/attached=0 --out runs/ablation
+    (without --out: eval_<condition>/ beside the model)
+    python examples/evaluate.py MODEL.zip --condition all                      # every named condition
+    (each in <out>/<condition>/, and the table of all in <out>/conditions.md)
+    python examples/evaluate.py MODEL.zip --condition velcro --hold-feature semantic/attached=0 --out runs/ablation
     (an input ablation: that observation entry held at 0, before normalisation, in every episode)
     python -m spacearm_lab.evaluate --help                                   # the same command line
 
 Writes to ``--out``: ``success.csv`` (one row per trial), ``summary.json``, ``energy.md`` /
 ``energy.csv`` (the paper's energy table), ``trajectory.png`` (the gripper approaching the cube, and
 the cube's lift over time) and ``episode.gif`` (rendered from the env; headless: ``MUJOCO_GL=osmesa``).
+With several conditions, those of the first condition only, and ``conditions.md`` / ``conditions.json``.
 """
 
 from __future__ import annotations
@@ -41,12 +46,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 import gym_spacearm  # noqa: E402
 import sb3_snn  # noqa: E402,F401
-from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS  # noqa: E402
+from gym_spacearm.conditions import CONDITION_GROUPS, CONDITIONS, TRAINING_CONDITION, select_conditions  # noqa: E402
+from gym_spacearm.vector import SpaceArmGraspVectorEnv  # noqa: E402
 from gym_spacearm.wrappers import HoldFeatures, parse_held_features  # noqa: E402
 from sb3_snn.activity import ActivityRecorder  # noqa: E402
 from sb3_snn.energy import inference_figures  # noqa: E402
 from sb3_snn.energy_report import to_csv, to_markdown  # noqa: E402
 from sb3_snn.provenance import machine, software_versions  # noqa: E402
+from sb3_snn.vec_env import VectorEnvAdapter  # noqa: E402
 from spacearm_lab.energy_report import scripted_energy_table  # noqa: E402
 from spacearm_lab.evaluation import evaluate_success  # noqa: E402
 
@@ -63,11 +70,12 @@ class EvalArgs:
     trials: int = field(default=10, metadata={"help": "independent trials K"})
     n_envs: int = field(default=10, metadata={"help": "environments (episodes) per trial N"})
     seed: int = field(default=1_000_000, metadata={"help": "seed of the first env of the first trial"})
-    variant: str = field(default=DEFAULT_VARIANT, metadata={"help": f"task variant, one of {list(VARIANTS)}, or "
-                                                                   "several joined by commas"})
-    out: Path | None = field(default=None, metadata={"help": "output directory (default: eval_<variant> beside "
+    condition: str = field(default=TRAINING_CONDITION, metadata={
+        "help": f"the named condition episodes are drawn from: one of {list(CONDITIONS)}, a group "
+                f"{list(CONDITION_GROUPS)}, or several joined by commas (gym_spacearm.conditions)"})
+    out: Path | None = field(default=None, metadata={"help": "output directory (default: eval_<condition> beside "
                                                              "the model, so evaluations of two models or "
-                                                             "variants do not overwrite each other)"})
+                                                             "conditions do not overwrite each other)"})
     figure_episodes: int = field(default=3, metadata={"help": "episodes drawn in trajectory.png"})
     video_episodes: int = field(default=1, metadata={"help": "episodes in episode.gif (0: no video)"})
     video_size: int = field(default=320, metadata={"help": "video frame width in pixels"})
@@ -85,7 +93,7 @@ def parse_args(argv: list[str] | None = None) -> EvalArgs:
             parser.add_argument("--hold-feature", action="append", default=[], metavar="NAME=VALUE",
                                 help=f.metadata["help"])
             continue
-        kind = Path if f.name in ("vecnormalize", "out") else str if f.name == "variant" else int
+        kind = Path if f.name in ("vecnormalize", "out") else str if f.name == "condition" else int
         parser.add_argument("--" + f.name.replace("_", "-"), type=kind, default=f.default,
                             help=f.metadata["help"] + " (default: %(default)s)")
     args = EvalArgs(**vars(parser.parse_args(argv)))
@@ -104,14 +112,16 @@ def _argument_problem(args: EvalArgs) -> str | None:
                                                "checkpoints/model_<n>_steps.zip)"))
     if not args.model.is_file():
         return f"model: no such file {args.model}"
+    try:
+        select_conditions(args.condition)
+    except ValueError as error:
+        return f"--{error}"
     if args.out is None:
-        args.out = args.model.parent / f"eval_{args.variant.replace(',', '+')}"
+        args.out = args.model.parent / f"eval_{args.condition.replace(',', '+')}"
     if args.vecnormalize is None and (args.model.parent / "final_vecnormalize.pkl").is_file():
         args.vecnormalize = args.model.parent / "final_vecnormalize.pkl"
     if args.vecnormalize is not None and not args.vecnormalize.is_file():
         return f"--vecnormalize: no such file {args.vecnormalize}"
-    if any(v not in VARIANTS for v in args.variant.split(",")):
-        return f"--variant must be one of {list(VARIANTS)} or several joined by commas, got {args.variant!r}"
     bad = [f"--{name.replace('_', '-')} must be >= {low}, got {getattr(args, name)}"
            for names, low in ((("trials", "n_envs"), 1), (("figure_episodes", "video_episodes", "energy_episodes"), 0))
            for name in names if getattr(args, name) < low]
@@ -126,15 +136,22 @@ def _argument_problem(args: EvalArgs) -> str | None:
 
 def make_env(obs_mode: str, held: dict[str, float] | None = None, **env_kwargs) -> gym.Env:
     """One env of the full task (stage 3); ``held``: feature name -> value, held by :class:`HoldFeatures`."""
-    env = gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode, stage=3, **env_kwargs)
+    env = gym.make("SpaceArmGrasp-v1", obs_mode=obs_mode, stage=3, **env_kwargs)
     return HoldFeatures(env, held) if held else env
 
 
 def make_venv(obs_mode: str, n_envs: int, seed: int, stats: Path | None, held: dict[str, float] | None = None,
-              **env_kwargs) -> DummyVecEnv:
+              batched: bool = True, **env_kwargs):
     """N envs of the full task (stage 3), seeded ``seed, seed + 1, ...``, normalised like in training;
-    ``held``: observation entries held at a value (:class:`gym_spacearm.wrappers.HoldFeatures`)."""
-    venv = DummyVecEnv([lambda: make_env(obs_mode, held, **env_kwargs)] * n_envs)
+    ``held``: observation entries held at a value (:class:`gym_spacearm.wrappers.HoldFeatures`).
+
+    :param batched: one batched vector env (world ``i`` steps exactly as a single env seeded alike),
+        else a ``DummyVecEnv`` of single envs (for rendering, and for held features)
+    """
+    if batched and not held and "render_mode" not in env_kwargs:
+        venv = VectorEnvAdapter(SpaceArmGraspVectorEnv(n_envs, obs_mode=obs_mode, stage=3, **env_kwargs))
+    else:
+        venv = DummyVecEnv([lambda: make_env(obs_mode, held, **env_kwargs)] * n_envs)
     venv.seed(seed)
     if stats is not None:
         venv = VecNormalize.load(str(stats), venv)
@@ -147,8 +164,8 @@ def record_episodes(model, obs_mode: str, args: EvalArgs, episodes: int, render:
     """Roll ``episodes`` out in one env: per step the gripper-centre and cube positions, the lift, frames
     (``held``: the observation entries held, as in the evaluation)."""
     kwargs = {"render_mode": "rgb_array", "width": args.video_size, "height": args.video_size * 3 // 4} if render else {}
-    venv = make_venv(obs_mode, 1, args.seed - 1, args.vecnormalize, held, variant=tuple(args.variant.split(",")),
-                     **kwargs)
+    venv = make_venv(obs_mode, 1, args.seed - 1, args.vecnormalize, held, batched=False,
+                     **CONDITIONS[args.condition].env_kwargs(), **kwargs)
     base = venv.venv.envs[0].unwrapped if isinstance(venv, VecNormalize) else venv.envs[0].unwrapped
     traces, frames = [], []
     obs = venv.reset()
@@ -187,7 +204,7 @@ def write_figure_and_video(model, obs_mode: str, args: EvalArgs, held: dict[str,
     """``trajectory.png`` (``args.figure_episodes``) and ``episode.gif`` (``args.video_episodes``)."""
     episodes = max(args.figure_episodes, args.video_episodes)
     traces, frames = record_episodes(model, obs_mode, args, episodes, render=args.video_episodes > 0, held=held)
-    env = gym.make("SpaceArmGrasp-v0")
+    env = gym.make("SpaceArmGrasp-v1")
     dt, lift_height = env.unwrapped.dt, env.unwrapped.reward_config.lift_height
     env.close()
     if args.figure_episodes:
@@ -228,15 +245,35 @@ def main(argv: list[str] | None = None) -> int:
     return evaluate(parse_args(argv))
 
 
+def run_trials(model, obs_mode: str, args: EvalArgs, held: dict[str, float]) -> tuple[list, list, list]:
+    """``args.trials`` trials of ``args.n_envs`` episodes in ``args.condition``: one row per trial
+    (:meth:`~spacearm_lab.evaluation.SuccessReport.as_dict`), every episode's peak pad force and
+    peak contact force (N)."""
+    rows, peak_forces, contact_forces = [], [], []
+    for k in range(args.trials):
+        venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, args.vecnormalize, held,
+                         **CONDITIONS[args.condition].env_kwargs())
+        report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], venv, args.n_envs)
+        venv.close()
+        rows.append({"trial": k + 1, **report.as_dict()})
+        peak_forces += report.peak_forces
+        contact_forces += report.peak_contact_forces
+    return rows, peak_forces, contact_forces
+
+
 def evaluate(args: EvalArgs) -> int:
-    """Evaluate ``args.model`` and write the results to ``args.out``; the exit code (0, or 2 for a
-    model or a held feature that does not fit the task)."""
+    """Evaluate ``args.model`` in ``args.condition`` and write the results to ``args.out``; the exit
+    code (0, or 2 for a model or a held feature that does not fit the task). Several conditions:
+    each in ``args.out / <condition>`` and their table (:func:`evaluate_conditions`)."""
+    names = select_conditions(args.condition)
+    if len(names) > 1:
+        return evaluate_conditions(args, names)
     th.set_num_threads(1)
     args.out.mkdir(parents=True, exist_ok=True)
     model = PPO.load(args.model, device="cpu")
     n_inputs = model.observation_space.shape[0]
     if n_inputs not in OBS_MODE_BY_SIZE:
-        print(f"model: {n_inputs} inputs match no obs_mode of SpaceArmGrasp-v0 ({OBS_MODE_BY_SIZE})", file=sys.stderr)
+        print(f"model: {n_inputs} inputs match no obs_mode of SpaceArmGrasp-v1 ({OBS_MODE_BY_SIZE})", file=sys.stderr)
         return 2
     obs_mode = OBS_MODE_BY_SIZE[n_inputs]
     held = parse_held_features(args.hold_feature)
@@ -248,23 +285,18 @@ def evaluate(args: EvalArgs) -> int:
             return 2
 
     # --- K trials of N envs, the policy's activity recorded on its own observations
-    rows, peak_forces = [], []
     recorder = ActivityRecorder().attach(model.policy)
-    for k in range(args.trials):
-        venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, args.vecnormalize, held,
-                         variant=tuple(args.variant.split(",")))
-        report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], venv, args.n_envs)
-        venv.close()
-        rows.append({"trial": k + 1, **report.as_dict()})
-        peak_forces += report.peak_forces
+    rows, peak_forces, contact_forces = run_trials(model, obs_mode, args, held)
     with open(args.out / "success.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    summary = {"model": str(args.model), "obs_mode": obs_mode, "variant": args.variant, "trials": args.trials,
+    summary = {"model": str(args.model), "obs_mode": obs_mode, "condition": args.condition,
+               "held_out": CONDITIONS[args.condition].held_out, "trials": args.trials,
                "n_envs": args.n_envs, "episodes": args.trials * args.n_envs, "held_features": held}
     summary["max_peak_contact_speed"] = max(r["max_peak_contact_speed"] for r in rows)
     summary["median_peak_pad_force"] = float(np.median(peak_forces))
+    summary["median_peak_contact_force"] = float(np.median(contact_forces))
     for key in ("approached_rate", "grasped_rate", "lifted_rate", "held_at_end_rate", "mean_return"):
         values = [r[key] for r in rows]
         summary[key] = float(np.mean(values))
@@ -282,7 +314,7 @@ def evaluate(args: EvalArgs) -> int:
         write_figure_and_video(model, obs_mode, args, held)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
 
-    print(f"{args.model}: {obs_mode}, variant {args.variant}, {args.trials} trials x {args.n_envs} envs"
+    print(f"{args.model}: {obs_mode}, condition {args.condition}, {args.trials} trials x {args.n_envs} envs"
           + "".join(f", {name} held at {value:g}" for name, value in held.items()))
     for key, name in (("approached_rate", "approach"), ("grasped_rate", "grasp"), ("lifted_rate", "lift")):
         print(f"  {name:8s} success {summary[key]:6.1%} +- {summary[key + '_std']:.1%} (std over trials)")
@@ -294,6 +326,39 @@ def evaluate(args: EvalArgs) -> int:
     if table:
         print(to_markdown(table), end="")
     print(f"wrote {args.out}")
+    return 0
+
+
+#: The columns of ``conditions.md``: (summary key, header).
+CONDITION_COLUMNS = (("approached_rate", "approach"), ("grasped_rate", "grasp"), ("lifted_rate", "lift"),
+                     ("max_peak_contact_speed", "peak contact-point speed, max (m/s)"),
+                     ("median_peak_pad_force", "peak pad force, median (N)"),
+                     ("median_peak_contact_force", "peak contact force, median (N)"))
+
+
+def evaluate_conditions(args: EvalArgs, names: tuple[str, ...]) -> int:
+    """:func:`evaluate` in each condition of ``names`` (into ``args.out / name``; the figures, video and
+    energy table for the first only), then ``conditions.json`` and ``conditions.md`` in ``args.out``."""
+    summaries = {}
+    for i, name in enumerate(names):
+        one = dataclasses.replace(args, condition=name, out=args.out / name)
+        if i:
+            one.figure_episodes = one.video_episodes = one.energy_episodes = 0
+        code = evaluate(one)
+        if code:
+            return code
+        summaries[name] = json.loads((one.out / "summary.json").read_text())
+    (args.out / "conditions.json").write_text(json.dumps(summaries, indent=2))
+    lines = ["| condition | held out | " + " | ".join(header for _, header in CONDITION_COLUMNS) + " |",
+             "|---" * (len(CONDITION_COLUMNS) + 2) + "|"]
+    for name, summary in summaries.items():
+        cells = [f"{summary[key]:.0%}" if key.endswith("_rate") else f"{summary[key]:.3g}" for key, _ in CONDITION_COLUMNS]
+        lines.append(f"| {name} | {'yes' if CONDITIONS[name].held_out else 'no'} | " + " | ".join(cells) + " |")
+    table = "\n".join(lines) + "\n"
+    (args.out / "conditions.md").write_text(table)
+    print(f"{args.model}: {len(names)} conditions, {args.trials} trials x {args.n_envs} envs each")
+    print(table, end="")
+    print(f"wrote {args.out / 'conditions.md'}")
     return 0
 
 

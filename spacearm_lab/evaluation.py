@@ -1,4 +1,4 @@
-"""Grasp and lift success of any policy on SpaceArmGrasp-v0, from the environment's own flags.
+"""Grasp and lift success of any policy on SpaceArmGrasp-v1, from the environment's own flags.
 
 An episode achieved a flag when it was true at some step of it (:class:`sb3_snn.outcomes.EpisodeFlagLatch`,
 the rule of the training-time curves too).

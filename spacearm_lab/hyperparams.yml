@@ -1,4 +1,4 @@
-# PPO hyperparameters for SpaceArmGrasp-v0, one block per policy. The same block serves both
+# PPO hyperparameters for SpaceArmGrasp-v1, one block per policy. The same block serves both
 # observation modes. `train.py` passes these to stable_baselines3.PPO; `policy_kwargs` go to the
 # policy class. Values are per env step unless said otherwise.
 snn:

@@ -1,4 +1,4 @@
-"""Task success of a trained SpaceArmGrasp-v0 policy after int8 post-training quantization, against its float self.
+"""Task success of a trained SpaceArmGrasp-v1 policy after int8 post-training quantization, against its float self.
 
     python examples/quantize_twin.py results/study_microgravity/ann_multimodal_seed0/final_model.zip
     python -m spacearm_lab.quantize --help                                  # the same command line
@@ -22,7 +22,7 @@ import numpy as np
 import torch as th
 from stable_baselines3 import PPO
 
-from gym_spacearm.microgravity import DEFAULT_VARIANT
+from gym_spacearm.microgravity import DEFAULT_VARIANTS
 from sb3_snn.quantization import quantize_policy
 from spacearm_lab.evaluate import OBS_MODE_BY_SIZE
 from spacearm_lab.evaluate import make_venv as make_eval_venv
@@ -70,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--trials", type=int, default=10, help="independent trials K (default: %(default)s)")
     parser.add_argument("--n-envs", type=int, default=10, help="envs (episodes) per trial N (default: %(default)s)")
     parser.add_argument("--seed", type=int, default=1_000_000, help="seed of the first evaluation env (default: %(default)s)")
-    parser.add_argument("--variant", default=DEFAULT_VARIANT, help="task variant (default: %(default)s)")
+    parser.add_argument("--variant", default=",".join(DEFAULT_VARIANTS), help="task variant (default: %(default)s)")
     parser.add_argument("--calibration-episodes", type=int, default=4, help="episodes of calibration observations")
     parser.add_argument("--calibration-seed", type=int, default=2_000_000, help="seed of the first calibration env")
     parser.add_argument("--per-tensor", action="store_true", help="one weight scale per tensor (default: per channel)")
@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     model = PPO.load(args.model, device="cpu")
     n_inputs = model.observation_space.shape[0]
     if n_inputs not in OBS_MODE_BY_SIZE:
-        parser.error(f"model: {n_inputs} inputs match no obs_mode of SpaceArmGrasp-v0 ({OBS_MODE_BY_SIZE})")
+        parser.error(f"model: {n_inputs} inputs match no obs_mode of SpaceArmGrasp-v1 ({OBS_MODE_BY_SIZE})")
     obs_mode = OBS_MODE_BY_SIZE[n_inputs]
     stats = args.model.parent / "final_vecnormalize.pkl"
     stats = stats if stats.is_file() else None

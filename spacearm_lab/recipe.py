@@ -1,4 +1,4 @@
-"""The training recipe of SpaceArmGrasp-v0, shared by every trainer (SB3's PPO, :class:`sb3_snn.torch_ppo.TorchPPO`).
+"""The training recipe of SpaceArmGrasp-v1, shared by every trainer (SB3's PPO, :class:`sb3_snn.torch_ppo.TorchPPO`).
 
 One definition of each step of the main job, so that ``spacearm_lab.train`` (SB3) and
 ``spacearm_lab.train_torch`` (PPO on device tensors) train the same thing:
@@ -27,7 +27,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor
 
-import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
+import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v1)
 import sb3_snn  # noqa: F401  (registers "SNNPolicy" and "ANNPolicy")
 from gym_spacearm.scripted import ScriptedGraspPolicy
 from gym_spacearm.vector import SpaceArmGraspVectorEnv
@@ -94,7 +94,7 @@ def first_stage(curriculum: bool) -> int:
 
 
 def env_kwargs(obs_mode: str, variants: Sequence[str], stage: int) -> dict[str, Any]:
-    """The keyword arguments of ``SpaceArmGrasp-v0`` (single or vector) for a run."""
+    """The keyword arguments of ``SpaceArmGrasp-v1`` (single or vector) for a run."""
     return {"obs_mode": obs_mode, "stage": stage, "variant": tuple(variants)}
 
 
@@ -111,7 +111,7 @@ def make_venv(n_envs: int, vec_env: str, kwargs: Mapping[str, Any], seed: int) -
         venv.seed(seed)
         return venv
     vec_env_cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
-    return make_vec_env("SpaceArmGrasp-v0", n_envs=n_envs, seed=seed, vec_env_cls=vec_env_cls, env_kwargs=dict(kwargs))
+    return make_vec_env("SpaceArmGrasp-v1", n_envs=n_envs, seed=seed, vec_env_cls=vec_env_cls, env_kwargs=dict(kwargs))
 
 
 def collect_demonstrations(kwargs: Mapping[str, Any], n_envs: int, episodes: int, gamma: float, seed: int,
@@ -127,7 +127,7 @@ def collect_demonstrations(kwargs: Mapping[str, Any], n_envs: int, episodes: int
     if batched:
         worlds = SpaceArmGraspVectorEnv(n_envs, **kwargs)
         batch = {"vec_env": VectorEnvAdapter(worlds), "targets": worlds.worlds}
-    demos = demonstrations.collect(lambda: gymnasium.make("SpaceArmGrasp-v0", **kwargs), ScriptedGraspPolicy,
+    demos = demonstrations.collect(lambda: gymnasium.make("SpaceArmGrasp-v1", **kwargs), ScriptedGraspPolicy,
                                    n_envs, episodes, gamma, seed=seed + DEMO_SEED_OFFSET,
                                    success_key=DEMO_SUCCESS_KEY, **batch)
     print(f"demonstrations: {demos.episodes} expert episodes ({demos.successes} lifted, {len(demos.obs)} steps, "

@@ -1,11 +1,12 @@
 """The paper's experiment: SNN and ANN, multimodal and unimodal input, many seeds, with statistics.
 
-For every (policy, obs_mode, seed) it trains with :func:`spacearm_lab.train.train` (the curriculum on, the drifting
-cube: the variant that shows microgravity), evaluates the final model with :func:`spacearm_lab.evaluate.evaluate` on every
-variant (``--trials`` x ``--eval-envs`` episodes each, seeds from 1,000,000: never seen in
-training), then writes, in ``--out``:
+For every (policy, obs_mode, seed) it trains with :func:`spacearm_lab.train.train` (the curriculum on, the
+training distribution: every variant, every range), evaluates the final model with
+:func:`spacearm_lab.evaluate.evaluate` in every named condition of :mod:`gym_spacearm.conditions`
+(``--trials`` x ``--eval-envs`` episodes each, seeds from 1,000,000: never seen in training), then
+writes, in ``--out``:
 
-* ``runs.csv``: one row per run (env steps, wall time, per variant approach / grasp / lift / held
+* ``runs.csv``: one row per run (env steps, wall time, per condition approach / grasp / lift / held
   rates, one inference's energy both ways with its operation counts and rates, time to 80 %);
 * ``curves.csv``: every run's training-time curves (approach / grasp / lift rates over the last 100
   episodes and the mean return, at each rollout end), what the learning curves are drawn from;
@@ -13,7 +14,7 @@ training), then writes, in ``--out``:
   intervals, the probability of improvement for each of the paper's claims and the verdict, the
   energy saving both ways with its interval, the time to 80 % training-time lift success;
 * ``learning_curves.png``: training-time lift rate per model, IQM across runs with 95 % bands;
-* ``success.png``: grasp and lift success per model on the training variant (mean, 95 % interval, runs);
+* ``success.png``: grasp and lift success per model in the training condition (mean, 95 % interval, runs);
 * ``reward_curves.png``: the mean episode return during training, per run;
 * ``reward_terms.png``: each reward term's per-episode mean across the three curriculum stages
   (the first SNN multimodal run), with the stage changes marked;
@@ -54,7 +55,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from gym_spacearm import MAX_EPISODE_STEPS  # noqa: E402
-from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS  # noqa: E402
+from gym_spacearm.conditions import CONDITIONS, TRAINING_CONDITION  # noqa: E402
 from sb3_snn import checkpoints  # noqa: E402
 from sb3_snn.energy_report import load_model, to_csv, to_markdown  # noqa: E402
 from sb3_snn.outcomes import OUTCOME_WINDOW  # noqa: E402
@@ -65,10 +66,10 @@ from spacearm_lab.evaluation import SUCCESS_FLAGS  # noqa: E402
 
 MODELS = (("snn", "multimodal"), ("ann", "multimodal"), ("snn", "unimodal"), ("ann", "unimodal"))
 TERMS = ("geo", "sym", "hover", "t_g", "p_l", "success")
-#: The variant every run trains on, and the one the paper's claims are judged on.
-TRAIN_VARIANT = DEFAULT_VARIANT
-#: The variants every model is evaluated on.
-EVAL_VARIANTS = VARIANTS
+#: The condition every run trains in, and the one the paper's claims are judged on.
+TRAIN_CONDITION = TRAINING_CONDITION
+#: The conditions every model is evaluated in.
+EVAL_CONDITIONS = tuple(CONDITIONS)
 #: The training-time outcome of the learning curves (``EpisodeOutcomeCallback`` in :mod:`spacearm_lab.train`).
 CURVE_TAG = "outcome/lifted"
 #: The training-time curves ``curves.csv`` keeps of every run.
@@ -85,7 +86,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="env steps per run (default: %(default)s, the main job's budget)")
     parser.add_argument("--n-envs", type=int, default=train.TrainArgs.n_envs, help="training envs per run "
                         "(default: %(default)s, train.py's)")
-    parser.add_argument("--trials", type=int, default=10, help="evaluation trials K per variant")
+    parser.add_argument("--trials", type=int, default=10, help="evaluation trials K per condition")
     parser.add_argument("--eval-envs", type=int, default=10, help="evaluation envs per trial N")
     parser.add_argument("--demo-episodes", type=int, default=train.TrainArgs.demo_episodes,
                         help="scripted-expert episodes each run starts from (default: %(default)s, train.py's; "
@@ -204,13 +205,13 @@ def full_window_step(run_args: dict) -> float:
 
 
 def finished(run_dir: Path) -> bool:
-    """Whether a run is trained and evaluated on every variant (``--report-only`` reports only those)."""
+    """Whether a run is trained and evaluated in every condition (``--report-only`` reports only those)."""
     return (run_dir / "summary.json").is_file() and all(
-        (run_dir / f"eval_{variant}" / "summary.json").is_file() for variant in EVAL_VARIANTS)
+        (run_dir / f"eval_{condition}" / "summary.json").is_file() for condition in EVAL_CONDITIONS)
 
 
 def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> dict:
-    """Train (or continue, or reuse) one run, evaluate it on every variant (or reuse), return its row."""
+    """Train (or continue, or reuse) one run, evaluate it in every condition (or reuse), return its row."""
     run_dir = args.out / f"{policy}_{obs_mode}_seed{seed}"
     if not (run_dir / "summary.json").is_file():
         (run_dir / RUN_CURVES).unlink(missing_ok=True)  # the curves of an earlier finish, if any: stale now
@@ -218,24 +219,24 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
         # first checkpoint has nothing to continue from and starts over in its folder.
         resume = checkpoints.complete(run_dir / "checkpoints")
         code = train.train(train.TrainArgs(
-            policy=policy, obs_mode=obs_mode, seed=seed, variant=TRAIN_VARIANT, total_timesteps=args.total_timesteps,
+            policy=policy, obs_mode=obs_mode, seed=seed, total_timesteps=args.total_timesteps,
             n_envs=args.n_envs, checkpoint_every=args.checkpoint_every, out=run_dir, hyperparams=args.hyperparams,
             demo_episodes=args.demo_episodes, eval_episodes=1, progress=False, resume=resume,
             overwrite=not resume and (run_dir / "run.json").is_file()))
         if code != 0:
             raise SystemExit(code)
-    for variant in EVAL_VARIANTS:
-        if not (run_dir / f"eval_{variant}" / "summary.json").is_file():
+    for condition in EVAL_CONDITIONS:
+        if not (run_dir / f"eval_{condition}" / "summary.json").is_file():
             code = evaluate.evaluate(evaluate.EvalArgs(
-                model=run_dir / "final_model.zip", vecnormalize=run_dir / "final_vecnormalize.pkl", variant=variant,
-                trials=args.trials, n_envs=args.eval_envs, out=run_dir / f"eval_{variant}",
+                model=run_dir / "final_model.zip", vecnormalize=run_dir / "final_vecnormalize.pkl", condition=condition,
+                trials=args.trials, n_envs=args.eval_envs, out=run_dir / f"eval_{condition}",
                 figure_episodes=0, video_episodes=0, energy_episodes=0))
             if code != 0:
                 raise SystemExit(code)
     trained = json.loads((run_dir / "summary.json").read_text())
     trained_args = json.loads((run_dir / "args.json").read_text())
-    evaluated = {v: json.loads((run_dir / f"eval_{v}" / "summary.json").read_text()) for v in EVAL_VARIANTS}
-    own = evaluated[TRAIN_VARIANT]
+    evaluated = {v: json.loads((run_dir / f"eval_{v}" / "summary.json").read_text()) for v in EVAL_CONDITIONS}
+    own = evaluated[TRAIN_CONDITION]
     steps, lifted = scalars(run_dir, CURVE_TAG)
     row = {
         "model": f"{policy}_{obs_mode}", "policy": policy, "obs_mode": obs_mode, "seed": seed,
@@ -246,7 +247,7 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
         "cpu": trained.get("machine", {}).get("cpu", "not recorded"),
         "episodes": own["episodes"],
         **{f"{v}/{flag}_rate": evaluated[v][f"{flag}_rate"]
-           for v in EVAL_VARIANTS for flag in (*SUCCESS_FLAGS, "held_at_end")},
+           for v in EVAL_CONDITIONS for flag in (*SUCCESS_FLAGS, "held_at_end")},
         "time_to_80": study_stats.time_to_threshold(steps, lifted, from_step=full_window_step(trained_args)),
         # one inference both ways, with its rates (energy/r is the SNN's spike rate, energy/r_out the ANN's active rate)
         **{k: v for k, v in own.items() if k.startswith("energy/")},
@@ -296,12 +297,12 @@ def read_lift_curves(path: Path) -> dict[str, list[tuple[np.ndarray, np.ndarray]
 
 
 def plot_success(rows: list[dict], stats: dict, path: Path) -> None:
-    """Grasp and lift on the training variant: mean over runs with its 95 % bootstrap interval, dots: runs."""
+    """Grasp and lift on the training condition: mean over runs with its 95 % bootstrap interval, dots: runs."""
     models = list(dict.fromkeys(r["model"] for r in rows))
-    table = stats["success"][TRAIN_VARIANT]
+    table = stats["success"][TRAIN_CONDITION]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, key, title in zip(axes, ("grasped_rate", "lifted_rate"), ("grasp", "lift"), strict=True):
-        values = [[float(r[f"{TRAIN_VARIANT}/{key}"]) for r in rows if r["model"] == m] for m in models]
+        values = [[float(r[f"{TRAIN_CONDITION}/{key}"]) for r in rows if r["model"] == m] for m in models]
         means = [np.mean(v) for v in values]
         ci = [table[key].get(m, {}).get("mean_ci", [mu, mu]) for m, mu in zip(models, means, strict=True)]
         yerr = np.array([[mu - c[0] for mu, c in zip(means, ci, strict=True)],
@@ -310,7 +311,7 @@ def plot_success(rows: list[dict], stats: dict, path: Path) -> None:
                color=["tab:blue" if m.startswith("snn") else "tab:orange" for m in models])
         for i, v in enumerate(values):
             ax.plot([i] * len(v), v, "k.", alpha=0.6)
-        ax.set(title=f"{title} on {TRAIN_VARIANT} (mean, 95 % CI; dots: runs)", ylim=(0, 1.05))
+        ax.set(title=f"{title} on {TRAIN_CONDITION} (mean, 95 % CI; dots: runs)", ylim=(0, 1.05))
         ax.tick_params(axis="x", rotation=20)
     axes[0].set_ylabel("success rate")
     fig.tight_layout()
@@ -391,11 +392,11 @@ def export(out: Path, target: Path) -> int:
         copy.mkdir(parents=True, exist_ok=True)
         for name in EXPORTED_RUN_FILES:
             shutil.copyfile(source / name, copy / name)
-        for variant in EVAL_VARIANTS:
-            (copy / f"eval_{variant}").mkdir(parents=True, exist_ok=True)
-            for path in (source / f"eval_{variant}").glob("*.*"):
+        for condition in EVAL_CONDITIONS:
+            (copy / f"eval_{condition}").mkdir(parents=True, exist_ok=True)
+            for path in (source / f"eval_{condition}").glob("*.*"):
                 if path.is_file():
-                    shutil.copyfile(path, copy / f"eval_{variant}" / path.name)
+                    shutil.copyfile(path, copy / f"eval_{condition}" / path.name)
         row["run_dir"] = str(copy)
     for name in STUDY_FILES:
         if (out / name).is_file():
@@ -425,8 +426,8 @@ def main(argv: list[str] | None = None) -> int:
                 held_elsewhere += 1
                 continue
             row = run_one(args, policy, obs_mode, seed)
-        print(f"{policy}_{obs_mode} seed {seed}: grasp {row[f'{TRAIN_VARIANT}/grasped_rate']:.0%}, "
-              f"lift {row[f'{TRAIN_VARIANT}/lifted_rate']:.0%} on {TRAIN_VARIANT}", flush=True)
+        print(f"{policy}_{obs_mode} seed {seed}: grasp {row[f'{TRAIN_CONDITION}/grasped_rate']:.0%}, "
+              f"lift {row[f'{TRAIN_CONDITION}/lifted_rate']:.0%} on {TRAIN_CONDITION}", flush=True)
     # The report: every finished run, whichever process trained it.
     rows = [run_one(args, *run) for run in planned if finished(args.out / f"{run[0]}_{run[1]}_seed{run[2]}")]
     if held_elsewhere:
@@ -441,8 +442,8 @@ def main(argv: list[str] | None = None) -> int:
         writer.writeheader()
         writer.writerows(rows)
     write_curves(rows, args.out / "curves.csv")
-    stats = study_stats.write(args.out, rows, read_lift_curves(args.out / "curves.csv"), EVAL_VARIANTS,
-                              TRAIN_VARIANT, args.reps)
+    stats = study_stats.write(args.out, rows, read_lift_curves(args.out / "curves.csv"), EVAL_CONDITIONS,
+                              TRAIN_CONDITION, args.reps)
     plot_success(rows, stats, args.out / "success.png")
     plot_reward_curves(rows, args.out / "reward_curves.png")
     terms_run = next((r for r in rows if r["model"] == "snn_multimodal"), rows[0])
@@ -458,14 +459,23 @@ def stats_main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="Recompute a study's statistics from its runs.csv and curves.csv.")
     parser.add_argument("study", type=Path, help="a study folder (with runs.csv), e.g. runs/study")
     parser.add_argument("--reps", type=int, default=study_stats.BOOTSTRAP_REPS, help="bootstrap replications")
+    parser.add_argument("--conditions", default=",".join(EVAL_CONDITIONS),
+                        help="the evaluation conditions (column prefixes of runs.csv), joined by commas "
+                             "(default: the named conditions of gym_spacearm.conditions)")
+    parser.add_argument("--claims-condition", default=TRAIN_CONDITION,
+                        help="the condition the paper's claims are judged in (default: %(default)s)")
     args = parser.parse_args(argv)
     if not (args.study / "runs.csv").is_file():
         parser.error(f"study: no runs.csv in {args.study}")
     with open(args.study / "runs.csv") as f:
         rows = list(csv.DictReader(f))
+    conditions = args.conditions.split(",")
+    missing = [c for c in {*conditions, args.claims_condition} if f"{c}/lifted_rate" not in (rows[0] if rows else {})]
+    if missing:
+        parser.error(f"--conditions / --claims-condition: runs.csv has no columns for {sorted(missing)}")
     curves = (read_lift_curves(args.study / "curves.csv") if (args.study / "curves.csv").is_file()
               else lift_curves(rows))    # a study written before curves.csv: its TensorBoard files
-    stats = study_stats.write(args.study, rows, curves, EVAL_VARIANTS, TRAIN_VARIANT, args.reps)
+    stats = study_stats.write(args.study, rows, curves, conditions, args.claims_condition, args.reps)
     print(study_stats.to_markdown(stats))
     return 0
 

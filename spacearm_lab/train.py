@@ -1,4 +1,4 @@
-"""Train a PPO policy (spiking or its ANN twin) on SpaceArmGrasp-v0, with the paper's curriculum.
+"""Train a PPO policy (spiking or its ANN twin) on SpaceArmGrasp-v1, with the paper's curriculum.
 
 The defaults are the README's main job: a multimodal SNN on the drifting, tumbling cube, warm-started
 from 200 episodes of the scripted expert and trained with PPO, the three-stage curriculum and the
@@ -29,11 +29,12 @@ from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.vec_env import VecNormalize
 
 import gym_spacearm
-from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS
+from gym_spacearm.microgravity import DEFAULT_VARIANTS, VARIANTS
 from gym_spacearm.wrappers import OBS_MODES
 from sb3_snn import checkpoints, demonstrations
 from sb3_snn.callbacks import CurriculumCallback, EnergyCallback, EpisodeOutcomeCallback
 from sb3_snn.neurons import RESET_MECHANISMS
+from sb3_snn.normalization import vec_normalize
 from sb3_snn.provenance import machine, software_versions
 from spacearm_lab import recipe, run_folder
 from spacearm_lab.evaluation import SUCCESS_FLAGS, evaluate_success
@@ -52,7 +53,7 @@ class TrainArgs:
 
     policy: str = field(default="snn", metadata={"help": f"network: one of {list(POLICIES)}"})
     obs_mode: str = field(default="multimodal", metadata={"help": "observation: multimodal or unimodal"})
-    variant: str = field(default=DEFAULT_VARIANT, metadata={"help": f"task variant, one of {list(VARIANTS)}, or "
+    variant: str = field(default=",".join(DEFAULT_VARIANTS), metadata={"help": f"task variant, one of {list(VARIANTS)}, or "
                                                                    "several joined by commas (one drawn per reset)"})
     curriculum: bool = field(default=True, metadata={"help": "three-stage curriculum (else stage 3 only)"})
     total_timesteps: int = field(default=1_000_000, metadata={"help": "env steps in all"})
@@ -204,7 +205,7 @@ def _train_in_held_folder(args: TrainArgs, argv: list[str] | None) -> int:
         print(f"resuming from {resumed.model.name} at {model.num_timesteps} steps")
     else:
         gamma = ppo_kwargs.get("gamma", 0.99)
-        venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=gamma)
+        venv = vec_normalize(venv, norm_obs=True, norm_reward=True, gamma=gamma)
         model = PPO(POLICIES[args.policy], venv, seed=args.seed, device="cpu", verbose=0,
                     tensorboard_log=str(tb_folder), **ppo_kwargs)
     demos = _demonstrations(args, model, venv, stage, resumed is not None)

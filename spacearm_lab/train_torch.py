@@ -1,4 +1,4 @@
-"""Train on SpaceArmGrasp-v0 with PPO on device tensors (``sb3_snn.torch_ppo``): the path for GPU engines.
+"""Train on SpaceArmGrasp-v1 with PPO on device tensors (``sb3_snn.torch_ppo``): the path for GPU engines.
 
 The same recipe (:mod:`spacearm_lab.recipe`) as :mod:`spacearm_lab.train` (the hyperparameters'
 ``snn`` / ``ann`` blocks, the curriculum,
@@ -33,7 +33,7 @@ import gymnasium
 import torch as th
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from gym_spacearm.microgravity import DEFAULT_VARIANT, VARIANTS
+from gym_spacearm.microgravity import DEFAULT_VARIANTS, VARIANTS
 from gym_spacearm.vector import BACKENDS, SpaceArmGraspVectorEnv
 from gym_spacearm.wrappers import OBS_MODES
 from sb3_snn.torch_ppo import PPOConfig, TorchPPO, TorchVectorAdapter
@@ -46,7 +46,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--policy", choices=sorted(POLICIES), default="snn")
     parser.add_argument("--obs-mode", choices=list(OBS_MODES), default="multimodal")
-    parser.add_argument("--variant", default=DEFAULT_VARIANT, help=f"one of {list(VARIANTS)}")
+    parser.add_argument("--variant", default=",".join(DEFAULT_VARIANTS), help=f"one of {list(VARIANTS)}")
     parser.add_argument("--n-envs", type=int, default=8, help="parallel worlds (default: %(default)s)")
     parser.add_argument("--backend", choices=BACKENDS, default="batch", help="the engine's physics")
     parser.add_argument("--device", default="cpu", help="torch device of the rollouts and updates (cpu, cuda)")
@@ -109,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - start
     env.close()
 
-    sb3_env = DummyVecEnv([lambda: gymnasium.make("SpaceArmGrasp-v0", obs_mode=args.obs_mode, variant=args.variant)])
+    sb3_env = DummyVecEnv([lambda: gymnasium.make("SpaceArmGrasp-v1", obs_mode=args.obs_mode, variant=args.variant)])
     sb3_model, stats = model.to_sb3(sb3_env)
     sb3_model.save(args.out / "final_model.zip")
     stats.save(str(args.out / "final_vecnormalize.pkl"))

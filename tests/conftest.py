@@ -12,16 +12,16 @@ os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
 import gymnasium as gym  # noqa: E402
 import pytest  # noqa: E402
 
-import gym_spacearm  # noqa: E402,F401  (registers SpaceArmGrasp-v0)
+import gym_spacearm  # noqa: E402,F401  (registers SpaceArmGrasp-v1)
 
 
 @pytest.fixture
 def make_env():
-    """``make_env(**kwargs)`` builds ``SpaceArmGrasp-v0`` and closes it after the test."""
+    """``make_env(**kwargs)`` builds ``SpaceArmGrasp-v1`` and closes it after the test."""
     envs = []
 
     def _make(**kwargs):
-        env = gym.make("SpaceArmGrasp-v0", **kwargs)
+        env = gym.make("SpaceArmGrasp-v1", **kwargs)
         envs.append(env)
         return env
 

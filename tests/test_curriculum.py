@@ -61,7 +61,7 @@ EASY_APPROACH = RewardConfig(approach_distance=5.0)
 
 
 def _make_env():
-    return gym.make("SpaceArmGrasp-v0", stage=3, reward_config=EASY_APPROACH, max_episode_steps=EPISODE)
+    return gym.make("SpaceArmGrasp-v1", stage=3, reward_config=EASY_APPROACH, max_episode_steps=EPISODE)
 
 
 def _ppo(venv, tmp_path: Path) -> PPO:
@@ -139,11 +139,11 @@ def test_custom_stages_pass_through_make_and_subprocesses():
 
     stages = (Stage("reach", "approached", {"geo": 2.0}), Stage("hold", "grasped", {"t_g": 1.0, "success": 3.0}))
     assert pickle.loads(pickle.dumps(stages)) == stages and copy.deepcopy(stages) == stages
-    env = gym.make("SpaceArmGrasp-v0", stages=stages, stage=2)
+    env = gym.make("SpaceArmGrasp-v1", stages=stages, stage=2)
     env.reset(seed=0)
     _, reward, *_, info = env.step(env.action_space.sample())
     assert reward == pytest.approx(info["raw_t_g"] + 3.0 * info["raw_success"])
-    venv = SubprocVecEnv([lambda: gym.make("SpaceArmGrasp-v0", stages=stages, stage=1)] * 2)
+    venv = SubprocVecEnv([lambda: gym.make("SpaceArmGrasp-v1", stages=stages, stage=1)] * 2)
     venv.reset()
     assert venv.get_attr("stages")[0] == stages
     venv.close()

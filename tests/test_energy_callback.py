@@ -14,7 +14,7 @@ SMALL = {"hidden_sizes": [32]}
 
 
 def _env():
-    return gym.make("SpaceArmGrasp-v0", max_episode_steps=32)
+    return gym.make("SpaceArmGrasp-v1", max_episode_steps=32)
 
 
 def _ppo(policy, tmp_path):

@@ -23,7 +23,7 @@ SMALL = {"hidden_sizes": [32]}
 
 
 def _model(policy, obs_mode="multimodal"):
-    return PPO(policy, gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode), n_steps=64, batch_size=32,
+    return PPO(policy, gym.make("SpaceArmGrasp-v1", obs_mode=obs_mode), n_steps=64, batch_size=32,
                policy_kwargs=SMALL, seed=0, device="cpu")
 
 
@@ -92,7 +92,7 @@ def test_spacearm_script_with_vecnormalize_stats_and_two_obs_modes(tmp_path, cap
     snn.save(tmp_path / "snn")
     ann = _model("ANNPolicy", obs_mode="unimodal")
     ann.save(tmp_path / "ann")
-    stats = VecNormalize(DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v0", obs_mode="unimodal")]))
+    stats = VecNormalize(DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v1", obs_mode="unimodal")]))
     stats.save(str(tmp_path / "ann_stats.pkl"))
     code = spacearm_lab_energy_report.main([
         f"snn={tmp_path / 'snn.zip'}", f"ann={tmp_path / 'ann.zip'}:{tmp_path / 'ann_stats.pkl'}",

@@ -33,7 +33,7 @@ def test_world_i_is_the_single_env_bit_for_bit_over_1000_steps(num_threads):
     close) for every object kind and variant, at 1 and at 2 threads."""
     n, horizon = 4, 220
     venv = SpaceArmGraspVectorEnv(n, num_threads=num_threads, variant=VARIANTS, max_episode_steps=horizon)
-    singles = [gym.make("SpaceArmGrasp-v0", variant=VARIANTS, max_episode_steps=horizon) for _ in range(n)]
+    singles = [gym.make("SpaceArmGrasp-v1", variant=VARIANTS, max_episode_steps=horizon) for _ in range(n)]
     obs, info = venv.reset(seed=11)
     experts = []
     for i, env in enumerate(singles):
@@ -91,7 +91,7 @@ def test_reordering_a_layout_moves_the_quantity_and_leaves_the_rewards_alone():
 
 def test_the_read_out_is_mujocos_own_jacobian_and_velocities():
     """The batched Jacobian and velocities repeat ``mj_jacSite`` and ``mj_objectVelocity`` exactly."""
-    env = gym.make("SpaceArmGrasp-v0", variant="drifting")
+    env = gym.make("SpaceArmGrasp-v1", variant="drifting")
     env.reset(seed=2)
     base = env.unwrapped
     m, d, ix = base.model, base.data, base.index

@@ -1,4 +1,4 @@
-"""The Gymnasium API of SpaceArmGrasp-v0: make, spaces, checkers, info, stages, bad input, seeding."""
+"""The Gymnasium API of SpaceArmGrasp-v1: make, spaces, checkers, info, stages, bad input, seeding."""
 
 from __future__ import annotations
 
@@ -58,7 +58,7 @@ def test_registered_with_time_limit(make_env):
 
 
 def test_make_without_import_in_a_fresh_process():
-    code = ("import gymnasium, sys; env = gymnasium.make('gym_spacearm:SpaceArmGrasp-v0');"
+    code = ("import gymnasium, sys; env = gymnasium.make('gym_spacearm:SpaceArmGrasp-v1');"
             "obs, _ = env.reset(seed=0); assert obs.shape == (58,);"
             "assert 'gym_spacearm' in sys.modules; print('ok')")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
@@ -73,7 +73,7 @@ def test_gymnasium_and_sb3_env_checkers(obs_mode):
     env = apply_obs_mode(SpaceArmGraspEnv(), obs_mode)
     gym_check_env(env, skip_render_check=True)
     env.close()
-    env = gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode)
+    env = gym.make("SpaceArmGrasp-v1", obs_mode=obs_mode)
     sb3_check_env(env, warn=True)
     env.close()
 
@@ -181,7 +181,7 @@ def test_reset_randomises_kind_and_position(make_env):
 ])
 def test_bad_arguments_name_the_argument_and_allowed_values(kwargs, argument):
     with pytest.raises(ValueError, match=argument) as err:
-        gym.make("SpaceArmGrasp-v0", **kwargs)
+        gym.make("SpaceArmGrasp-v1", **kwargs)
     if argument in ("obs_mode", "control_mode", "object_kind", "variant", "stage"):
         assert "one of" in str(err.value)
 
@@ -390,8 +390,8 @@ def test_hold_features_holds_the_named_entries_and_names_the_allowed_ones():
     """An input ablation: the held entry reads its value in every step; the rest is the env's own."""
     from gym_spacearm.wrappers import HoldFeatures, parse_held_features
 
-    plain = gym.make("SpaceArmGrasp-v0", obs_mode="multimodal", variant="velcro")
-    held = HoldFeatures(gym.make("SpaceArmGrasp-v0", obs_mode="multimodal", variant="velcro"),
+    plain = gym.make("SpaceArmGrasp-v1", obs_mode="multimodal", variant="velcro")
+    held = HoldFeatures(gym.make("SpaceArmGrasp-v1", obs_mode="multimodal", variant="velcro"),
                         parse_held_features(["semantic/attached=0"]))
     index = held.get_wrapper_attr("feature_names").index("semantic/attached")
     expected, _ = plain.reset(seed=3)
@@ -408,7 +408,7 @@ def test_hold_features_holds_the_named_entries_and_names_the_allowed_ones():
     with pytest.raises(ValueError, match=r"values\['semantic/attached'\] must lie in the feature's bounds \[0, 1\], got 2.0"):
         HoldFeatures(plain, {"semantic/attached": 2.0})
     with pytest.raises(TypeError, match="flat observation with feature_names"):
-        HoldFeatures(gym.make("SpaceArmGrasp-v0", obs_mode="dict"), {"semantic/attached": 0.0})
+        HoldFeatures(gym.make("SpaceArmGrasp-v1", obs_mode="dict"), {"semantic/attached": 0.0})
     with pytest.raises(ValueError, match="NAME=VALUE with a number VALUE.*got 'semantic/attached'"):
         parse_held_features(["semantic/attached"])
 
@@ -430,7 +430,7 @@ def test_the_task_arguments_are_written_once_and_documented():
     assert env.settings == TaskSettings(variant="velcro", stage=2) and env.settings.variant == ("velcro",)
     copy = pickle.loads(pickle.dumps(env))
     assert copy.settings == env.settings
-    for make in (lambda: SpaceArmGraspEnv(shape="cube"), lambda: gym.make_vec("SpaceArmGrasp-v0", num_envs=2, shape="cube")):
+    for make in (lambda: SpaceArmGraspEnv(shape="cube"), lambda: gym.make_vec("SpaceArmGrasp-v1", num_envs=2, shape="cube")):
         with pytest.raises(ValueError, match=r"unknown arguments \['shape'\]; the task's are \['control_mode'"):
             make()
     env.close()

@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_evaluate_writes_every_output(tmp_path):
-    venv = VecNormalize(DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v0", obs_mode="unimodal")]))
+    venv = VecNormalize(DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v1", obs_mode="unimodal")]))
     model = PPO("SNNPolicy", venv, n_steps=64, batch_size=32, policy_kwargs={"hidden_sizes": [32]}, seed=0,
                 device="cpu")
     model.save(tmp_path / "final_model")
@@ -31,18 +31,19 @@ def test_evaluate_writes_every_output(tmp_path):
     result = subprocess.run(
         [sys.executable, str(ROOT / "examples" / "evaluate.py"), str(tmp_path / "final_model.zip"),
          "--trials", "2", "--n-envs", "2", "--out", str(out), "--figure-episodes", "1",
-         "--video-episodes", "1", "--video-size", "64", "--energy-episodes", "1", "--variant", "velcro,floating",
+         "--video-episodes", "1", "--video-size", "64", "--energy-episodes", "1", "--condition", "velcro",
          "--hold-feature", "geometry/gap=0.05"],
         capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert result.returncode == 0, result.stderr
-    assert "unimodal, variant velcro,floating, 2 trials x 2 envs, geometry/gap held at 0.05" in result.stdout
+    assert "unimodal, condition velcro, 2 trials x 2 envs, geometry/gap held at 0.05" in result.stdout
     with open(out / "success.csv") as f:
         rows = list(csv.DictReader(f))
     assert [r["trial"] for r in rows] == ["1", "2"] and all(r["episodes"] == "2" for r in rows)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["episodes"] == 4 and 0.0 <= summary["lifted_rate"] <= 1.0
-    assert summary["variant"] == "velcro,floating" and summary["held_features"] == {"geometry/gap": 0.05}
-    assert 0.0 < summary["max_peak_contact_speed"] <= 0.25 and summary["median_peak_pad_force"] >= 0.0
+    assert summary["condition"] == "velcro" and summary["held_features"] == {"geometry/gap": 0.05}
+    assert not summary["held_out"]
+    assert 0.0 < summary["max_peak_contact_speed"] <= 0.375 and summary["median_peak_pad_force"] >= 0.0
     assert summary["energy_nJ_per_inference"] > 0
     assert summary["versions"]["mujoco"] == mujoco.__version__ and "torch" in summary["versions"]
     assert summary["machine"] == machine()
@@ -57,12 +58,30 @@ def test_evaluate_rejects_a_missing_model(tmp_path):
     assert result.returncode == 2 and "no such file" in result.stderr
 
 
-def test_evaluate_rejects_an_unknown_variant(tmp_path):
+def test_evaluate_in_several_conditions_writes_each_and_their_table(tmp_path):
+    venv = VecNormalize(DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v1")]))
+    model = PPO("SNNPolicy", venv, n_steps=64, batch_size=32, policy_kwargs={"hidden_sizes": [16]}, seed=0,
+                device="cpu")
+    model.save(tmp_path / "final_model")
+    venv.save(str(tmp_path / "final_vecnormalize.pkl"))
+    args = evaluate.parse_args([str(tmp_path / "final_model.zip"), "--condition", "velcro,heavier", "--trials", "1",
+                                "--n-envs", "2", "--figure-episodes", "0", "--video-episodes", "0",
+                                "--energy-episodes", "0"])
+    assert args.out == tmp_path / "eval_velcro+heavier"
+    assert evaluate.evaluate(args) == 0
+    table = (args.out / "conditions.md").read_text().splitlines()
+    assert [row.split("|")[1].strip() for row in table[2:]] == ["velcro", "heavier"]
+    assert [row.split("|")[2].strip() for row in table[2:]] == ["no", "yes"]
+    for name in ("velcro", "heavier"):
+        assert json.loads((args.out / name / "summary.json").read_text())["episodes"] == 2
+
+
+def test_evaluate_rejects_an_unknown_condition(tmp_path):
     model = tmp_path / "m.zip"
     model.write_bytes(b"")
-    result = subprocess.run([sys.executable, str(ROOT / "examples" / "evaluate.py"), str(model), "--variant", "glued"],
+    result = subprocess.run([sys.executable, str(ROOT / "examples" / "evaluate.py"), str(model), "--condition", "glued"],
                             capture_output=True, text=True, timeout=60, cwd=ROOT)
-    assert result.returncode == 2 and "--variant must be one of ['velcro', 'floating', 'drifting']" in result.stderr
+    assert result.returncode == 2 and "--condition must be one of ['default', 'velcro'" in result.stderr
 
 
 def test_evaluate_rejects_a_held_feature_it_cannot_read_or_the_model_does_not_observe(tmp_path):
@@ -84,9 +103,9 @@ def test_evaluate_given_a_run_folder_names_the_file_it_expected(tmp_path):
 
 
 def test_evaluate_writes_beside_the_model_by_default(tmp_path):
-    """Without --out the evaluation lands in eval_<variant>/ next to the model: two evaluations of
-    two models (or variants) never overwrite each other."""
+    """Without --out the evaluation lands in eval_<condition>/ next to the model: two evaluations of
+    two models (or conditions) never overwrite each other."""
 
     (tmp_path / "final_model.zip").write_bytes(b"")
-    args = evaluate.parse_args([str(tmp_path / "final_model.zip"), "--variant", "velcro,floating"])
+    args = evaluate.parse_args([str(tmp_path / "final_model.zip"), "--condition", "velcro,floating"])
     assert args.out == tmp_path / "eval_velcro+floating"

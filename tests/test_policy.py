@@ -23,7 +23,7 @@ from sb3_snn.policy import ANNPolicy, SNNPolicy
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
 # Environments of the PPO smoke test (extend the list for new envs); "ID/obs_mode" picks an obs_mode.
-ENV_IDS = ["Pendulum-v1", "SpaceArmGrasp-v0", "SpaceArmGrasp-v0/unimodal"]
+ENV_IDS = ["Pendulum-v1", "SpaceArmGrasp-v1", "SpaceArmGrasp-v1/unimodal"]
 # Healthy range of the fraction of hidden neurons spiking per time step at init.
 INIT_RATE_RANGE = (0.10, 0.30)
 TINY_PPO = dict(n_steps=64, batch_size=32, n_epochs=2)
@@ -299,7 +299,7 @@ def test_dict_observations_are_combined_as_sb3s_multi_input_policy_does(policy):
 
     import gym_spacearm  # noqa: F401
 
-    env = gym.make("SpaceArmGrasp-v0", obs_mode="dict")
+    env = gym.make("SpaceArmGrasp-v1", obs_mode="dict")
     model = PPO(policy, env, n_steps=64, batch_size=64, n_epochs=1, device="cpu", seed=0,
                 policy_kwargs={"hidden_sizes": [32]})
     assert isinstance(model.policy.features_extractor, CombinedExtractor)

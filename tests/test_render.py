@@ -37,7 +37,7 @@ def test_an_env_left_open_exits_quietly():
     import sys
 
     code = ("import gymnasium, gym_spacearm\n"
-            "env = gymnasium.make('SpaceArmGrasp-v0', render_mode='rgb_array')\n"
+            "env = gymnasium.make('SpaceArmGrasp-v1', render_mode='rgb_array')\n"
             "env.reset(seed=0)\nprint(env.render().shape)\n")
     env = {**os.environ, "MUJOCO_GL": "osmesa", "PYOPENGL_PLATFORM": "osmesa"}
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)

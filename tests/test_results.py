@@ -106,6 +106,10 @@ def test_the_mujoco_task_table_is_the_committed_runs(name):
 
 
 STUDY_MICROGRAVITY = ROOT / "results" / "study_microgravity"
+#: The committed study was made on SpaceArmGrasp-v0 (retired; results/study_microgravity/README.md
+#: says so): its evaluation variants and the one it trained on.
+V0_VARIANTS = ("velcro", "floating", "drifting")
+V0_TRAIN_VARIANT = "drifting"
 
 
 def _study_rows() -> list[dict]:
@@ -129,8 +133,8 @@ def test_the_microgravity_study_commits_every_reported_run_with_its_evidence():
             assert (run / name).is_file(), (run.name, name)
         args = json.loads((run / "args.json").read_text())
         assert (args["policy"], args["obs_mode"], args["seed"]) == (policy, obs_mode, seed)
-        assert args["variant"] == study.TRAIN_VARIANT and args["total_timesteps"] == 1_000_000
-        for variant in study.EVAL_VARIANTS:
+        assert args["variant"] == V0_TRAIN_VARIANT and args["total_timesteps"] == 1_000_000
+        for variant in V0_VARIANTS:
             evaluated = json.loads((run / f"eval_{variant}" / "summary.json").read_text())
             assert evaluated["variant"] == variant and evaluated["episodes"] == 100, (run.name, variant)
             assert evaluated["lifted_rate"] == pytest.approx(float(row[f"{variant}/lifted_rate"]))
@@ -143,7 +147,8 @@ def test_the_microgravity_studys_statistics_are_recomputed_from_its_committed_cs
     for name in ("runs.csv", "curves.csv"):
         (tmp_path / name).write_bytes((STUDY_MICROGRAVITY / name).read_bytes())
     committed = json.loads((STUDY_MICROGRAVITY / "stats.json").read_text())
-    assert study.stats_main([str(tmp_path), "--reps", str(committed["reps"])]) == 0
+    assert study.stats_main([str(tmp_path), "--reps", str(committed["reps"]), "--conditions", ",".join(V0_VARIANTS),
+                             "--claims-condition", V0_TRAIN_VARIANT]) == 0
     assert json.loads((tmp_path / "stats.json").read_text()) == committed
     assert (tmp_path / "stats.md").read_text() == (STUDY_MICROGRAVITY / "stats.md").read_text()
 

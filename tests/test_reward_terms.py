@@ -32,7 +32,7 @@ def test_the_default_terms_are_the_documented_ones():
 
 @pytest.mark.parametrize("stage", [1, 2, 3])
 def test_a_users_term_is_paid_reported_and_weighted_per_stage(stage):
-    env = gym.make("SpaceArmGrasp-v0", reward_terms=TERMS, stages=STAGES, stage=stage, variant="drifting")
+    env = gym.make("SpaceArmGrasp-v1", reward_terms=TERMS, stages=STAGES, stage=stage, variant="drifting")
     env.reset(seed=4)
     weight = STAGES[stage - 1].weight("cube_speed")
     for _ in range(5):
@@ -45,8 +45,8 @@ def test_a_users_term_is_paid_reported_and_weighted_per_stage(stage):
 
 
 def test_a_users_term_in_the_vector_env_equals_the_single_env():
-    single = gym.make("SpaceArmGrasp-v0", reward_terms=TERMS, stages=STAGES, variant="drifting")
-    vector = gym.make_vec("SpaceArmGrasp-v0", num_envs=2, reward_terms=TERMS, stages=STAGES, variant="drifting")
+    single = gym.make("SpaceArmGrasp-v1", reward_terms=TERMS, stages=STAGES, variant="drifting")
+    vector = gym.make_vec("SpaceArmGrasp-v1", num_envs=2, reward_terms=TERMS, stages=STAGES, variant="drifting")
     single.reset(seed=7)
     vector.reset(seed=7)
     actions = np.random.default_rng(0).uniform(-1, 1, (5, 2, 7)).astype(np.float32)
@@ -59,7 +59,7 @@ def test_a_users_term_in_the_vector_env_equals_the_single_env():
 
 
 def test_an_env_with_a_users_term_pickles():
-    env = gym.make("SpaceArmGrasp-v0", reward_terms=TERMS, stages=STAGES).unwrapped
+    env = gym.make("SpaceArmGrasp-v1", reward_terms=TERMS, stages=STAGES).unwrapped
     copy = pickle.loads(pickle.dumps(env))
     assert [t.name for t in copy.reward_terms] == [t.name for t in TERMS]
     assert copy.reward_terms[-1].params == {"scale": 2.0}
@@ -76,11 +76,11 @@ def test_an_env_with_a_users_term_pickles():
 ])
 def test_bad_reward_terms_are_refused_by_name(kwargs, message):
     with pytest.raises(ValueError, match=message):
-        gym.make("SpaceArmGrasp-v0", **kwargs)
+        gym.make("SpaceArmGrasp-v1", **kwargs)
 
 
 def test_a_term_of_the_wrong_shape_is_named():
-    env = gym.make("SpaceArmGrasp-v0", reward_terms=(*DEFAULT_REWARD_TERMS, RewardTerm("bonus", one_number)))
+    env = gym.make("SpaceArmGrasp-v1", reward_terms=(*DEFAULT_REWARD_TERMS, RewardTerm("bonus", one_number)))
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"reward term 'bonus' must return one value per world, shape \(1,\)"):
         env.step(env.action_space.sample())

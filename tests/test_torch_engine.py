@@ -71,8 +71,8 @@ def test_make_vec_with_a_device_gives_the_tensor_env_that_matches_the_numpy_env(
     observations, rewards, terminations, truncations, final observations and infos (the same contract:
     masks, final_info) agree through autoresets."""
     kwargs = dict(num_envs=6, variant=VARIANTS, max_episode_steps=60)
-    tensor_env = gym.make_vec("SpaceArmGrasp-v0", device="cpu", backend="batch", **kwargs)
-    numpy_env = gym.make_vec("SpaceArmGrasp-v0", **kwargs)
+    tensor_env = gym.make_vec("SpaceArmGrasp-v1", device="cpu", backend="batch", **kwargs)
+    numpy_env = gym.make_vec("SpaceArmGrasp-v1", **kwargs)
     assert type(tensor_env) is type(numpy_env) is SpaceArmGraspVectorEnv
     assert tensor_env.device == torch.device("cpu") and numpy_env.device is None
     obs_t, _ = tensor_env.reset(seed=3)
@@ -112,13 +112,13 @@ def test_torch_ppo_and_sb3_train_on_the_tensor_env(tmp_path):
     from sb3_snn.vec_env import VectorEnvAdapter
 
     schedule = CurriculumSchedule(timestep_schedule=(128, 256), min_steps=0)
-    env = gym.make_vec("SpaceArmGrasp-v0", num_envs=4, device="cpu", backend="batch", max_episode_steps=40)
+    env = gym.make_vec("SpaceArmGrasp-v1", num_envs=4, device="cpu", backend="batch", max_episode_steps=40)
     model = TorchPPO("SNNPolicy", env, PPOConfig(n_steps=32, batch_size=128, n_epochs=1), {"hidden_sizes": [32]},
                      curriculum=schedule, outcome_keys=("approached",))
     model.learn(384)
     assert model.stage == 3 and model.episode_returns and model.outcomes.outcomes["approached"]
 
-    env = gym.make_vec("SpaceArmGrasp-v0", num_envs=4, device="cpu", backend="batch", max_episode_steps=40)
+    env = gym.make_vec("SpaceArmGrasp-v1", num_envs=4, device="cpu", backend="batch", max_episode_steps=40)
     sb3 = PPO("SNNPolicy", VecNormalize(VecMonitor(VectorEnvAdapter(env))), n_steps=64, batch_size=128,
               n_epochs=1, policy_kwargs={"hidden_sizes": [32]}, device="cpu")
     sb3.learn(512, callback=CurriculumCallback(schedule))

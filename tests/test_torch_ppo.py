@@ -119,7 +119,7 @@ def test_spacearm_curriculum_outcomes_energy_and_a_resumed_run(tmp_path):
     from stable_baselines3.common.vec_env import VecNormalize
 
     import gym_spacearm  # noqa: F401
-    venv = DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v0")] * 2)   # its rollout (2 x 64) = one minibatch
+    venv = DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v1")] * 2)   # its rollout (2 x 64) = one minibatch
     sb3, stats = restored.to_sb3(venv)
     sb3.save(tmp_path / "model.zip")
     stats.save(str(tmp_path / "vecnormalize.pkl"))

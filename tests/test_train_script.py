@@ -135,11 +135,11 @@ def test_behaviour_cloning_fits_the_expert():
     from gym_spacearm.scripted import ScriptedGraspPolicy
     from sb3_snn import demonstrations
 
-    demos = demonstrations.collect(lambda: gym.make("SpaceArmGrasp-v0", variant="velcro"), ScriptedGraspPolicy, 2, 2, 0.98,
+    demos = demonstrations.collect(lambda: gym.make("SpaceArmGrasp-v1", variant="velcro"), ScriptedGraspPolicy, 2, 2, 0.98,
                                    seed=0)
     assert demos.episodes == 2 and len(demos.obs) == len(demos.actions) == len(demos.returns) == 800
     assert np.isfinite(demos.obs).all() and np.abs(demos.actions).max() <= 1.0
-    model = PPO("SNNPolicy", DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v0")]), policy_kwargs={"hidden_sizes": [32]},
+    model = PPO("SNNPolicy", DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v1")]), policy_kwargs={"hidden_sizes": [32]},
                 seed=0, device="cpu")
     before = demonstrations.pretrain(model.policy, demos, epochs=1, lr=0.0)
     after = demonstrations.pretrain(model.policy, demos, epochs=20)
@@ -158,10 +158,10 @@ def test_demonstration_regularizer_pulls_the_actor_to_the_expert_with_a_halving_
     from gym_spacearm.scripted import ScriptedGraspPolicy
     from sb3_snn import demonstrations
 
-    demos = demonstrations.collect(lambda: gym.make("SpaceArmGrasp-v0", variant="drifting"), ScriptedGraspPolicy, 2, 2, 0.98,
+    demos = demonstrations.collect(lambda: gym.make("SpaceArmGrasp-v1", variant="drifting"), ScriptedGraspPolicy, 2, 2, 0.98,
                                    seed=1)
     assert demos.raw_obs.shape == demos.obs.shape
-    venv = VecNormalize(DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v0")]))
+    venv = VecNormalize(DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v1")]))
     venv.obs_rms = demos.stats.obs_rms.copy()
     model = PPO("SNNPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, learning_rate=0.0,
                 policy_kwargs={"hidden_sizes": [32]}, seed=0, device="cpu")
@@ -303,7 +303,7 @@ def test_demonstrations_from_one_batched_engine_are_the_dummy_vec_envs_bit_for_b
     from sb3_snn.vec_env import VectorEnvAdapter
 
     kwargs = dict(stage=1, variant=("drifting",))
-    single = demonstrations.collect(lambda: gym.make("SpaceArmGrasp-v0", **kwargs), ScriptedGraspPolicy, 3, 4, 0.98,
+    single = demonstrations.collect(lambda: gym.make("SpaceArmGrasp-v1", **kwargs), ScriptedGraspPolicy, 3, 4, 0.98,
                                     seed=7, success_key="lifted")
     worlds = SpaceArmGraspVectorEnv(3, **kwargs)
     batched = demonstrations.collect(None, ScriptedGraspPolicy, 3, 4, 0.98, seed=7, success_key="lifted",

@@ -43,7 +43,7 @@ def _step_both(venv, singles, actions):
 def test_each_world_matches_a_single_env_across_autoresets(obs_mode):
     n = 3
     venv = SpaceArmGraspVectorEnv(n, obs_mode=obs_mode, stage=2, max_episode_steps=60)
-    singles = [gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode, stage=2, max_episode_steps=60) for _ in range(n)]
+    singles = [gym.make("SpaceArmGrasp-v1", obs_mode=obs_mode, stage=2, max_episode_steps=60) for _ in range(n)]
     obs, info = venv.reset(seed=7)
     for i, env in enumerate(singles):
         s_obs, s_info = env.reset(seed=7 + i)
@@ -83,7 +83,7 @@ def test_batched_ik_equals_the_single_arm_solution():
 
 
 def test_make_vec_gives_the_batched_env_and_set_stage_applies_at_reset():
-    venv = gym.make_vec("SpaceArmGrasp-v0", num_envs=2, stage=1)
+    venv = gym.make_vec("SpaceArmGrasp-v1", num_envs=2, stage=1)
     assert isinstance(venv, SpaceArmGraspVectorEnv)
     assert venv.observation_space.shape == (2, 58) and venv.action_space.shape == (2, 7)
     venv.reset(seed=0)

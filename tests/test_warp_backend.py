@@ -54,7 +54,7 @@ def test_the_vector_env_runs_on_warp():
 
     from gym_spacearm.vector import SpaceArmGraspVectorEnv
 
-    envs = {b: gym.make_vec("SpaceArmGrasp-v0", num_envs=2, backend=b, variant="drifting") for b in ("batch", "warp")}
+    envs = {b: gym.make_vec("SpaceArmGrasp-v1", num_envs=2, backend=b, variant="drifting") for b in ("batch", "warp")}
     obs = {b: e.reset(seed=3)[0] for b, e in envs.items()}
     actions = np.random.default_rng(0).uniform(-1, 1, (10, 2, 7)).astype(np.float32)
     for a in actions:
@@ -88,8 +88,8 @@ def test_the_tensor_env_runs_on_warp():
     import gymnasium as gym
     import torch
 
-    tensor_env = gym.make_vec("SpaceArmGrasp-v0", num_envs=2, backend="warp", device="cpu", variant="drifting")
-    numpy_env = gym.make_vec("SpaceArmGrasp-v0", num_envs=2, backend="warp", variant="drifting")
+    tensor_env = gym.make_vec("SpaceArmGrasp-v1", num_envs=2, backend="warp", device="cpu", variant="drifting")
+    numpy_env = gym.make_vec("SpaceArmGrasp-v1", num_envs=2, backend="warp", variant="drifting")
     obs_t, obs_n = tensor_env.reset(seed=3)[0], numpy_env.reset(seed=3)[0]
     for a in np.random.default_rng(0).uniform(-1, 1, (10, 2, 7)).astype(np.float32):
         obs_t, reward_t, *_ = tensor_env.step(torch.as_tensor(a))

@@ -22,7 +22,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
+import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v1)
 from gym_spacearm.scripted import ScriptedGraspPolicy
 
 #: ``(case name, obs_mode, variant, seed)`` recorded for every env kind.
@@ -69,7 +69,7 @@ def _noisy(actions: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 
 def single(obs_mode: str, variant: str, seed: int) -> dict[str, str]:
     """The single env (``gymnasium.make``), reset by hand at each episode end."""
-    env = gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode, variant=variant)
+    env = gym.make("SpaceArmGrasp-v1", obs_mode=obs_mode, variant=variant)
     expert, rng, trajectory, infos = ScriptedGraspPolicy(env), np.random.default_rng(seed), Digest(), Digest()
     obs, info = env.reset(seed=seed)
     trajectory.add(obs)
@@ -141,14 +141,14 @@ class _Replay:
 
 def vector(obs_mode: str, variant: str, seed: int) -> tuple[dict[str, str], list[np.ndarray]]:
     """The vector env (``gymnasium.make_vec``), same-step autoreset; and the actions it was given."""
-    env = gym.make_vec("SpaceArmGrasp-v0", num_envs=NUM_ENVS, obs_mode=obs_mode, variant=variant)
+    env = gym.make_vec("SpaceArmGrasp-v1", num_envs=NUM_ENVS, obs_mode=obs_mode, variant=variant)
     actions = _ExpertActions(env.worlds, seed)
     return _batched(env, seed, actions), actions.given
 
 
 def tensor(obs_mode: str, variant: str, seed: int, actions: list[np.ndarray]) -> dict[str, str]:
     """The tensor env on the CPU (torch tensors over the C engine), given the vector env's actions."""
-    env = gym.make_vec("SpaceArmGrasp-v0", num_envs=NUM_ENVS, obs_mode=obs_mode, variant=variant, backend="batch",
+    env = gym.make_vec("SpaceArmGrasp-v1", num_envs=NUM_ENVS, obs_mode=obs_mode, variant=variant, backend="batch",
                        device="cpu")
     return _batched(env, seed, _Replay(actions))
 

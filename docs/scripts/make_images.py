@@ -51,7 +51,7 @@ def tiny_training_run(logdir: Path, timesteps: int, seed: int = 0) -> Path:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import VecNormalize
 
-    import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
+    import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v1)
     import sb3_snn  # noqa: F401  (registers "SNNPolicy")
     from sb3_snn.callbacks import CurriculumCallback, EnergyCallback
     from sb3_snn.curriculum import CurriculumSchedule
@@ -59,7 +59,7 @@ def tiny_training_run(logdir: Path, timesteps: int, seed: int = 0) -> Path:
     th.set_num_threads(1)
     # Short episodes (48 steps instead of 200), so that episodes finish in every rollout and the
     # reward/<term> curves have points; stages 2 and 3 start at 1/3 and 2/3 of the budget.
-    venv = make_vec_env("SpaceArmGrasp-v0", n_envs=1, seed=seed,
+    venv = make_vec_env("SpaceArmGrasp-v1", n_envs=1, seed=seed,
                         env_kwargs=dict(obs_mode="multimodal", stage=1, max_episode_steps=48))
     venv = VecNormalize(venv, gamma=0.98)
     model = PPO("SNNPolicy", venv, n_steps=64, batch_size=64, n_epochs=2, gamma=0.98, seed=seed, device="cpu",

@@ -1,4 +1,4 @@
-"""Tutorial 1: train your first spiking policy on SpaceArmGrasp-v0, save it, load it, evaluate it.
+"""Tutorial 1: train your first spiking policy on SpaceArmGrasp-v1, save it, load it, evaluate it.
 
 A multimodal observation (geometry, tactile and semantic cues, 58 numbers), PPO from
 Stable-Baselines3, and ``"SNNPolicy"``: a layer of 256 leaky integrate-and-fire neurons that runs
@@ -24,7 +24,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecNormalize
 
-import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
+import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v1)
 import sb3_snn  # noqa: F401  (registers "SNNPolicy" and "ANNPolicy" with PPO)
 from spacearm_lab.evaluation import evaluate_success
 
@@ -45,9 +45,9 @@ def main() -> None:
     th.set_num_threads(1)                                 # small batches: one thread is fastest
     args.out.mkdir(parents=True, exist_ok=True)
 
-    # 1. The environment: one SpaceArmGrasp-v0 in stage 1, observations standardized by VecNormalize
+    # 1. The environment: one SpaceArmGrasp-v1 in stage 1, observations standardized by VecNormalize
     #    (the spiking encoder's init assumes features of unit scale; so does PPO's value target).
-    venv = make_vec_env("SpaceArmGrasp-v0", n_envs=1, seed=args.seed,
+    venv = make_vec_env("SpaceArmGrasp-v1", n_envs=1, seed=args.seed,
                         env_kwargs=dict(obs_mode="multimodal", stage=1))
     venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=0.98)
     print(f"observation: {venv.observation_space.shape}, action: {venv.action_space.shape}")
@@ -72,7 +72,7 @@ def main() -> None:
 
     # 4. Reload in the way a fresh process would (`import sb3_snn` first, which this script did), and
     #    evaluate deterministically with frozen statistics. A flag counts when it held at any step.
-    eval_venv = make_vec_env("SpaceArmGrasp-v0", n_envs=1, seed=args.seed + 1000,
+    eval_venv = make_vec_env("SpaceArmGrasp-v1", n_envs=1, seed=args.seed + 1000,
                              env_kwargs=dict(obs_mode="multimodal", stage=1))
     eval_venv = VecNormalize.load(str(args.out / "vecnormalize.pkl"), eval_venv)
     eval_venv.training, eval_venv.norm_reward = False, False

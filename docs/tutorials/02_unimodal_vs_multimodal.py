@@ -26,7 +26,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecNormalize
 
-import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
+import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v1)
 import sb3_snn  # noqa: F401  (registers "SNNPolicy")
 from sb3_snn.callbacks import EnergyCallback
 from spacearm_lab.evaluation import evaluate_success
@@ -48,7 +48,7 @@ def parse_args() -> argparse.Namespace:
 
 def describe(obs_mode: str) -> None:
     """Print the observation's size and how many entries each modality contributes."""
-    env = gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode)
+    env = gym.make("SpaceArmGrasp-v1", obs_mode=obs_mode)
     names = env.get_wrapper_attr("feature_names")          # e.g. "tactile/f_lf_norm"
     per_modality = Counter(name.split("/")[0] for name in names)
     print(f"{obs_mode:>10}: {env.observation_space.shape[0]} features {dict(per_modality)}")
@@ -57,7 +57,7 @@ def describe(obs_mode: str) -> None:
 
 def train_and_evaluate(obs_mode: str, args: argparse.Namespace) -> dict[str, float]:
     env_kwargs = dict(obs_mode=obs_mode, stage=args.stage)
-    venv = VecNormalize(make_vec_env("SpaceArmGrasp-v0", n_envs=1, seed=args.seed, env_kwargs=env_kwargs),
+    venv = VecNormalize(make_vec_env("SpaceArmGrasp-v1", n_envs=1, seed=args.seed, env_kwargs=env_kwargs),
                         gamma=0.98)
     n_steps = max(64, min(1024, args.total_timesteps))
     model = PPO("SNNPolicy", venv, seed=args.seed, device="cpu", n_steps=n_steps,
@@ -67,7 +67,7 @@ def train_and_evaluate(obs_mode: str, args: argparse.Namespace) -> dict[str, flo
     model.learn(args.total_timesteps, callback=energy)
     model.save(args.out / f"snn_{obs_mode}")
 
-    eval_venv = make_vec_env("SpaceArmGrasp-v0", n_envs=1, seed=args.seed + 1000, env_kwargs=env_kwargs)
+    eval_venv = make_vec_env("SpaceArmGrasp-v1", n_envs=1, seed=args.seed + 1000, env_kwargs=env_kwargs)
     eval_venv = VecNormalize(eval_venv, training=False, norm_reward=False)
     eval_venv.obs_rms = venv.obs_rms                       # the training statistics, frozen
     report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], eval_venv,

@@ -26,7 +26,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecNormalize
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
+import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v1)
 import sb3_snn  # noqa: F401  (registers "SNNPolicy" and "ANNPolicy")
 from sb3_snn import INT8, ActivityRecorder, EnergyCosts, estimate_policy_energy
 from sb3_snn.callbacks import CurriculumCallback, EnergyCallback
@@ -48,7 +48,7 @@ def parse_args() -> argparse.Namespace:
 def main() -> None:
     args = parse_args()
     th.set_num_threads(1)                                 # small batches: one thread is fastest
-    venv = VecNormalize(make_vec_env("SpaceArmGrasp-v0", n_envs=1, seed=args.seed,
+    venv = VecNormalize(make_vec_env("SpaceArmGrasp-v1", n_envs=1, seed=args.seed,
                                      env_kwargs=dict(obs_mode="multimodal", stage=1)), gamma=0.98)
     n_steps = max(64, min(512, args.total_timesteps // 4))       # several rollouts: several points per curve
     common = dict(n_steps=n_steps, batch_size=min(256, n_steps), n_epochs=5, gamma=0.98, seed=args.seed,

@@ -33,7 +33,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecNormalize
 
-import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
+import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v1)
 import sb3_snn  # noqa: F401  (registers "SNNPolicy")
 from gym_spacearm.curriculum import DEFAULT_STAGES, Stage
 from gym_spacearm.rewards import DEFAULT_REWARD_TERMS, RewardConfig, RewardContext, RewardTerm
@@ -89,7 +89,7 @@ def main() -> None:
         print(f"| {k} | {stage.name} | {stage.success_key} | {weights} |")
 
     def make_env() -> gym.Env:
-        return gym.make("SpaceArmGrasp-v0", obs_mode="multimodal", stages=STAGES, stage=1, reward_terms=REWARD_TERMS,
+        return gym.make("SpaceArmGrasp-v1", obs_mode="multimodal", stages=STAGES, stage=1, reward_terms=REWARD_TERMS,
                         reward_config=REWARD_CONFIG, max_episode_steps=args.episode_steps)
 
     venv = VecNormalize(make_vec_env(make_env, n_envs=1, seed=args.seed), gamma=0.98)

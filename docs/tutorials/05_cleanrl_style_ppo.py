@@ -24,7 +24,7 @@ import torch
 from torch import nn
 from torch.distributions import Normal
 
-import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
+import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v1)
 from sb3_snn.neurons import LIF, NonSpikingLIF
 
 
@@ -54,7 +54,7 @@ def parse_args() -> argparse.Namespace:
 
 def make_env(obs_mode: str, stage: int, gamma: float):
     def thunk() -> gym.Env:
-        env = gym.make("SpaceArmGrasp-v0", obs_mode=obs_mode, stage=stage)
+        env = gym.make("SpaceArmGrasp-v1", obs_mode=obs_mode, stage=stage)
         env = gym.wrappers.RecordEpisodeStatistics(env)            # raw returns, before scaling
         env = gym.wrappers.NormalizeObservation(env)
         box = gym.spaces.Box(-10.0, 10.0, env.observation_space.shape, np.float32)

@@ -25,7 +25,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecNormalize
 
-import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v0)
+import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v1)
 import sb3_snn  # noqa: F401  (registers "SNNPolicy")
 from sb3_snn.activity import ActivityRecorder
 from sb3_snn.energy import estimate_policy_energy
@@ -53,7 +53,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
 
     # 1. A trained SNN and the VecNormalize it was trained behind: trained here (zero reset), or loaded.
-    env = make_vec_env("SpaceArmGrasp-v0", n_envs=1, seed=args.seed, env_kwargs={"stage": 1})
+    env = make_vec_env("SpaceArmGrasp-v1", n_envs=1, seed=args.seed, env_kwargs={"stage": 1})
     if args.model is None:
         venv = VecNormalize(env, gamma=0.98)
         n_steps = max(64, min(1024, args.total_timesteps))

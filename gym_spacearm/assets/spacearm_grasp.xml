@@ -66,7 +66,7 @@
       <default class="finger">
         <joint type="slide" axis="0 1 0" range="0 0.06" armature="0.05" damping="5"/>
         <geom type="box" material="arm_dark"/>
-        <position kp="1000" kv="10" ctrlrange="0 0.06" forcerange="-20 20"/>
+        <position kp="1000" kv="200" ctrlrange="0 0.06" forcerange="-20 20"/>
       </default>
       <default class="fingertip_pad">
         <geom type="box" material="pad" condim="4" friction="1.2 0.02 0.0002" solref="0.01 1"

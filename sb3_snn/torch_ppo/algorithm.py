@@ -11,6 +11,7 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.policies import ActorCriticPolicy
 
+from sb3_snn.normalization import MIN_OBS_STD
 from sb3_snn.torch_ppo.storage import RolloutStorage
 
 
@@ -35,6 +36,7 @@ class PPOConfig:
     norm_reward: bool = True
     clip_obs: float = 10.0
     clip_reward: float = 10.0
+    min_obs_std: float = MIN_OBS_STD   # the floor under each observation entry's std (sb3_snn.normalization)
 
     def __post_init__(self) -> None:
         for name in ("n_steps", "batch_size", "n_epochs"):
@@ -47,7 +49,7 @@ class PPOConfig:
         for name in ("gamma", "gae_lambda"):
             if not 0 <= getattr(self, name) <= 1:
                 raise ValueError(f"{name} must lie in [0, 1], got {getattr(self, name)!r}")
-        for name in ("ent_coef", "vf_coef", "max_grad_norm"):
+        for name in ("ent_coef", "vf_coef", "max_grad_norm", "min_obs_std"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         if self.target_kl is not None and not self.target_kl > 0:

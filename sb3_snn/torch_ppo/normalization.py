@@ -6,6 +6,8 @@ from typing import Any, Mapping
 
 import torch as th
 
+from sb3_snn.normalization import MIN_OBS_STD
+
 
 class RunningNorm:
     """SB3's ``RunningMeanStd`` in torch (float64, on the device): the running mean and variance of a
@@ -44,11 +46,14 @@ class Normalizer:
     :param clip_obs: bound of the standardised observations
     :param clip_reward: bound of the scaled rewards
     :param gamma: the discount of the return whose variance scales the rewards
+    :param min_obs_std: the floor under each observation entry's standard deviation
+        (:data:`sb3_snn.normalization.MIN_OBS_STD`)
     """
 
     def __init__(self, n_obs: int, num_envs: int, device: th.device, norm_obs: bool = True, norm_reward: bool = True,
-                 clip_obs: float = 10.0, clip_reward: float = 10.0, gamma: float = 0.99) -> None:
-        self.norm_obs, self.norm_reward = norm_obs, norm_reward
+                 clip_obs: float = 10.0, clip_reward: float = 10.0, gamma: float = 0.99,
+                 min_obs_std: float = MIN_OBS_STD) -> None:
+        self.norm_obs, self.norm_reward, self.min_obs_var = norm_obs, norm_reward, float(min_obs_std) ** 2
         self.clip_obs, self.clip_reward, self.gamma = clip_obs, clip_reward, gamma
         #: Running statistics of the raw observations, ``(n_obs,)``.
         self.obs = RunningNorm((n_obs,), device)
@@ -65,7 +70,7 @@ class Normalizer:
         """Observations as the policy sees them (standardised by the running statistics, clipped)."""
         if not self.norm_obs:
             return obs
-        z = (obs.to(th.float64) - self.obs.mean) / th.sqrt(self.obs.var + 1e-8)
+        z = (obs.to(th.float64) - self.obs.mean) / th.sqrt(self.obs.var.clamp(min=self.min_obs_var) + 1e-8)
         return z.clamp(-self.clip_obs, self.clip_obs).to(th.float32)
 
     def scale_rewards(self, reward: th.Tensor, done: th.Tensor) -> th.Tensor:

@@ -86,7 +86,7 @@ class TorchPPO:
         self.storage = RolloutStorage(cfg.n_steps, n, n_obs, n_act, self.device)
         #: Observation and reward normalisation (SB3's ``VecNormalize``, on the device).
         self.normalizer = Normalizer(n_obs, n, self.device, cfg.norm_obs, cfg.norm_reward, cfg.clip_obs,
-                                     cfg.clip_reward, cfg.gamma)
+                                     cfg.clip_reward, cfg.gamma, cfg.min_obs_std)
         self.low = th.as_tensor(env.single_action_space.low, device=self.device)
         self.high = th.as_tensor(env.single_action_space.high, device=self.device)
         self.num_timesteps = 0
@@ -296,11 +296,12 @@ class TorchPPO:
         ``model.save`` / ``stats.save`` give the files SB3's tools (and ``examples/evaluate.py``,
         ``sb3_snn.export``) read."""
         from stable_baselines3 import PPO
-        from stable_baselines3.common.vec_env import VecNormalize
+
+        from sb3_snn.normalization import vec_normalize
 
         cfg = self.config
-        stats = VecNormalize(venv, norm_obs=cfg.norm_obs, norm_reward=cfg.norm_reward, clip_obs=cfg.clip_obs,
-                             clip_reward=cfg.clip_reward, gamma=cfg.gamma)
+        stats = vec_normalize(venv, cfg.min_obs_std, norm_obs=cfg.norm_obs, norm_reward=cfg.norm_reward,
+                              clip_obs=cfg.clip_obs, clip_reward=cfg.clip_reward, gamma=cfg.gamma)
         for target, source in ((stats.obs_rms, self.obs_norm), (stats.ret_rms, self.ret_norm)):
             target.mean = source.mean.cpu().numpy().astype(np.float64)
             target.var = source.var.cpu().numpy().astype(np.float64)
