@@ -19,9 +19,14 @@ from gym_spacearm.engine import GraspEngine, TaskSettings
 from gym_spacearm.env import MODEL_PATH
 from gym_spacearm.objects import OBJECT_KINDS
 from gym_spacearm.scripted import ScriptedGraspPolicy
+from gym_spacearm.start import ResetConfig
 from gym_spacearm.vector import World
 
 VARIANTS = ("velcro", "floating", "drifting")
+#: The reset's draws fixed for every world (the kind's own mass and friction, a moderate drift and
+#: tumble), so that each world's expert lifts within the steps compared.
+PARITY_DRAWS = {"mass_scale": 1.0, "friction_scale": 1.0}
+PARITY_MOTION = {"drift_speed": 0.01, "tumble_rate": 0.1}   # m/s, rad/s: the drifting worlds
 #: One world per object kind and variant.
 WORLDS = [(kind.name, variant) for kind in OBJECT_KINDS for variant in VARIANTS]
 #: Control steps of the scripted expert before any pad touches a cube in these worlds.
@@ -33,14 +38,18 @@ def engines(warp_arrays: str = "numpy") -> tuple[GraspEngine, GraspEngine]:
     with the same nine worlds reset alike."""
     from gym_spacearm.warp_backend import WarpBackend
 
-    settings = TaskSettings.from_arguments(variant=VARIANTS)
+    # Upright cubes: a tilted cube squared by the squeeze is a chaotic contact, where float32 and
+    # float64 part ways within a few steps and the comparison would measure that instead.
+    settings = TaskSettings.from_arguments(variant=VARIANTS, reset_config=ResetConfig(free_orientation=False))
     made = []
     for make in (lambda m: BatchBackend(m, len(WORLDS), 1), lambda m: WarpBackend(m, len(WORLDS), arrays=warp_arrays)):
         model = mujoco.MjModel.from_xml_path(str(MODEL_PATH))
         settings.apply_to_model(model)
         engine = GraspEngine(make(model), settings)
         for i, (kind, variant) in enumerate(WORLDS):
-            engine.reset(np.array([i]), [np.random.default_rng(100 + i)], {"object_kind": kind, "variant": variant})
+            motion = PARITY_MOTION if variant == "drifting" else {}
+            engine.reset(np.array([i]), [np.random.default_rng(100 + i)],
+                         {"object_kind": kind, "variant": variant, **PARITY_DRAWS, **motion})
         made.append(engine)
     return made[0], made[1]
 

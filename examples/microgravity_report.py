@@ -1,12 +1,12 @@
-"""Print the microgravity physics and the scripted expert's rates per variant (docs/environment.md).
+"""Print the microgravity physics and the scripted expert's rates per named condition (docs/environment.md).
 
-    python examples/microgravity_report.py                 # 100 scripted episodes per variant
+    python examples/microgravity_report.py                 # 100 scripted episodes per condition
     python examples/microgravity_report.py --episodes 20   # quicker
 
 Every figure is measured on the real environment by :mod:`gym_spacearm.diagnostics`: the cabin
 air's drag time constants per object kind, the velcro pull-off force per kind, and the scripted
-expert's approach / grasp / lift rates, median step of the lift, peak contact-point speed and median peak
-pad force in each variant (seeds 1000, 1001, ...).
+expert's lift rate, peak contact-point speed (the largest and the median of the episodes' peaks)
+and median peak pad force in each condition of :mod:`gym_spacearm.conditions` (seeds 1000, 1001, ...).
 """
 
 from __future__ import annotations
@@ -18,9 +18,10 @@ import gymnasium as gym
 import numpy as np
 
 import gym_spacearm  # noqa: F401  (registers SpaceArmGrasp-v1)
-from gym_spacearm.diagnostics import drag_time_constants, pull_off_force, run_scripted
+from gym_spacearm.conditions import CONDITIONS
+from gym_spacearm.diagnostics import drag_time_constants, expert_rates, pull_off_force
 from gym_spacearm.env import MAX_EPISODE_STEPS
-from gym_spacearm.microgravity import VARIANTS, MicrogravityConfig
+from gym_spacearm.microgravity import MicrogravityConfig
 from gym_spacearm.objects import OBJECT_KINDS
 
 
@@ -45,21 +46,14 @@ def main(argv: list[str] | None = None) -> int:
               f"| {kind.mass * cfg.velcro_hold_acceleration:.2f} |")
     env.close()
 
-    print(f"\nScripted expert, {args.episodes} episodes per variant (seeds 1000-{999 + args.episodes}):\n")
-    print("| variant | approached | grasped | lifted | held at the end | median lift step "
-          "| max peak speed (m/s) | median peak pad force (N) |")
-    print("|---|---|---|---|---|---|---|---|")
-    for variant in VARIANTS:
-        env = gym.make("SpaceArmGrasp-v1", obs_mode="dict", variant=variant)
-        outcomes = [run_scripted(env, 1000 + i) for i in range(args.episodes)]
-        env.close()
-        rate = {k: np.mean([k in o.first for o in outcomes]) for k in ("approached", "grasped", "lifted")}
-        held = np.mean([bool(o.info["lifted"]) for o in outcomes])
-        steps = [o.first["lifted"] for o in outcomes if "lifted" in o.first]
-        speed = max(o.info["peak_contact_speed"] for o in outcomes)
-        force = np.median([o.info["peak_pad_force"] for o in outcomes])
-        print(f"| {variant} | {rate['approached']:.0%} | {rate['grasped']:.0%} | {rate['lifted']:.0%} "
-              f"| {held:.0%} | {np.median(steps) if steps else float('nan'):.0f} | {speed:.3f} | {force:.1f} |")
+    print(f"\nScripted expert, {args.episodes} episodes per condition (seeds 1000-{999 + args.episodes}):\n")
+    print("| condition | held out | lifted | peak contact-point speed, max / median (m/s) "
+          "| median peak pad force (N) |")
+    print("|---|---|---|---|---|")
+    for name, condition in CONDITIONS.items():
+        r = expert_rates(name, args.episodes, seed=1000)
+        print(f"| {name} | {'yes' if condition.held_out else 'no'} | {r.lift_rate:.0%} "
+              f"| {r.peak_contact_speed:.3f} / {r.median_peak_contact_speed:.3f} | {r.median_peak_pad_force:.1f} |")
     return 0
 
 

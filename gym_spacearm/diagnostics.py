@@ -39,7 +39,7 @@ def drag_time_constants(env, kind: str, speed: float = 0.05, spin: float = 1.0,
     of ``env``: the ``tau`` of ``v(T) = v(0) exp(-T / tau)`` over ``seconds``, starting from
     ``speed`` (m/s) and ``spin`` (rad/s), in mid-air with nothing to touch, the arm holding still
     (stepped through the env, so the air acts wherever the env's ``air_drag`` puts it). 8 s: one episode."""
-    env.reset(seed=0, options={"object_kind": kind, "variant": "floating"})
+    env.reset(seed=0, options={"object_kind": kind, "variant": "floating", "mass_scale": 1.0})
     place_object(env, CLEAR_OF_EVERYTHING, np.array([speed, 0.0, 0.0]), np.array([0.0, 0.0, spin]))
     base = env.unwrapped
     d, v = base.data, base.index.obj_dadr
@@ -54,10 +54,11 @@ def drag_time_constants(env, kind: str, speed: float = 0.05, spin: float = 1.0,
     return (-seconds / math.log(d.qvel[v] / speed), -seconds / math.log(d.qvel[v + 5] / spin))
 
 
-def pull_off_force(env, kind: str, rate: float = 2.0, release: float = 0.002) -> float:
+def pull_off_force(env, kind: str, rate: float = 2.0, release: float = 0.002, mass_scale: float = 1.0) -> float:
     """The force (N) along the lift axis at which a velcro-mounted cube of ``kind`` comes free,
-    pulled with a force ramping at ``rate`` (N/s) until it has moved ``release`` (m)."""
-    env.reset(seed=0, options={"object_kind": kind, "variant": "velcro"})
+    pulled with a force ramping at ``rate`` (N/s) until it has moved ``release`` (m); its mass is the
+    kind's times ``mass_scale``."""
+    env.reset(seed=0, options={"object_kind": kind, "variant": "velcro", "mass_scale": mass_scale})
     base = env.unwrapped
     m, d, body = base.model, base.data, base.index.obj_body
     start = d.xpos[body, LIFT_AXIS]
@@ -102,6 +103,7 @@ class ExpertRates:
     """The scripted expert in one named condition: episodes run, lifted, and the peaks over them.
 
     :param peak_contact_speed: m/s, the fastest contact point over every episode.
+    :param median_peak_contact_speed: m/s, the median over episodes of each one's fastest contact point.
     :param median_peak_pad_force: N, the median over episodes of each one's peak pad force.
     """
 
@@ -109,6 +111,7 @@ class ExpertRates:
     episodes: int
     lifted: int
     peak_contact_speed: float
+    median_peak_contact_speed: float
     median_peak_pad_force: float
 
     @property
@@ -142,4 +145,4 @@ def expert_rates(condition: str, episodes: int, seed: int = 0, batch: int = 32) 
             active &= ~ending
         lifted += int(got.sum())
         env.close()
-    return ExpertRates(condition, episodes, lifted, max(speeds), float(np.median(pad_forces)))
+    return ExpertRates(condition, episodes, lifted, max(speeds), float(np.median(speeds)), float(np.median(pad_forces)))

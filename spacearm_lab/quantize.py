@@ -22,23 +22,23 @@ import numpy as np
 import torch as th
 from stable_baselines3 import PPO
 
-from gym_spacearm.microgravity import DEFAULT_VARIANTS
+from gym_spacearm.conditions import CONDITIONS, TRAINING_CONDITION
 from sb3_snn.quantization import quantize_policy
 from spacearm_lab.evaluate import OBS_MODE_BY_SIZE
 from spacearm_lab.evaluate import make_venv as make_eval_venv
 from spacearm_lab.evaluation import evaluate_success
 
 
-def make_venv(obs_mode: str, n_envs: int, seed: int, stats: Path | None, variant: str):
-    """``n_envs`` envs of the full task, seeded ``seed, seed + 1, ...``, normalised like in training
-    (:func:`spacearm_lab.evaluate.make_venv`)."""
-    return make_eval_venv(obs_mode, n_envs, seed, stats, variant=tuple(variant.split(",")))
+def make_venv(obs_mode: str, n_envs: int, seed: int, stats: Path | None, condition: str):
+    """``n_envs`` envs of the full task in a named ``condition``, seeded ``seed, seed + 1, ...``,
+    normalised like in training (:func:`spacearm_lab.evaluate.make_venv`)."""
+    return make_eval_venv(obs_mode, n_envs, seed, stats, **CONDITIONS[condition].env_kwargs())
 
 
 def calibration_observations(model: PPO, obs_mode: str, episodes: int, seed: int, stats: Path | None,
-                             variant: str) -> np.ndarray:
+                             condition: str) -> np.ndarray:
     """The float policy's normalised observations over ``episodes`` episodes (one env each, run together)."""
-    venv = make_venv(obs_mode, episodes, seed, stats, variant)
+    venv = make_venv(obs_mode, episodes, seed, stats, condition)
     obs, seen = venv.reset(), []
     finished = np.zeros(episodes, dtype=bool)
     while not finished.all():
@@ -53,7 +53,7 @@ def success(policy, obs_mode: str, args: argparse.Namespace, stats: Path | None)
     """Approach, grasp and lift rates of ``policy`` over ``args.trials`` trials of ``args.n_envs`` envs."""
     rows = []
     for k in range(args.trials):
-        venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, stats, args.variant)
+        venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, stats, args.condition)
         report = evaluate_success(lambda obs: policy.predict(obs, deterministic=True)[0], venv, args.n_envs)
         venv.close()
         rows.append(report.as_dict())
@@ -70,7 +70,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--trials", type=int, default=10, help="independent trials K (default: %(default)s)")
     parser.add_argument("--n-envs", type=int, default=10, help="envs (episodes) per trial N (default: %(default)s)")
     parser.add_argument("--seed", type=int, default=1_000_000, help="seed of the first evaluation env (default: %(default)s)")
-    parser.add_argument("--variant", default=",".join(DEFAULT_VARIANTS), help="task variant (default: %(default)s)")
+    parser.add_argument("--condition", default=TRAINING_CONDITION, choices=list(CONDITIONS),
+                        help="the named condition episodes are drawn from (default: %(default)s)")
     parser.add_argument("--calibration-episodes", type=int, default=4, help="episodes of calibration observations")
     parser.add_argument("--calibration-seed", type=int, default=2_000_000, help="seed of the first calibration env")
     parser.add_argument("--per-tensor", action="store_true", help="one weight scale per tensor (default: per channel)")
@@ -90,13 +91,13 @@ def main(argv: list[str] | None = None) -> int:
     stats = args.model.parent / "final_vecnormalize.pkl"
     stats = stats if stats.is_file() else None
     calibration = calibration_observations(model, obs_mode, args.calibration_episodes, args.calibration_seed, stats,
-                                           args.variant)
+                                           args.condition)
     quantized, layers = quantize_policy(model.policy, calibration, bits=8, per_channel=not args.per_tensor)
-    result = {"model": str(args.model), "variant": args.variant, "calibration_observations": len(calibration),
+    result = {"model": str(args.model), "condition": args.condition, "calibration_observations": len(calibration),
               "weights": "per tensor" if args.per_tensor else "per channel",
               "input_scales": {q.name: q.input_scale for q in layers},
               "float32": success(model.policy, obs_mode, args, stats), "int8": success(quantized, obs_mode, args, stats)}
-    print(f"{args.model}: {obs_mode}, variant {args.variant}, {args.trials} trials x {args.n_envs} envs "
+    print(f"{args.model}: {obs_mode}, condition {args.condition}, {args.trials} trials x {args.n_envs} envs "
           f"(seeds {args.seed}-{args.seed + args.trials * args.n_envs - 1}); int8 calibrated on "
           f"{len(calibration)} observations, weights {result['weights']}")
     for name in ("float32", "int8"):

@@ -46,7 +46,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--policy", choices=sorted(POLICIES), default="snn")
     parser.add_argument("--obs-mode", choices=list(OBS_MODES), default="multimodal")
-    parser.add_argument("--variant", default=",".join(DEFAULT_VARIANTS), help=f"one of {list(VARIANTS)}")
+    parser.add_argument("--variant", default=",".join(DEFAULT_VARIANTS),
+                        help=f"task variants, from {list(VARIANTS)}, joined by commas (default: %(default)s)")
     parser.add_argument("--n-envs", type=int, default=8, help="parallel worlds (default: %(default)s)")
     parser.add_argument("--backend", choices=BACKENDS, default="batch", help="the engine's physics")
     parser.add_argument("--device", default="cpu", help="torch device of the rollouts and updates (cpu, cuda)")
@@ -62,8 +63,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--resume", action="store_true", help="continue from <out>/checkpoints/checkpoint.pt")
     parser.add_argument("--out", type=Path, default=Path("runs/torch_snn"))
     args = parser.parse_args(argv)
-    if args.variant not in VARIANTS:
-        parser.error(f"--variant must be one of {list(VARIANTS)}, got {args.variant!r}")
+    if not args.variant or any(v not in VARIANTS for v in args.variant.split(",")):
+        parser.error(f"--variant must be one of {list(VARIANTS)} or several joined by commas, got {args.variant!r}")
     for name in ("n_envs", "total_timesteps"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
@@ -83,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     config, policy_kwargs = PPOConfig.from_sb3(recipe.ppo_kwargs(config_file, args.policy))
     schedule = recipe.curriculum_schedule(config_file) if args.curriculum else None
     stage = recipe.first_stage(args.curriculum)
-    env_kwargs = recipe.env_kwargs(args.obs_mode, [args.variant], stage)
+    env_kwargs = recipe.env_kwargs(args.obs_mode, args.variant.split(","), stage)
     if args.backend == "batch" and args.device == "cpu":
         # the C engine's numpy arithmetic is the faster one on the CPU: its arrays become tensors at the step
         env = TorchVectorAdapter(SpaceArmGraspVectorEnv(args.n_envs, backend="batch", **env_kwargs), device="cpu")
@@ -109,7 +110,8 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - start
     env.close()
 
-    sb3_env = DummyVecEnv([lambda: gymnasium.make("SpaceArmGrasp-v1", obs_mode=args.obs_mode, variant=args.variant)])
+    sb3_env = DummyVecEnv([lambda: gymnasium.make("SpaceArmGrasp-v1", obs_mode=args.obs_mode,
+                                                    variant=tuple(args.variant.split(",")))])
     sb3_model, stats = model.to_sb3(sb3_env)
     sb3_model.save(args.out / "final_model.zip")
     stats.save(str(args.out / "final_vecnormalize.pkl"))

@@ -96,12 +96,13 @@ def test_a_lunge_at_a_floating_object_only_nudges_it(make_env):
 
 
 def test_fingers_close_at_the_gripper_speed_limit(make_env):
-    """A full close command moves each finger at most max_finger_speed (0.1 m/s): 12 cm to 4 cm
-    takes 0.4 s, not the single 20 ms step an unlimited 20 N servo took."""
+    """A full close command moves each finger at most max_finger_speed (0.1 m/s): a full close takes
+    about 1 s (the damped servo follows its slewed target 0.2 s behind), not the single 20 ms step
+    an unlimited 20 N servo took."""
     env = make_env(obs_mode="dict", variant="floating")
     env.reset(seed=0)
     gaps = [float(env.unwrapped.last_frame["gap"])]
-    for _ in range(30):
+    for _ in range(50):
         env.step(np.array([0, 0, 0, 0, 0, 0, -1], dtype=np.float32))
         gaps.append(float(env.unwrapped.last_frame["gap"]))
     per_step = -np.diff(gaps)

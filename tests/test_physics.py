@@ -154,9 +154,8 @@ def test_velcro_pull_off_force_scales_with_the_mass(make_env, kind):
 
 
 def test_velcro_follows_the_mass_scale(make_env):
-    env = make_env(obs_mode="dict", variant="velcro",
-                   microgravity_config=MicrogravityConfig(mass_scale=(2.0, 2.0)))
-    assert pull_off_force(env, "tool_box") == pytest.approx(2 * 0.4 * 15.0, rel=0.03)
+    env = make_env(obs_mode="dict", variant="velcro")
+    assert pull_off_force(env, "tool_box", mass_scale=2.0) == pytest.approx(2 * 0.4 * 15.0, rel=0.03)
     assert env.unwrapped.object_mass == pytest.approx(0.8)
 
 
@@ -179,3 +178,18 @@ def test_velcro_object_is_at_rest_on_the_pad(make_env):
     f = env.unwrapped.last_frame
     assert abs(f["lift"]) < 3e-3                             # it settles into the soft pad, no more
     assert np.linalg.norm(f["obj_linvel"]) < 1e-3
+
+
+def test_the_physics_cost_benchmark_times_every_feature(capsys):
+    """benchmarks/bench_physics_features.py (a tiny budget): a row per feature, each a ratio."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_physics_features.py"
+    spec = importlib.util.spec_from_file_location("bench_physics_features", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    assert bench.main(["--steps", "200", "--steps-per-restore", "50", "--engine-steps", "5"]) == 0
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| ") and "---" not in line]
+    assert rows[0].startswith("| feature") and len(rows) == 1 + 5 + 2      # the header, 5 features, 2 engine rows
+    assert all(float(row.rstrip(" |").rsplit("|", 1)[1]) > 0 for row in rows[1:])

@@ -8,9 +8,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import mujoco
 import pytest
 from conftest import load_script
 
+from gym_spacearm.conditions import CONDITIONS
+from gym_spacearm.microgravity import DEFAULT_VARIANTS
 from spacearm_lab import study
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -30,42 +33,44 @@ MICROGRAVITY = ROOT / "results" / "microgravity"
 
 
 def test_the_microgravity_model_is_committed_with_its_evidence():
-    """Model, normalisation statistics, the command that made it and its evaluation on every variant."""
+    """Model, normalisation statistics, the command that made it and its evaluation in every condition."""
     assert (MICROGRAVITY / "final_model.zip").is_file() and (MICROGRAVITY / "final_vecnormalize.pkl").is_file()
     args = json.loads((MICROGRAVITY / "args.json").read_text())
-    assert args["variant"] == "drifting" and args["policy"] == "snn" and args["obs_mode"] == "multimodal"
+    assert args["variant"] == ",".join(DEFAULT_VARIANTS) and args["policy"] == "snn" and args["obs_mode"] == "multimodal"
     assert "python examples/train.py" in (MICROGRAVITY / "README.md").read_text()
-    for variant in ("drifting", "floating", "velcro"):
-        summary = json.loads((MICROGRAVITY / f"eval_{variant}" / "summary.json").read_text())
-        assert summary["variant"] == variant and summary["episodes"] == 100
+    for condition in CONDITIONS:
+        summary = json.loads((MICROGRAVITY / "eval" / condition / "summary.json").read_text())
+        assert summary["condition"] == condition and summary["episodes"] == 100
+        assert summary["versions"]["mujoco"] == mujoco.__version__
 
 
-def test_the_results_page_quotes_the_committed_evaluations():
-    """docs/results.md's microgravity table is the committed evaluations, not numbers typed by hand."""
-    text = (ROOT / "docs" / "results.md").read_text()
-    for variant in ("drifting", "floating", "velcro"):
-        summary = json.loads((MICROGRAVITY / f"eval_{variant}" / "summary.json").read_text())
-        row = next(line for line in text.splitlines() if line.startswith(f"| `{variant}`"))
+def test_the_conditions_table_is_the_committed_evaluations_and_the_pages_show_it():
+    """eval/conditions.md (which docs/results.md includes and the README copies) is the summaries'
+    rates, not numbers typed by hand."""
+    table = (MICROGRAVITY / "eval" / "conditions.md").read_text()
+    for condition in CONDITIONS:
+        summary = json.loads((MICROGRAVITY / "eval" / condition / "summary.json").read_text())
+        row = next(line for line in table.splitlines() if line.startswith(f"| {condition} |"))
         cells = [c.strip() for c in row.strip("|").split("|")]
-        rates = [f"{summary[k]:.0%}".replace("%", " %") for k in
-                 ("approached_rate", "grasped_rate", "lifted_rate", "held_at_end_rate")]
-        assert cells[1:5] == rates, (variant, cells, rates)
+        assert cells[2:5] == [f"{summary[k]:.0%}" for k in ("approached_rate", "grasped_rate", "lifted_rate")], row
+    assert '--8<-- "results/microgravity/eval/conditions.md"' in (ROOT / "docs" / "results.md").read_text()
+    assert table in (MICROGRAVITY / "README.md").read_text()
 
 
 @pytest.mark.slow
 def test_evaluate_reproduces_the_first_trial_of_the_microgravity_model(tmp_path):
-    """Deterministic policy, fixed seeds: trial 1 of 10 envs on the drifting cube gives the committed row.
+    """Deterministic policy, fixed seeds: trial 1 of 10 envs in the training distribution gives the committed row.
 
     Marked slow because it is exact only on the kind of machine that made the table: a different
     CPU may round MuJoCo's or torch's sums differently and flip an episode.
     """
     result = subprocess.run(
         [sys.executable, str(ROOT / "examples" / "evaluate.py"), str(MICROGRAVITY / "final_model.zip"),
-         "--variant", "drifting", "--trials", "1", "--n-envs", "10", "--out", str(tmp_path),
+         "--condition", "default", "--trials", "1", "--n-envs", "10", "--out", str(tmp_path),
          "--figure-episodes", "0", "--video-episodes", "0", "--energy-episodes", "0"],
         capture_output=True, text=True, timeout=900, cwd=ROOT)
     assert result.returncode == 0, result.stderr
-    with open(MICROGRAVITY / "eval_drifting" / "success.csv") as f:
+    with open(MICROGRAVITY / "eval" / "default" / "success.csv") as f:
         committed = next(csv.DictReader(f))
     with open(tmp_path / "success.csv") as f:
         again = next(csv.DictReader(f))
@@ -82,10 +87,9 @@ def test_the_nir_model_is_committed_with_its_evidence_and_quoted():
         assert (NIR / name).is_file(), name
     assert json.loads((NIR / "args.json").read_text())["reset_mechanism"] == "zero"
     text = (ROOT / "docs" / "nir.md").read_text()
-    for folder in (NIR, MICROGRAVITY):
-        lifted = json.loads((folder / "eval_drifting" / "summary.json").read_text())["lifted_rate"]
-        row = next(line for line in text.splitlines() if f"(`results/{folder.name}/`)" in line)
-        assert f"**{lifted:.0%}**".replace("%", " %") in row, (folder.name, row)
+    lifted = json.loads((NIR / "eval_drifting" / "summary.json").read_text())["lifted_rate"]
+    row = next(line for line in text.splitlines() if "(`results/nir/`)" in line)
+    assert f"**{lifted:.0%}**".replace("%", " %") in row, row
 
 
 @pytest.mark.parametrize("name", ["mujoco_tasks", "mujoco_tasks_ablations/shared_encoder",
