@@ -145,6 +145,7 @@ def test_the_microgravity_study_commits_every_reported_run_with_its_evidence():
 
 
 
+@pytest.mark.slow
 def test_the_microgravity_studys_statistics_are_recomputed_from_its_committed_csvs(tmp_path):
     """``python examples/study_stats.py`` on a copy of runs.csv and curves.csv gives the committed
     stats.json and stats.md to the last bootstrap draw (the bootstrap is seeded; nothing else counts)."""
