@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from gym_spacearm.ops import namespace
+from gym_spacearm.vecmath import QUAT_TO_MATRIX, quat_to_matrix
 
 #: Where cabin air acts: ``"object"`` (the free object only, applied by the engine: the default),
 #: ``"all"`` (MuJoCo's fluid model on every body, ``opt.density`` / ``opt.viscosity``), ``"none"``.
@@ -57,40 +58,15 @@ def wrench_coefficients(box: np.ndarray, density: float, viscosity: float) -> tu
     return linear, xp.stack([0.5 * density * areas, density * lever / 64.0], axis=-2)
 
 
-def _quat_to_matrix_map() -> np.ndarray:
-    """``(16, 9)``: the rotation matrix (row-major) of a unit quaternion ``q`` as ``outer(q, q)``
-    (flattened) times this; MuJoCo's ``mju_quat2Mat`` formula (``q00 + q11 - q22 - q33``, ...)."""
-    entries = {0: {(0, 0): 1, (1, 1): 1, (2, 2): -1, (3, 3): -1}, 4: {(0, 0): 1, (1, 1): -1, (2, 2): 1, (3, 3): -1},
-               8: {(0, 0): 1, (1, 1): -1, (2, 2): -1, (3, 3): 1},
-               1: {(1, 2): 2, (0, 3): -2}, 2: {(1, 3): 2, (0, 2): 2}, 3: {(1, 2): 2, (0, 3): 2},
-               5: {(2, 3): 2, (0, 1): -2}, 6: {(1, 3): 2, (0, 2): -2}, 7: {(2, 3): 2, (0, 1): 2}}
-    table = np.zeros((16, 9))
-    for entry, terms in entries.items():
-        for (i, j), weight in terms.items():
-            table[4 * i + j, entry] = weight
-    return table
-
-
-#: ``outer(q, q).reshape(16) @ QUAT_TO_MATRIX`` is the row-major rotation matrix of unit ``q``.
-QUAT_TO_MATRIX = _quat_to_matrix_map()
-
-
-def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
-    """``(..., 3, 3)`` the rotation matrices of unit quaternions ``quat`` ``(..., 4)`` ``(w, x, y, z)``:
-    one product and one matrix product, whatever the batch (few array calls for one world)."""
-    batch = tuple(quat.shape[:-1])
-    products = (quat[..., :, None] * quat[..., None, :]).reshape(batch + (16,))
-    return (products @ namespace(quat).asarray(QUAT_TO_MATRIX, quat)).reshape(batch + (3, 3))
-
-
 def object_air_wrench(quat: np.ndarray, angular: np.ndarray, linear: np.ndarray,
-                      coefficients: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+                      coefficients: tuple[np.ndarray, np.ndarray], table: np.ndarray = QUAT_TO_MATRIX) -> np.ndarray:
     """``(..., 6)`` the world-frame ``[force, torque]`` (``xfrc_applied``'s layout) of the air on a
     body whose inertial frame has orientation ``quat`` ``(..., 4)``, moving at world-frame ``angular``
     and ``linear`` centre-of-mass velocities ``(..., 3)``; ``coefficients`` of
-    :func:`wrench_coefficients`."""
+    :func:`wrench_coefficients`; ``table``: :data:`~gym_spacearm.vecmath.QUAT_TO_MATRIX` as an
+    array of ``quat``'s kind (a caller on a device passes its own copy, made once)."""
     xp = namespace(quat)
-    rotation = quat_to_matrix(quat)                                       # (..., 3, 3), body -> world
+    rotation = quat_to_matrix(quat, table)                                # (..., 3, 3), body -> world
     local = xp.stack([linear, angular], axis=-2) @ rotation                # (..., 2, 3): rows R^T v
     stokes, drag = coefficients
     wrench = (-(stokes * local) - drag * xp.abs(local) * local) @ xp.swapaxes(rotation, -1, -2)   # rows R w

@@ -44,7 +44,7 @@ from gym_spacearm.microgravity import DEFAULT_VARIANTS, Conditions, Microgravity
 from gym_spacearm.objects import OBJECT_KINDS, object_kind_index
 from gym_spacearm.ops import NUMPY, namespace
 from gym_spacearm.start import PAD_TOP, ResetConfig, StartDraw, draw_start, half_height
-from gym_spacearm.vecmath import clip, cross
+from gym_spacearm.vecmath import QUAT_TO_MATRIX, clip, cross
 
 #: Physics steps of 4 ms (the MJCF's timestep) per control step: 5, so the controller runs at 50 Hz
 #: (``dt = 0.02 s``). 4 ms halves the physics cost of 2 ms and held every scripted grasp.
@@ -146,7 +146,8 @@ class TaskSettings:
 
 
 #: The sites of the gripper's points that can touch the object, where the speed limit holds: the
-#: gripper centre (first), the fingertip pads' centres and ends, the palm face's corners.
+#: gripper centre and the left and right pad centres first (the frame's tips, in that order), then
+#: the pads' ends and the palm face's corners.
 CONTACT_POINT_SITES: tuple[str, ...] = ("grip_site", "left_tip", "right_tip", "left_end", "right_end",
                                         "palm_corner_1", "palm_corner_2", "palm_corner_3", "palm_corner_4")
 #: The contact sensors of the gripper's parts (net force of each on the object).
@@ -169,7 +170,6 @@ class ModelIndex:
         self.finger_dadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in ("finger_left", "finger_right")])
         self.adhesion_act = m.actuator("velcro_adhesion").id
         self.grip_site = m.site("grip_site").id
-        self.tip_sites = np.array([self.grip_site, m.site("left_tip").id, m.site("right_tip").id])
         self.grip_body = int(m.site_bodyid[self.grip_site])
         self.contact_sites = np.array([m.site(n).id for n in CONTACT_POINT_SITES])
         self.contact_bodies = m.site_bodyid[self.contact_sites].copy()
@@ -309,9 +309,9 @@ class GraspEngine:
         self._arm_range, self._arm_low, self._qpos_scale = dev(ix.arm_range), dev(ix.arm_low), dev(ix.qpos_scale)
         self._divergence_ids = dev(_DIVERGENCE_IDS)
         # The index arrays a step reads with, on the device (the model's ids, :class:`ModelIndex`).
-        (self._tip_sites, self._arm_qadr, self._arm_dadr, self._pad_force_idx, self._arm_act, self._finger_act,
+        (self._arm_qadr, self._arm_dadr, self._pad_force_idx, self._arm_act, self._finger_act,
          self._contact_sites, self._contact_bodies, self._finger_points, self._gripper_force_idx, self._finger_dadr) = (
-            dev(getattr(ix, name)) for name in ("tip_sites", "arm_qadr", "arm_dadr", "pad_force_idx", "arm_act",
+            dev(getattr(ix, name)) for name in ("arm_qadr", "arm_dadr", "pad_force_idx", "arm_act",
                                                 "finger_act", "contact_sites", "contact_bodies", "finger_points",
                                                 "gripper_force_idx", "finger_dadr"))
         # The one episode state.
@@ -321,6 +321,7 @@ class GraspEngine:
         self.side = dev(np.zeros(n))
         # The constants of the air's wrench on each world's object (cabin_air.wrench_coefficients).
         self.air_coefficients = tuple(dev(c) for c in wrench_coefficients(np.ones((n, 3)), 0.0, 0.0))
+        self._quat_to_matrix = dev(QUAT_TO_MATRIX)
         self.air_wrench = dev(np.zeros((n, 6)))  # the air's [force N, torque N m] in xfrc_applied now
         self.object_start = dev(np.zeros((n, 3)))
         self.hold_origin = dev(np.full(n, np.nan))
@@ -388,7 +389,8 @@ class GraspEngine:
         friction[:, 0] *= friction_scale
         put(self._geom_friction, (ids, g), friction)
         put(self._body_mass, (ids, body), mass)
-        put(self._body_inertia, (ids, body), (mass * side ** 2 / 6.0)[:, None])
+        inertia = mass * side ** 2 / 6.0                # kg m^2: a uniform cube's, about every axis
+        put(self._body_inertia, (ids, body), inertia[:, None])
         put(self._gainprm, (ids, ix.adhesion_act, 0), mass * s.microgravity_config.velcro_hold_acceleration)
         # Mass-dependent constants (body_invweight0, ...) that the constraint solver scales by.
         b.set_const(ids)
@@ -416,7 +418,7 @@ class GraspEngine:
             self.conditions[i] = c
         put(self.side, ids, side)
         air = s.microgravity_config
-        box = inertia_box(mass, np.repeat((mass * side ** 2 / 6.0)[:, None], 3, axis=1))
+        box = inertia_box(mass, np.repeat(inertia[:, None], 3, axis=1))
         for target, values in zip(self.air_coefficients, wrench_coefficients(box, air.air_density, air.air_viscosity),
                                   strict=True):
             put(target, ids, values)
@@ -510,7 +512,8 @@ class GraspEngine:
         if air.air_drag != "object" or not self.frame:
             return
         f, body = self.frame, self.index.obj_body
-        wrench = object_air_wrench(self._xiquat[:, body], f["obj_angvel"], f["obj_linvel"], self.air_coefficients)
+        wrench = object_air_wrench(self._xiquat[:, body], f["obj_angvel"], f["obj_linvel"], self.air_coefficients,
+                                   self._quat_to_matrix)
         self._xfrc_applied[:, body] += wrench - self.air_wrench
         self.air_wrench[:] = wrench
 
@@ -573,7 +576,7 @@ class GraspEngine:
         point_linvel = point_cvel[..., 3:] - cross(points - self._subtree_com[:, ix.grip_root][:, None],
                                                    point_cvel[..., :3])
         return Readings(
-            tips=self._site_xpos[:, self._tip_sites], grip_quat=self._site_xquat[:, ix.grip_site],
+            tips=points[:, :3], grip_quat=self._site_xquat[:, ix.grip_site],
             obj_pos=self._xpos[:, obj], obj_quat=self._xquat[:, obj],
             obj_vel=self._velocity(obj, ix.obj_root, self._xipos[:, obj]),
             grip_vel=self._velocity(ix.grip_body, ix.grip_root, self._site_xpos[:, ix.grip_site]),

@@ -46,3 +46,30 @@ def quat_axes(quat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     x_axis = xp.stack([1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)], axis=-1)
     z_axis = xp.stack([2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)], axis=-1)
     return x_axis, z_axis
+
+
+def _quat_to_matrix_map() -> np.ndarray:
+    """``(16, 9)``: the rotation matrix (row-major) of a unit quaternion ``q`` as ``outer(q, q)``
+    (flattened) times this; MuJoCo's ``mju_quat2Mat`` formula (``q00 + q11 - q22 - q33``, ...)."""
+    entries = {0: {(0, 0): 1, (1, 1): 1, (2, 2): -1, (3, 3): -1}, 4: {(0, 0): 1, (1, 1): -1, (2, 2): 1, (3, 3): -1},
+               8: {(0, 0): 1, (1, 1): -1, (2, 2): -1, (3, 3): 1},
+               1: {(1, 2): 2, (0, 3): -2}, 2: {(1, 3): 2, (0, 2): 2}, 3: {(1, 2): 2, (0, 3): 2},
+               5: {(2, 3): 2, (0, 1): -2}, 6: {(1, 3): 2, (0, 2): -2}, 7: {(2, 3): 2, (0, 1): 2}}
+    table = np.zeros((16, 9))
+    for entry, terms in entries.items():
+        for (i, j), weight in terms.items():
+            table[4 * i + j, entry] = weight
+    return table
+
+
+#: ``outer(q, q).reshape(16) @ QUAT_TO_MATRIX`` is the row-major rotation matrix of unit ``q``.
+QUAT_TO_MATRIX = _quat_to_matrix_map()
+
+
+def quat_to_matrix(quat: np.ndarray, table: np.ndarray = QUAT_TO_MATRIX) -> np.ndarray:
+    """``(..., 3, 3)`` the rotation matrices of unit quaternions ``quat`` ``(..., 4)`` ``(w, x, y, z)``:
+    one product and one matrix product, whatever the batch (few array calls for one world).
+    ``table`` is :data:`QUAT_TO_MATRIX`, given as a tensor on ``quat``'s device for tensors."""
+    batch = tuple(quat.shape[:-1])
+    products = (quat[..., :, None] * quat[..., None, :]).reshape(batch + (16,))
+    return (products @ table).reshape(batch + (3, 3))
