@@ -170,6 +170,7 @@ nav:
           - energy_report: api/sb3_snn.energy_report.md
           - quantization: api/sb3_snn.quantization.md
           - normalization: api/sb3_snn.normalization.md
+          - nonfinite: api/sb3_snn.nonfinite.md
           - export: api/sb3_snn.export.md
           - checkpoints: api/sb3_snn.checkpoints.md
           - provenance: api/sb3_snn.provenance.md

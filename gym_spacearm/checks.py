@@ -60,7 +60,8 @@ def check_fields(config: Any, bounds: Mapping[str, tuple[float, float]] | None =
                  choices: Mapping[str, tuple[Any, ...]] | None = None, **kinds: tuple[str, ...]) -> None:
     """Check every field of the dataclass instance ``config``.
 
-    :param bounds: field -> closed interval, for the fields of kind ``"bounded_range"``.
+    :param bounds: field -> closed interval, for the fields of kind ``"bounded"`` (a number inside
+        it) and ``"bounded_range"`` (a pair inside it).
     :param choices: field -> its allowed values (each such field is checked against them).
     :param kinds: kind -> field names; the kinds are those of :data:`KINDS`, plus ``"flag"`` (a
         bool), ``"<kind>_range"`` (a ``(low, high)`` pair of that kind) and ``"bounded_range"`` (a
@@ -81,6 +82,8 @@ def check_fields(config: Any, bounds: Mapping[str, tuple[float, float]] | None =
         elif kind == "flag":
             if not isinstance(value, (bool, np.bool_)):
                 raise ValueError(f"{where} must be True or False, got {value!r}")
+        elif kind == "bounded":
+            check_number(where, value, bounds=bounds[name])
         elif kind == "bounded_range":
             object.__setattr__(config, name, check_range(where, value, bounds=bounds[name]))
         elif kind.endswith("_range"):

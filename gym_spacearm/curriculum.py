@@ -91,6 +91,14 @@ DEFAULT_STAGES: tuple[Stage, ...] = (
 DEFAULT_STAGE = 3
 
 
+def check_stages(stages: object) -> tuple[Stage, ...]:
+    """``stages`` as a tuple if it is a non-empty sequence of :class:`Stage`, else ``ValueError``."""
+    checked = tuple(stages) if isinstance(stages, (list, tuple)) else ()
+    if not checked or not all(isinstance(st, Stage) for st in checked):
+        raise ValueError(f"stages must be a non-empty sequence of gym_spacearm.curriculum.Stage, got {stages!r}")
+    return checked
+
+
 def check_stage(stage: int, stages: tuple[Stage, ...] = DEFAULT_STAGES) -> int:
     """Return ``stage`` as an int if it numbers one of ``stages`` (1-based), else raise ``ValueError``."""
     allowed = list(range(1, len(stages) + 1))

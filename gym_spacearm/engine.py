@@ -37,7 +37,7 @@ from gym_spacearm.control import (
     finger_servo_targets,
     joint_targets,
 )
-from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, SUCCESS_KEYS, Stage, check_stage
+from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, SUCCESS_KEYS, Stage, check_stage, check_stages
 from gym_spacearm.layout import LAYOUTS, MODALITIES, Layout
 from gym_spacearm.measure import Readings, measure
 from gym_spacearm.microgravity import DEFAULT_VARIANTS, Conditions, MicrogravityConfig, check_variants
@@ -101,7 +101,7 @@ class TaskSettings:
             object.__setattr__(self, name, value if value is not None else kind())
         if isinstance(self.frame_skip, bool) or not isinstance(self.frame_skip, (int, np.integer)) or self.frame_skip < 1:
             raise ValueError(f"frame_skip must be an int >= 1, got {self.frame_skip!r}")
-        stages = tuple(self.stages)
+        stages = check_stages(self.stages)
         reward_terms = R.check_reward_terms(self.reward_terms)
         names = [t.name for t in reward_terms]
         for k, st in enumerate(stages, 1):

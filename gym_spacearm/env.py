@@ -240,6 +240,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         #: The step engine, one world, on this env's model and data.
         self.engine = GraspEngine(DataBackend(self.model, self.data), settings)
         self.control_dt = self.engine.control_dt
+        self._timestep = float(self.model.opt.timestep)   # s: the engine's control law is tuned to it
         self._has_reset = False
         if render_mode is not None:  # an env left open frees its GL context before the interpreter's teardown
             atexit.register(_close_renderer_at_exit, weakref.ref(self))
@@ -270,7 +271,16 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         finally:
             self._reset_options = None
 
+    def _check_model_timestep(self) -> None:
+        """The model's physics step must stay the one the env was built with: the controller's gains,
+        its speed limit per control step and ``dt`` all derive from it."""
+        if self.model.opt.timestep != self._timestep:
+            raise ValueError(f"model.opt.timestep must stay {self._timestep} s (the MJCF's; the control law, "
+                             f"the speed limit and dt = {self.control_dt} s derive from it), got "
+                             f"{self.model.opt.timestep}; set frame_skip= at make to change the control rate")
+
     def reset_model(self) -> dict[str, np.ndarray]:
+        self._check_model_timestep()
         self.engine.reset(np.zeros(1, dtype=int), [self.np_random], self._reset_options)
         self._has_reset = True
         return self._observation()
@@ -307,6 +317,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     def step(self, action: np.ndarray):
         if not self._has_reset:
             raise RuntimeError("step() before reset(): call reset() first")
+        self._check_model_timestep()
         result = self.engine.step(self._check_action(action)[None])
         info: dict[str, Any] = {key: column[0].item() for key, column in result.info_columns().items()}
         if result.errors:
@@ -317,7 +328,11 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
                 bool(result.diverged[0]), info)
 
     def _check_action(self, action) -> np.ndarray:
-        action = np.asarray(action, dtype=np.float64)
+        try:
+            action = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be an array of numbers of shape {self.action_space.shape} in [-1, 1], "
+                             f"got {action!r}") from None
         if action.shape != self.action_space.shape:
             raise ValueError(
                 f"action must have shape {self.action_space.shape} for control_mode="

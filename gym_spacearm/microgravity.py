@@ -51,6 +51,13 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "mass_scale": (0.1, 10.0), "friction_scale": (0.1, 10.0),
 }
 
+#: Bounds of the cabin's physical constants: air density (kg/m^3; sea-level air is 1.2, water 1000:
+#: 10 allows any pressurised gas a cabin may hold), air viscosity (Pa s; air 1.8e-5, water 1e-3) and
+#: the velcro's hold (m/s^2; 0 is no hold, 100 already holds ten times what the pads can pull).
+CABIN_BOUNDS: dict[str, tuple[float, float]] = {
+    "air_density": (0.0, 10.0), "air_viscosity": (0.0, 1e-3), "velcro_hold_acceleration": (0.0, 100.0),
+}
+
 
 @dataclass(frozen=True)
 class MicrogravityConfig:
@@ -76,7 +83,7 @@ class MicrogravityConfig:
     friction_scale: tuple[float, float] = (0.7, 1.3)  # factor on the object's sliding friction
 
     def __post_init__(self) -> None:
-        check_fields(self, bounds=BOUNDS, nonnegative=("air_density", "air_viscosity", "velcro_hold_acceleration"),
+        check_fields(self, bounds={**BOUNDS, **CABIN_BOUNDS}, bounded=tuple(CABIN_BOUNDS),
                      bounded_range=tuple(BOUNDS), choices={"air_drag": AIR_DRAG_MODES})
 
 
@@ -123,6 +130,8 @@ def draw_conditions(rng: np.random.Generator, variants: tuple[str, ...], kind: i
     The draws happen in a fixed order whatever the options, so that fixing one quantity does not
     change the others for a given seed.
     """
+    if options is not None and not isinstance(options, Mapping):
+        raise ValueError(f"options must be a dict of reset options ({list(RESET_OPTIONS)}) or None, got {options!r}")
     options = dict(options or {})
     unknown = set(options) - set(RESET_OPTIONS)
     if unknown:
@@ -143,15 +152,19 @@ def draw_conditions(rng: np.random.Generator, variants: tuple[str, ...], kind: i
     if "object_kind" in options:
         kind = object_kind_index(options["object_kind"])
     draws.update(_fixed_draws(options))
-    if variant != "drifting":
-        for name in ("drift_speed", "tumble_rate"):
-            if options.get(name):
-                raise ValueError(f"options[{name!r}] applies to the 'drifting' variant only; this "
-                                 f"episode's variant is {variant!r}")
-        draws["drift_speed"] = draws["tumble_rate"] = 0.0
-    if variant == "velcro":
-        draws["float_height"] = 0.0
+    _zero_what_the_variant_lacks(variant, draws, options)
     return Conditions(variant=variant, kind=drawn_kind if kind is None else int(kind), **draws)
+
+
+def _zero_what_the_variant_lacks(variant: str, draws: dict[str, float], options: Mapping[str, Any]) -> None:
+    """Set to 0 the draws ``variant`` has none of (motion unless drifting, the gap for velcro); an
+    option that fixes one of them to a nonzero value is a ``ValueError``."""
+    lacks = {"velcro": ("float_height", "drift_speed", "tumble_rate"), "floating": ("drift_speed", "tumble_rate")}
+    for name in lacks.get(variant, ()):
+        if options.get(name):
+            applies = "the free variants ('floating', 'drifting')" if name == "float_height" else "the 'drifting' variant"
+            raise ValueError(f"options[{name!r}] applies to {applies} only; this episode's variant is {variant!r}")
+        draws[name] = 0.0
 
 
 def _fixed_draws(options: Mapping[str, Any]) -> dict[str, float]:

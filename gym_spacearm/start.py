@@ -21,6 +21,14 @@ from gym_spacearm.microgravity import Conditions, MicrogravityConfig, draw_condi
 #: Height (m, world z) of the velcro pad's top surface.
 PAD_TOP = 0.115
 
+#: Where an object may start (m, world x and y): over the locker's top (the MJCF's ``locker`` geom,
+#: centre x 0.55, half sizes 0.2 and 0.28; ``tests/test_env_api.py`` checks them against the model).
+#: A start outside it would leave the object beyond the workspace, an episode that cannot succeed.
+#: Yaw (rad) up to a half turn, the home posture's noise (rad) up to 0.5.
+START_BOUNDS: dict[str, tuple[float, float]] = {
+    "object_x": (0.35, 0.75), "object_y": (-0.28, 0.28), "object_yaw": (0.0, math.pi), "joint_noise": (0.0, 0.5),
+}
+
 
 @dataclass(frozen=True)
 class ResetConfig:
@@ -35,8 +43,8 @@ class ResetConfig:
     free_orientation: bool = True
 
     def __post_init__(self) -> None:
-        check_fields(self, finite_range=("object_x", "object_y"), nonnegative=("object_yaw", "joint_noise"),
-                     flag=("free_orientation",))
+        check_fields(self, bounds=START_BOUNDS, bounded_range=("object_x", "object_y"),
+                     bounded=("object_yaw", "joint_noise"), flag=("free_orientation",))
 
 
 @dataclass(frozen=True)

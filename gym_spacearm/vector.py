@@ -176,6 +176,8 @@ class SpaceArmGraspVectorEnv(VectorEnv):
     def __init__(self, num_envs: int, obs_mode: str = "multimodal", max_episode_steps: int = MAX_EPISODE_STEPS,
                  num_threads: int | None = None, copy: bool = True, backend: str | None = None,
                  device: str | None = None, **env_kwargs: Any) -> None:
+        if not isinstance(copy, (bool, np.bool_)):
+            raise ValueError(f"copy must be True or False, got {copy!r}")
         backend = backend if backend is not None else ("batch" if device is None else "warp")
         settings, model = vector_task(type(self).__name__, num_envs, max_episode_steps, backend, env_kwargs)
         self.obs_mode = check_obs_mode(obs_mode)
@@ -242,13 +244,8 @@ class SpaceArmGraspVectorEnv(VectorEnv):
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
         """Reset every world; an int ``seed`` seeds world ``i`` with ``seed + i``."""
+        seeds = self._world_seeds(seed)
         super().reset(seed=seed if isinstance(seed, (int, np.integer)) or seed is None else None)
-        if seed is None or isinstance(seed, (int, np.integer)):
-            seeds = [None if seed is None else int(seed) + i for i in range(self.num_envs)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"seed must be an int, None or a list of {self.num_envs} seeds, got {seed!r}")
         for i, s in enumerate(seeds):
             if s is not None:   # as Env.reset: a seed starts a new generator, None keeps the current one
                 self._rngs[i] = seeding.np_random(s)[0]
@@ -256,6 +253,21 @@ class SpaceArmGraspVectorEnv(VectorEnv):
         self._elapsed[:] = 0
         self._needs_reset = False
         return self._observations(), self._reset_info(self._all, self._all_host)
+
+    def _world_seeds(self, seed: Any) -> list[int | None]:
+        """Each world's seed: ``seed + i`` for an int, ``None`` for every world, or a list's own entries
+        (each an int >= 0 or ``None``); else ``ValueError`` naming ``seed``."""
+        def is_seed(s: Any) -> bool:
+            return s is None or (isinstance(s, (int, np.integer)) and not isinstance(s, bool) and s >= 0)
+        allowed = f"seed must be an int >= 0, None or a list of {self.num_envs} such seeds, got {seed!r}"
+        if is_seed(seed):
+            return [None if seed is None else int(seed) + i for i in range(self.num_envs)]
+        if isinstance(seed, (str, bytes)) or not isinstance(seed, Sequence | np.ndarray):
+            raise ValueError(allowed)
+        seeds = list(seed)
+        if len(seeds) != self.num_envs or not all(is_seed(s) for s in seeds):
+            raise ValueError(allowed)
+        return [None if s is None else int(s) for s in seeds]
 
     def _reset_info(self, done: Any, done_host: np.ndarray) -> dict[str, Any]:
         """The reset info keys (as the single env's), for the worlds ``done`` (masked by ``_key``;

@@ -20,7 +20,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
+import pickle
 import re
 import socket
 import tempfile
@@ -32,6 +34,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 try:
     import fcntl
@@ -104,10 +108,53 @@ def save_model(model: Any, path: Path) -> Path:
     return atomic_write(Path(path), model.save)
 
 
+def to_json_value(value: Any, where: str = "data") -> Any:
+    """``value`` as plain JSON data: mappings (string keys), lists, strings, finite numbers, bools and
+    ``None``. Tuples become lists, sets sorted lists, paths strings, numpy scalars and arrays Python
+    numbers and lists; NaN and infinities (which JSON cannot hold) become ``None``.
+
+    :raises TypeError: naming the entry (``where``, e.g. ``data['energy']``) of any other type
+    """
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, Mapping):
+        return {str(k): to_json_value(v, f"{where}[{k!r}]") for k, v in value.items()}
+    if isinstance(value, (set, frozenset)):
+        value = sorted(value, key=repr)
+    if isinstance(value, (list, tuple)):
+        return [to_json_value(v, f"{where}[{i}]") for i, v in enumerate(value)]
+    raise TypeError(f"{where} is a {type(value).__name__}, which JSON cannot hold: {value!r}")
+
+
 def save_json(data: Mapping[str, Any], path: Path) -> Path:
-    """``data`` as indented JSON at ``path``, atomically."""
-    text = json.dumps(data, indent=2, default=str)
+    """``data`` as indented JSON at ``path``, atomically (converted by :func:`to_json_value`; NaN and
+    infinities are written as ``null``)."""
+    text = json.dumps(to_json_value(data), indent=2, allow_nan=False)
     return atomic_write(Path(path), lambda tmp: Path(tmp).write_text(text))
+
+
+def load_json(path: str | os.PathLike) -> Any:
+    """The JSON data in ``path``.
+
+    :raises ValueError: naming the file, when it is missing or not valid JSON (a write cut short)
+    """
+    path = Path(path)
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"{path}: not readable as JSON ({type(error).__name__}: {error})") from None
 
 
 def _sha256(path: Path) -> str:
@@ -357,6 +404,24 @@ class AtomicCheckpointCallback(BaseCallback):
         return True
 
 
+def load_sb3_model(path: str | os.PathLike, algorithm: Any = None, device: str = "cpu") -> Any:
+    """``algorithm.load(path)`` (SB3's ``PPO`` by default), with an error that names the file.
+
+    :raises ValueError: naming ``path``, when it is missing, a folder, or not a model ``algorithm``
+        reads (truncated, empty, another format). Like every SB3 ``.zip``, the file executes code.
+    """
+    if algorithm is None:
+        from stable_baselines3 import PPO as algorithm
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path}: no such file" + (" (it is a folder)" if path.is_dir() else ""))
+    try:
+        return algorithm.load(path, device=device)
+    except Exception as error:  # a truncated or foreign zip fails in zipfile, pickle or torch
+        raise ValueError(f"{path} is not a readable Stable-Baselines3 {algorithm.__name__} model "
+                         f"({type(error).__name__}: {error})") from None
+
+
 def load_vec_normalize(path: str | os.PathLike, observation_space: Any, action_space: Any) -> Any:
     """``VecNormalize.load`` for statistics alone: attached to a placeholder env of the model's spaces
     (it is never stepped). Like every SB3 ``.pkl``, the file executes code when loaded."""
@@ -373,4 +438,19 @@ def load_vec_normalize(path: str | os.PathLike, observation_space: Any, action_s
         def step(self, action):  # pragma: no cover
             raise RuntimeError("placeholder env for VecNormalize statistics: not to be stepped")
 
-    return VecNormalize.load(str(path), DummyVecEnv([_Spaces]))
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path}: no such file" + (" (it is a folder)" if path.is_dir() else ""))
+    try:
+        with open(path, "rb") as f:
+            statistics = pickle.load(f)  # noqa: S301 (SB3's format; the docstring warns)
+    except Exception as error:  # a truncated, empty or foreign file fails in many ways inside pickle
+        raise ValueError(f"{path}: not readable as VecNormalize statistics ({type(error).__name__}: {error})") from None
+    if not isinstance(statistics, VecNormalize):
+        raise ValueError(f"{path}: holds a {type(statistics).__name__}, not VecNormalize statistics")
+    theirs = getattr(statistics.observation_space, "shape", None)
+    if theirs != getattr(observation_space, "shape", None):
+        raise ValueError(f"{path}: statistics of observations of shape {theirs}, the model takes "
+                         f"{getattr(observation_space, 'shape', None)} (statistics of another observation mode or task?)")
+    statistics.set_venv(DummyVecEnv([_Spaces]))
+    return statistics

@@ -269,15 +269,12 @@ def load_model(name: str, model_path: str | Path, stats_path: str | Path | None 
                ) -> tuple[str, SNNPolicy | ANNPolicy, Callable[[np.ndarray], np.ndarray]]:
     """``(name, policy, normalize)``: the saved PPO model's policy and its observation normalisation
     (``stats_path``'s ``VecNormalize`` statistics; the identity without them)."""
-    from stable_baselines3 import PPO
-
     import sb3_snn  # noqa: F401  (policy aliases for loading)
+    from sb3_snn.checkpoints import load_sb3_model, load_vec_normalize
 
-    model = PPO.load(model_path, device="cpu")
+    model = load_sb3_model(model_path)
     normalize = lambda x: x  # noqa: E731
     if stats_path:
-        from sb3_snn.checkpoints import load_vec_normalize
-
         stats = load_vec_normalize(stats_path, model.observation_space, model.action_space)  # (a pickle)
         normalize = lambda x: stats.normalize_obs(x)  # noqa: E731
     return name, model.policy, normalize

@@ -69,9 +69,10 @@ from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from torch import nn
 
-from sb3_snn.checkpoints import atomic_write, load_vec_normalize
+from sb3_snn.checkpoints import atomic_write, load_sb3_model, load_vec_normalize
 from sb3_snn.energy import AC_PJ, MAC_PJ, EnergyEstimate, snn_estimate
 from sb3_snn.neurons import LIF, READOUTS, NonSpikingLIF
+from sb3_snn.nonfinite import check_nonfinite_mode, guard_observations, guard_raw_observations
 from sb3_snn.policy import SNNPolicy
 
 #: s: the time step the continuous-time NIR parameters are stated for. Any value > 0 gives the same
@@ -111,6 +112,20 @@ class ObservationNormalization:
     var: np.ndarray
     epsilon: float
     clip_obs: float
+
+    def __post_init__(self) -> None:
+        mean, var = np.asarray(self.mean, dtype=np.float64), np.asarray(self.var, dtype=np.float64)
+        if mean.ndim != 1 or var.shape != mean.shape:
+            raise ValueError(f"the statistics' mean and var must be vectors of one shape, got {mean.shape} and {var.shape}")
+        bad = np.flatnonzero(~np.isfinite(mean) | ~np.isfinite(var) | (var < 0))
+        if bad.size:
+            raise ValueError(f"the normalisation statistics hold NaN, inf or a negative variance at entries "
+                             f"{bad[:10].tolist()}{' ...' if bad.size > 10 else ''} (mean {mean[bad[:3]].tolist()}, var "
+                             f"{var[bad[:3]].tolist()}): not statistics of a training run")
+        for name in ("epsilon", "clip_obs"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"the normalisation's {name} must be a finite number > 0, got {value!r}")
 
     @classmethod
     def from_vec_normalize(cls, vec_normalize: Any) -> ObservationNormalization:
@@ -357,12 +372,14 @@ def _run_settings(meta: dict[str, Any], dt: Any, num_steps: Any, readout: Any) -
     dt = meta.get("dt") if dt is None else dt
     num_steps = meta.get("num_steps") if num_steps is None else num_steps
     readout = meta.get("readout", "last") if readout is None else readout
+    dt, num_steps = (v.item() if isinstance(v, np.ndarray) and v.ndim == 0 else v for v in (dt, num_steps))
     if dt is None or num_steps is None:
         raise ValueError("the graph's metadata has no dt / num_steps: pass dt= and num_steps=")
-    if not float(dt) > 0:
-        raise ValueError(f"dt must be > 0, got {dt!r}")
-    if int(num_steps) < 1:
-        raise ValueError(f"num_steps must be >= 1, got {num_steps!r}")
+    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.integer, np.floating)) \
+            or not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be a finite number of seconds > 0, got {dt!r}")
+    if isinstance(num_steps, bool) or not isinstance(num_steps, (int, np.integer)) or num_steps < 1:
+        raise ValueError(f"num_steps must be an int >= 1, got {num_steps!r}")
     if readout not in READOUTS:
         raise ValueError(f"readout must be one of {list(READOUTS)}, got {readout!r}")
     return float(dt), int(num_steps), str(readout)
@@ -381,12 +398,17 @@ class NIRActor(nn.Module):
     :param dt: s; default: the graph's ``metadata["dt"]``.
     :param num_steps: time steps per observation; default: ``metadata["num_steps"]``.
     :param readout: ``"last"``, ``"mean"`` or ``"max"``; default: ``metadata["readout"]``, else ``"last"``.
+    :param nonfinite_obs: a NaN or inf observation ``"raise"``-s a ``ValueError`` (the default) or is
+        ``"clamp"``-ed (:mod:`sb3_snn.nonfinite`: with the graph's input bounds, NaN to their
+        midpoint, the statistics' mean, and infinities to the bounds)
     """
 
     def __init__(self, graph: Any, dt: float | None = None, num_steps: int | None = None,
-                 readout: str | None = None):
+                 readout: str | None = None, nonfinite_obs: str = "raise"):
         super().__init__()
         import nir
+
+        self.nonfinite_obs = check_nonfinite_mode(nonfinite_obs)
 
         meta = dict(getattr(graph, "metadata", {}) or {})
         self.dt, self.num_steps, self.readout = _run_settings(meta, dt, num_steps, readout)
@@ -406,6 +428,9 @@ class NIRActor(nn.Module):
             node = graph.nodes[name]
             weight = th.as_tensor(np.asarray(node.weight, dtype=np.float64))
             bias = getattr(node, "bias", None)
+            for key, value in (("weight", weight.numpy()), ("bias", bias)):
+                if value is not None and not np.isfinite(np.asarray(value, dtype=np.float64)).all():
+                    raise ValueError(f"node {name!r}: its {key} holds NaN or inf; a graph to run needs finite parameters")
             fc = nn.Linear(weight.shape[1], weight.shape[0], bias=True, dtype=th.float64)
             with th.no_grad():
                 fc.weight.copy_(weight)
@@ -420,7 +445,12 @@ class NIRActor(nn.Module):
             if isinstance(neuron, nir.CubaLIF):
                 params.update(tau_syn=neuron.tau_syn, w_in=neuron.w_in)
             for key, value in params.items():
-                buffer = th.as_tensor(np.asarray(value, dtype=np.float64).reshape(-1))
+                array = np.asarray(value, dtype=np.float64).reshape(-1)
+                if not np.isfinite(array).all() or (key in ("tau", "tau_syn") and not (array > 0).all()):
+                    raise ValueError(f"node {order[2 + 2 * i]!r}: {key} must be " +
+                                     ("> 0 and finite" if key.startswith("tau") else "finite") +
+                                     f" in every neuron, got {array[:5].tolist()}{' ...' if array.size > 5 else ''}")
+                buffer = th.as_tensor(array)
                 self.register_buffer(f"n{i}_{key}", buffer)
         self.sizes = tuple([self.synapses[0].in_features] + [fc.out_features for fc in self.synapses])
         bounds = [meta.get(key) for key in ("input_low", "input_high")]
@@ -440,6 +470,11 @@ class NIRActor(nn.Module):
         """
         dtype = self.synapses[0].weight.dtype
         x = th.as_tensor(obs, dtype=dtype)
+        if self.clamps_input:
+            x = guard_raw_observations(x, self.nonfinite_obs, (self.input_low + self.input_high) / 2,
+                                       self.input_low, self.input_high)
+        else:
+            x = guard_observations(x, self.nonfinite_obs)
         if self.clamps_input:
             x = th.minimum(th.maximum(x, self.input_low.to(dtype)), self.input_high.to(dtype))
         n_layers = len(self.synapses)
@@ -515,7 +550,14 @@ def load_actor(path: str | os.PathLike, **kwargs: Any) -> NIRActor:
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"path: no such file {path}" + (" (it is a folder)" if path.is_dir() else ""))
-    return NIRActor(nir.read(str(path)), **kwargs)
+    try:
+        graph = nir.read(str(path))
+    except Exception as error:  # h5py's OSError for a truncated or foreign file, KeyError for another HDF5
+        raise ValueError(f"{path}: not a readable NIR graph ({type(error).__name__}: {error})") from None
+    try:
+        return NIRActor(graph, **kwargs)
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from None
 
 
 def policy_actions(model_or_policy: Any, obs: np.ndarray, vec_normalize: Any = None,
@@ -593,11 +635,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name, path in (("model", args.model), ("--vecnormalize", args.vecnormalize)):
         if path is not None and not path.is_file():
             parser.error(f"{name}: no such file {path}" + (" (it is a folder)" if path.is_dir() else ""))
-    model = (PPO if args.algo == "ppo" else A2C).load(args.model, device="cpu")  # executes code from the file (pickle)
-    vec_normalize = None
-    if args.vecnormalize is not None:
-        vec_normalize = load_vec_normalize(args.vecnormalize, model.observation_space, model.action_space)
     try:
+        model = load_sb3_model(args.model, PPO if args.algo == "ppo" else A2C)  # executes code from the file (pickle)
+    except ValueError as error:
+        parser.error(f"model: {error}")
+    vec_normalize = None
+    try:
+        if args.vecnormalize is not None:
+            vec_normalize = load_vec_normalize(args.vecnormalize, model.observation_space, model.action_space)
         graph = export_actor(model, vec_normalize, dt=args.dt, allow_subtract_reset=args.allow_subtract_reset,
                              readout_node=args.readout_node, unit_r=args.unit_r)
         save_graph(args.out, graph)

@@ -56,6 +56,7 @@ from sb3_snn.initialization import (
 )
 from sb3_snn.layers import ActorCriticEncoder, NLIFReadout, ReLUEncoder, SpikingEncoder
 from sb3_snn.neurons import LIF, NonSpikingLIF, check_choice, check_num_steps
+from sb3_snn.nonfinite import check_nonfinite_mode, guard_observations
 
 #: Default hidden layer sizes (the paper's N1 = 256).
 DEFAULT_HIDDEN_SIZES: tuple[int, ...] = (256,)
@@ -112,7 +113,24 @@ def action_output_dim(action_space: spaces.Space) -> int:
     raise ValueError(f"action_space {action_space} is not supported")
 
 
-class SNNPolicy(ActorCriticPolicy):
+class _CheckedObservations(ActorCriticPolicy):
+    """Every way an observation enters the networks (``forward``, ``evaluate_actions``,
+    ``get_distribution``, ``predict_values``) passes :func:`sb3_snn.nonfinite.guard_observations`
+    under the policy's ``nonfinite_obs`` first."""
+
+    nonfinite_obs = "raise"
+
+    def extract_features(self, obs: Any, features_extractor: Any = None) -> Any:
+        return super().extract_features(guard_observations(obs, self.nonfinite_obs), features_extractor)
+
+    def get_distribution(self, obs: Any) -> Any:
+        return super().get_distribution(guard_observations(obs, self.nonfinite_obs))
+
+    def predict_values(self, obs: Any) -> th.Tensor:
+        return super().predict_values(guard_observations(obs, self.nonfinite_obs))
+
+
+class SNNPolicy(_CheckedObservations):
     """
     Spiking actor-critic policy: LIF encoder(s) and N-LIF readouts (see module doc and ``docs/policy.md``).
 
@@ -136,6 +154,8 @@ class SNNPolicy(ActorCriticPolicy):
         (1 for standardized, e.g. ``VecNormalize``-d, observations)
     :param log_std_init: initial log standard deviation of a Gaussian policy (as in SB3)
     :param use_sde: must be ``False`` (gSDE is not supported by the spiking readout)
+    :param nonfinite_obs: a NaN or inf observation ``"raise"``-s a ``ValueError`` (the default) or
+        is ``"clamp"``-ed (:mod:`sb3_snn.nonfinite`)
     :param kwargs: the remaining :class:`ActorCriticPolicy` arguments (optimizer, features extractor ...)
     """
 
@@ -156,9 +176,11 @@ class SNNPolicy(ActorCriticPolicy):
         input_rms: float = DEFAULT_INPUT_RMS,
         log_std_init: float = 0.0,
         use_sde: bool = False,
+        nonfinite_obs: str = "raise",
         **kwargs: Any,
     ):
         _check_policy_kwargs(observation_space, kwargs, "SNNPolicy", log_std_init)
+        self.nonfinite_obs = check_nonfinite_mode(nonfinite_obs)
         if kwargs.pop("ortho_init", False):
             raise ValueError("SNNPolicy does not take ortho_init=True; its init is set by init_firing_rate")
         if use_sde:
@@ -302,9 +324,11 @@ class SNNPolicy(ActorCriticPolicy):
                 readout_kwargs=self.readout_kwargs,
                 init_firing_rate=self.init_firing_rate,
                 input_rms=self.input_rms,
+                nonfinite_obs=self.nonfinite_obs,
             )
         )
         return data
+
 
     # ------------------------------------------------------------------ energy (each policy counts its own)
     #: The key of this policy's figures (``snn/...``, ``energy/snn_...``).
@@ -365,7 +389,7 @@ class SNNPolicy(ActorCriticPolicy):
         return ann_breakdown(sizes, 1.0, [1.0] * (len(sizes) - 2), costs)
 
 
-class ANNPolicy(ActorCriticPolicy):
+class ANNPolicy(_CheckedObservations):
     """
     The ANN twin of :class:`SNNPolicy`: obs -> [Linear -> ReLU] x len(hidden_sizes) -> Linear,
     for the actor (action mean) and the critic (value), with SB3's orthogonal init.
@@ -377,6 +401,7 @@ class ANNPolicy(ActorCriticPolicy):
 
     :param hidden_sizes: hidden layer sizes
     :param share_encoder: one hidden stack for actor and critic (the default, like ``SNNPolicy``)
+    :param nonfinite_obs: ``"raise"`` or ``"clamp"``, as :class:`SNNPolicy`'s
     :param kwargs: the remaining :class:`ActorCriticPolicy` arguments
     """
 
@@ -387,9 +412,11 @@ class ANNPolicy(ActorCriticPolicy):
         lr_schedule: Schedule,
         hidden_sizes: Sequence[int] = DEFAULT_HIDDEN_SIZES,
         share_encoder: bool = True,
+        nonfinite_obs: str = "raise",
         **kwargs: Any,
     ):
         _check_policy_kwargs(observation_space, kwargs, "ANNPolicy", kwargs.get("log_std_init", 0.0))
+        self.nonfinite_obs = check_nonfinite_mode(nonfinite_obs)
         self.hidden_sizes = _check_hidden_sizes(hidden_sizes)
         self.share_encoder = bool(share_encoder)
         super().__init__(
@@ -415,8 +442,10 @@ class ANNPolicy(ActorCriticPolicy):
         data = super()._get_constructor_parameters()
         for name in _UNSUPPORTED_MLP_KWARGS:
             data.pop(name, None)
-        data.update(dict(hidden_sizes=self.hidden_sizes, share_encoder=self.share_encoder))
+        data.update(dict(hidden_sizes=self.hidden_sizes, share_encoder=self.share_encoder,
+                         nonfinite_obs=self.nonfinite_obs))
         return data
+
 
     # ------------------------------------------------------------------ energy (each policy counts its own)
     #: The key of this policy's figures (``ann/...``, ``energy/ann_...``).

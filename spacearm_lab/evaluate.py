@@ -50,6 +50,7 @@ from gym_spacearm.conditions import CONDITION_GROUPS, CONDITIONS, TRAINING_CONDI
 from gym_spacearm.vector import SpaceArmGraspVectorEnv  # noqa: E402
 from gym_spacearm.wrappers import HoldFeatures, parse_held_features  # noqa: E402
 from sb3_snn.activity import ActivityRecorder  # noqa: E402
+from sb3_snn.checkpoints import load_sb3_model, load_vec_normalize  # noqa: E402
 from sb3_snn.energy import inference_figures  # noqa: E402
 from sb3_snn.energy_report import to_csv, to_markdown  # noqa: E402
 from sb3_snn.provenance import machine, software_versions  # noqa: E402
@@ -58,6 +59,10 @@ from spacearm_lab.energy_report import scripted_energy_table  # noqa: E402
 from spacearm_lab.evaluation import evaluate_success  # noqa: E402
 
 OBS_MODE_BY_SIZE = {58: "multimodal", 39: "unimodal"}
+#: Video frame widths (pixels) the scene renders: its offscreen buffer is 640 x 480 (the MJCF's ``offwidth``).
+VIDEO_SIZES = (16, 640)
+#: The policies an evaluation measures (its energy figures need their activity probes).
+EVALUATED_POLICIES = ("SNNPolicy", "ANNPolicy")
 
 
 @dataclass
@@ -94,8 +99,9 @@ def parse_args(argv: list[str] | None = None) -> EvalArgs:
                                 help=f.metadata["help"])
             continue
         kind = Path if f.name in ("vecnormalize", "out") else str if f.name == "condition" else int
+        text = f.metadata["help"]
         parser.add_argument("--" + f.name.replace("_", "-"), type=kind, default=f.default,
-                            help=f.metadata["help"] + " (default: %(default)s)")
+                            help=text if "(default:" in text else text + " (default: %(default)s)")
     args = EvalArgs(**vars(parser.parse_args(argv)))
     problem = _argument_problem(args)
     if problem:
@@ -123,10 +129,14 @@ def _argument_problem(args: EvalArgs) -> str | None:
     if args.vecnormalize is not None and not args.vecnormalize.is_file():
         return f"--vecnormalize: no such file {args.vecnormalize}"
     bad = [f"--{name.replace('_', '-')} must be >= {low}, got {getattr(args, name)}"
-           for names, low in ((("trials", "n_envs"), 1), (("figure_episodes", "video_episodes", "energy_episodes"), 0))
+           for names, low in ((("trials", "n_envs"), 1), (("seed", "figure_episodes", "video_episodes",
+                                                          "energy_episodes"), 0))
            for name in names if getattr(args, name) < low]
     if bad:
         return bad[0]
+    if args.video_episodes and not VIDEO_SIZES[0] <= args.video_size <= VIDEO_SIZES[1]:
+        return f"--video-size must be in [{VIDEO_SIZES[0]}, {VIDEO_SIZES[1]}] pixels (the scene's offscreen buffer), " \
+               f"got {args.video_size}"
     try:
         parse_held_features(args.hold_feature)
     except ValueError as error:
@@ -261,6 +271,33 @@ def run_trials(model, obs_mode: str, args: EvalArgs, held: dict[str, float]) -> 
     return rows, peak_forces, contact_forces
 
 
+def load_checked_model(model_path: Path, vecnormalize: Path | None) -> tuple[PPO, str]:
+    """The model of ``model_path`` and its observation mode, once it is known to fit the task and
+    its statistics (``vecnormalize``, if any).
+
+    :raises ValueError: naming the file: not a readable SB3 model, a policy other than
+        :data:`EVALUATED_POLICIES`, inputs of no observation mode, or statistics of other observations
+    """
+    try:
+        model = load_sb3_model(model_path)
+    except ValueError as error:
+        raise ValueError(f"model: {error}") from None
+    policy = type(model.policy).__name__
+    if policy not in EVALUATED_POLICIES:
+        raise ValueError(f"model: {model_path}: its policy is {policy}; the evaluation measures the policies of "
+                         f"sb3_snn {list(EVALUATED_POLICIES)} (their energy needs the activity probes)")
+    shape = model.observation_space.shape
+    if shape is None or len(shape) != 1 or shape[0] not in OBS_MODE_BY_SIZE:
+        raise ValueError(f"model: {model_path} takes observations of shape {shape}, which match no obs_mode "
+                         f"of SpaceArmGrasp-v1 ({OBS_MODE_BY_SIZE})")
+    if vecnormalize is not None:
+        try:
+            load_vec_normalize(vecnormalize, model.observation_space, model.action_space)
+        except ValueError as error:
+            raise ValueError(f"--vecnormalize: {error}") from None
+    return model, OBS_MODE_BY_SIZE[shape[0]]
+
+
 def evaluate(args: EvalArgs) -> int:
     """Evaluate ``args.model`` in ``args.condition`` and write the results to ``args.out``; the exit
     code (0, or 2 for a model or a held feature that does not fit the task). Several conditions:
@@ -269,13 +306,12 @@ def evaluate(args: EvalArgs) -> int:
     if len(names) > 1:
         return evaluate_conditions(args, names)
     th.set_num_threads(1)
-    args.out.mkdir(parents=True, exist_ok=True)
-    model = PPO.load(args.model, device="cpu")
-    n_inputs = model.observation_space.shape[0]
-    if n_inputs not in OBS_MODE_BY_SIZE:
-        print(f"model: {n_inputs} inputs match no obs_mode of SpaceArmGrasp-v1 ({OBS_MODE_BY_SIZE})", file=sys.stderr)
+    try:
+        model, obs_mode = load_checked_model(args.model, args.vecnormalize)
+    except ValueError as error:
+        print(f"evaluate.py: error: {error}", file=sys.stderr)
         return 2
-    obs_mode = OBS_MODE_BY_SIZE[n_inputs]
+    args.out.mkdir(parents=True, exist_ok=True)
     held = parse_held_features(args.hold_feature)
     if held:
         try:

@@ -24,7 +24,7 @@ from stable_baselines3 import PPO
 
 from gym_spacearm.conditions import CONDITIONS, TRAINING_CONDITION
 from sb3_snn.quantization import quantize_policy
-from spacearm_lab.evaluate import OBS_MODE_BY_SIZE
+from spacearm_lab.evaluate import load_checked_model
 from spacearm_lab.evaluate import make_venv as make_eval_venv
 from spacearm_lab.evaluation import evaluate_success
 
@@ -77,19 +77,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--per-tensor", action="store_true", help="one weight scale per tensor (default: per channel)")
     parser.add_argument("--out", type=Path, help="write the rates as JSON here")
     args = parser.parse_args(argv)
-    for name in ("trials", "n_envs", "calibration_episodes"):
-        if getattr(args, name) < 1:
-            parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
-    if not args.model.is_file():
-        parser.error(f"model: no such file {args.model}")
+    for name, low in (("trials", 1), ("n_envs", 1), ("calibration_episodes", 1), ("seed", 0),
+                      ("calibration_seed", 0)):
+        if getattr(args, name) < low:
+            parser.error(f"--{name.replace('_', '-')} must be >= {low}, got {getattr(args, name)}")
     th.set_num_threads(1)
-    model = PPO.load(args.model, device="cpu")
-    n_inputs = model.observation_space.shape[0]
-    if n_inputs not in OBS_MODE_BY_SIZE:
-        parser.error(f"model: {n_inputs} inputs match no obs_mode of SpaceArmGrasp-v1 ({OBS_MODE_BY_SIZE})")
-    obs_mode = OBS_MODE_BY_SIZE[n_inputs]
     stats = args.model.parent / "final_vecnormalize.pkl"
     stats = stats if stats.is_file() else None
+    try:
+        model, obs_mode = load_checked_model(args.model, stats)
+    except ValueError as error:
+        parser.error(str(error))
     calibration = calibration_observations(model, obs_mode, args.calibration_episodes, args.calibration_seed, stats,
                                            args.condition)
     quantized, layers = quantize_policy(model.policy, calibration, bits=8, per_channel=not args.per_tensor)

@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import sys
 from pathlib import Path
 
@@ -233,9 +232,9 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
                 figure_episodes=0, video_episodes=0, energy_episodes=0))
             if code != 0:
                 raise SystemExit(code)
-    trained = json.loads((run_dir / "summary.json").read_text())
-    trained_args = json.loads((run_dir / "args.json").read_text())
-    evaluated = {v: json.loads((run_dir / f"eval_{v}" / "summary.json").read_text()) for v in EVAL_CONDITIONS}
+    trained = checkpoints.load_json(run_dir / "summary.json")
+    trained_args = checkpoints.load_json(run_dir / "args.json")
+    evaluated = {v: checkpoints.load_json(run_dir / f"eval_{v}" / "summary.json") for v in EVAL_CONDITIONS}
     own = evaluated[TRAIN_CONDITION]
     steps, lifted = scalars(run_dir, CURVE_TAG)
     row = {
@@ -429,7 +428,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{policy}_{obs_mode} seed {seed}: grasp {row[f'{TRAIN_CONDITION}/grasped_rate']:.0%}, "
               f"lift {row[f'{TRAIN_CONDITION}/lifted_rate']:.0%} on {TRAIN_CONDITION}", flush=True)
     # The report: every finished run, whichever process trained it.
-    rows = [run_one(args, *run) for run in planned if finished(args.out / f"{run[0]}_{run[1]}_seed{run[2]}")]
+    try:
+        rows = [run_one(args, *run) for run in planned if finished(args.out / f"{run[0]}_{run[1]}_seed{run[2]}")]
+    except ValueError as error:   # a run's own files damaged: name the file, say how to redo that run
+        print(f"study.py: error: {error}; delete that run's file (or its folder) to have it run again",
+              file=sys.stderr)
+        return 2
     if held_elsewhere:
         print(f"{held_elsewhere} runs are in other processes: the statistics are of the {len(rows)} finished runs "
               "(the last process to finish reports them all)", flush=True)

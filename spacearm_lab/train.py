@@ -125,7 +125,7 @@ def argument_problems(args: TrainArgs) -> list[str]:
     if args.vec_env not in VEC_ENVS:
         problems.append(f"--vec-env must be one of {list(VEC_ENVS)}, got {args.vec_env!r}")
     problems += [f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}"
-                 for name in ("demo_episodes", "demo_epochs", "demo_weight")
+                 for name in ("seed", "demo_episodes", "demo_epochs", "demo_weight")
                  if not getattr(args, name) >= 0]  # (also refuses nan)
     problems += [f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}"
                  for name in ("total_timesteps", "n_envs", "checkpoint_every", "eval_episodes", "torch_threads",

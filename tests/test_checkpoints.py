@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import pytest
 from conftest import held_by_another_process
 from stable_baselines3 import PPO
@@ -148,3 +149,19 @@ def test_prune_keeps_at_least_one(tmp_path):
     for keep in (0, -1, 1.5):
         with pytest.raises(ValueError, match="keep must be an int >= 1"):
             checkpoints.prune(tmp_path, keep)
+
+
+def test_json_files_hold_only_json(tmp_path):
+    """What JSON cannot hold is converted as documented, or refused naming the entry; never a string of it."""
+    data = {"tags": {"b", "a"}, "pair": (1, 2), "out": tmp_path, "n": np.int64(3), "x": np.float32(0.5),
+            "rates": np.array([0.25, np.nan]), "loss": float("nan"), "gain": float("inf"), "ok": np.bool_(True)}
+    checkpoints.save_json(data, tmp_path / "a.json")
+    assert checkpoints.load_json(tmp_path / "a.json") == {
+        "tags": ["a", "b"], "pair": [1, 2], "out": str(tmp_path), "n": 3, "x": 0.5, "rates": [0.25, None],
+        "loss": None, "gain": None, "ok": True}
+    with pytest.raises(TypeError, match=r"data\['nested'\]\['f'\] is a function"):
+        checkpoints.save_json({"nested": {"f": lambda: 0}}, tmp_path / "b.json")
+    assert not (tmp_path / "b.json").exists()
+    (tmp_path / "cut.json").write_text('{"a": ')
+    with pytest.raises(ValueError, match="cut.json: not readable as JSON"):
+        checkpoints.load_json(tmp_path / "cut.json")

@@ -341,7 +341,7 @@ def test_bad_microgravity_config_names_the_field(kwargs, argument):
     (lambda: ControlConfig(posture_gain=-0.1), "ControlConfig.posture_gain must be a finite number >= 0"),
     (lambda: ControlConfig(finger_opening=0.1), r"finger_opening must be a number in \(0, 0.06\]"),
     (lambda: ResetConfig(object_x=(0.6, 0.4)), "ResetConfig.object_x must be a .* with low <= high"),
-    (lambda: ResetConfig(object_yaw=float("inf")), "ResetConfig.object_yaw must be a finite number >= 0"),
+    (lambda: ResetConfig(object_yaw=float("inf")), r"ResetConfig.object_yaw must be a number in \[0.0, 3.14"),
 ])
 def test_bad_config_fields_are_refused_at_construction_naming_the_field(make, message):
     with pytest.raises(ValueError, match=message):

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from gym_spacearm.conditions import CONDITIONS
 from sb3_snn import checkpoints
 from sb3_snn.provenance import machine
 from spacearm_lab import study
@@ -24,7 +25,7 @@ from test_train_script import _tiny_hyperparams
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.slow   # about 2.5 min on 2 cores: four tiny runs, twelve evaluations, the statistics, an export
+@pytest.mark.slow   # minutes on 2 cores: four tiny runs, each evaluated in every named condition, the statistics, an export
 def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
     out = tmp_path / "study"
     command = [sys.executable, str(ROOT / "examples" / "study.py"), "--models", "snn_multimodal", "ann_multimodal",
@@ -44,10 +45,10 @@ def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
     assert all(r["cpu"] == machine()["cpu"] for r in rows)           # and on which CPU
     # 128 steps of one env finish no 100 episodes: no run's rolling rate is over a full window yet
     assert all(math.isnan(float(r["time_to_80"])) for r in rows)
-    for variant in ("velcro", "floating", "drifting"):  # every model on every variant, unseen seeds
-        assert all(0 <= float(r[f"{variant}/lifted_rate"]) <= 1 for r in rows)
-        evaluated = json.loads((out / "snn_multimodal_seed1" / f"eval_{variant}" / "summary.json").read_text())
-        assert evaluated["variant"] == variant and evaluated["episodes"] == 1
+    for condition in CONDITIONS:  # every model in every named condition, unseen seeds
+        assert all(0 <= float(r[f"{condition}/lifted_rate"]) <= 1 for r in rows)
+        evaluated = json.loads((out / "snn_multimodal_seed1" / f"eval_{condition}" / "summary.json").read_text())
+        assert evaluated["condition"] == condition and evaluated["episodes"] == 1
     # one inference's energy both ways on each model's own evaluation states
     snn, ann = rows[0], rows[1]
     assert float(snn["energy/T"]) == 5 and float(ann["energy/T"]) == 1
@@ -113,7 +114,7 @@ def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
     # lines, no model or evaluation is rewritten.
     done = {p: p.stat().st_mtime_ns for pattern in ("*/final_model.zip", "*/eval_*/summary.json")
             for p in out.glob(pattern)}
-    assert len(done) == 4 + 4 * 3
+    assert len(done) == 4 + 4 * len(CONDITIONS)
     again = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert again.returncode == 0, again.stderr
     assert "env steps in" not in again.stdout and "demonstrations:" not in again.stdout

@@ -266,8 +266,9 @@ def test_training_survives_twenty_kills_without_losing_or_repeating_steps(tmp_pa
         proc.send_signal(sig)
         stdout, stderr = proc.communicate(timeout=180)
         signals.append(sig.name)
-        if before:
-            assert f"resuming from {before[-1].model.name} at {before[-1].steps} steps" in stdout, stdout + stderr
+        if before:   # resumed from the newest checkpoint, or stopped in its start-up before it trained a step
+            resumed = f"resuming from {before[-1].model.name} at {before[-1].steps} steps" in stdout
+            assert resumed or checkpoints.complete(out / "checkpoints")[-1].steps == before[-1].steps, stdout + stderr
         if sig == signal.SIGINT and proc.returncode == 130:   # (a SIGINT during start-up exits earlier)
             saved = int(re.search(r"a checkpoint at (\d+) steps", stdout).group(1))
             assert checkpoints.complete(out / "checkpoints")[-1].steps == saved   # nothing lost
