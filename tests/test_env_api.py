@@ -348,6 +348,24 @@ def test_bad_config_fields_are_refused_at_construction_naming_the_field(make, me
         make()
 
 
+def test_an_object_may_start_only_over_the_locker_top():
+    """ResetConfig's bounds on the start are the locker's top in the model."""
+    import mujoco
+
+    from gym_spacearm.env import MODEL_PATH
+    from gym_spacearm.start import START_BOUNDS
+
+    model = mujoco.MjModel.from_xml_path(str(MODEL_PATH))
+    locker = model.geom("locker")
+    (x, y, _), (hx, hy, _) = locker.pos, locker.size
+    assert START_BOUNDS["object_x"] == pytest.approx((x - hx, x + hx))
+    assert START_BOUNDS["object_y"] == pytest.approx((y - hy, y + hy))
+    default = ResetConfig()
+    for name in ("object_x", "object_y"):
+        low, high = START_BOUNDS[name]
+        assert low <= getattr(default, name)[0] <= getattr(default, name)[1] <= high
+
+
 def test_a_config_field_without_a_validation_rule_is_a_programming_error():
     """check_fields insists on a rule for every field, so a field added later cannot go unchecked."""
     from dataclasses import dataclass
