@@ -189,6 +189,7 @@ nav:
           - spacearm_lab: api/spacearm_lab.md
           - recipe: api/spacearm_lab.recipe.md
           - run_folder: api/spacearm_lab.run_folder.md
+          - progress: api/spacearm_lab.progress.md
           - train: api/spacearm_lab.train.md
           - train_torch: api/spacearm_lab.train_torch.md
           - evaluation: api/spacearm_lab.evaluation.md

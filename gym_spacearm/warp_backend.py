@@ -23,6 +23,7 @@ design of MuJoCo Warp:
 from __future__ import annotations
 
 import contextlib
+import os
 from typing import Sequence
 
 import mujoco
@@ -38,6 +39,10 @@ PER_WORLD_FIELDS: tuple[str, ...] = ("body_mass", "body_inertia", "geom_size", "
 #: How each Warp array is viewed as the C engine's layout (a flat trailing axis where MuJoCo has one).
 _FLAT = {"xquat": 4, "xiquat": 4, "site_xquat": 4, "geom_aabb": 6}
 
+
+#: The environment variable that keeps Warp's own logging (its initialisation, each kernel module
+#: it loads): ``SPACEARM_WARP_VERBOSE=1``. Unset, Warp is quiet.
+WARP_VERBOSE_VARIABLE = "SPACEARM_WARP_VERBOSE"
 
 #: The kinds of arrays a :class:`WarpBackend` hands the engine.
 ARRAY_KINDS = ("numpy", "torch")
@@ -55,8 +60,14 @@ class WarpBackend(ViewedArrays):
     def __init__(self, model: mujoco.MjModel, num_worlds: int, device: str = "cpu",
                  nconmax: int | None = None, njmax: int | None = None, arrays: str = "numpy") -> None:
         try:
-            import mujoco_warp
             import warp
+
+            # Warp logs its initialisation and every kernel module it loads (about 60 lines per
+            # process); quiet unless asked, set before mujoco_warp's import initialises it.
+            if os.environ.get(WARP_VERBOSE_VARIABLE, "") in ("", "0"):
+                warp.config.log_level = getattr(warp, "LOG_ERROR", 40)   # Warp >= 1.20
+                warp.config.quiet = True                                 # earlier Warp
+            import mujoco_warp
         except ImportError as error:  # pragma: no cover  (the optional extra)
             raise ImportError("WarpBackend needs the gpu extra: pip install -e \".[gpu]\" (mujoco-warp)") from error
         if arrays not in ARRAY_KINDS:
@@ -66,7 +77,6 @@ class WarpBackend(ViewedArrays):
                              f"use arrays='torch' on {device!r}")
         if isinstance(num_worlds, bool) or not isinstance(num_worlds, (int, np.integer)) or num_worlds < 1:
             raise ValueError(f"num_worlds must be an int >= 1, got {num_worlds!r}")
-        warp.config.quiet = True
         try:
             warp.get_device(device)
         except (RuntimeError, ValueError) as error:

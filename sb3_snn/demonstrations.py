@@ -77,7 +77,8 @@ class Demonstrations:
 
 def collect(make_env: Callable[[], gym.Env] | None, make_expert: Callable[[Any], Callable[[], np.ndarray]],
             n_envs: int, episodes: int, gamma: float, seed: int, success_key: str = "is_success",
-            vec_env: VecEnv | None = None, targets: Sequence[Any] | None = None) -> Demonstrations:
+            vec_env: VecEnv | None = None, targets: Sequence[Any] | None = None,
+            progress: Callable[[int], None] | None = None) -> Demonstrations:
     """Run the expert for ``episodes`` episodes in ``n_envs`` envs made by ``make_env()``.
 
     :param make_env: returns one env (as for SB3's ``DummyVecEnv``); ``None`` with ``vec_env``.
@@ -89,6 +90,7 @@ def collect(make_env: Callable[[], gym.Env] | None, make_expert: Callable[[Any],
     :param vec_env: instead of a ``DummyVecEnv`` of ``make_env``, these ``n_envs`` envs (e.g. one
         batched engine behind :class:`sb3_snn.vec_env.VectorEnvAdapter`), seeded ``seed + i`` alike;
         ``targets`` are then the per-env objects its experts read (e.g. the vector env's ``worlds``).
+    :param progress: called with the number of finished episodes whenever one finishes.
     """
     if vec_env is None:
         vec_env = DummyVecEnv([make_env] * n_envs)
@@ -117,6 +119,8 @@ def collect(make_env: Callable[[], gym.Env] | None, make_expert: Callable[[Any],
             lifted += bool(infos[i].get(success_key))
             experts[i].reset()
             current[i], next_episode = next_episode, next_episode + 1
+        if progress is not None and dones.any():
+            progress(min(finished, episodes))
     raw_all = np.concatenate(raw_obs).astype(np.float32)
     obs_all = venv.normalize_obs(raw_all).astype(np.float32)
     rewards_all = np.concatenate(rewards)
@@ -136,9 +140,10 @@ def collect(make_env: Callable[[], gym.Env] | None, make_expert: Callable[[Any],
 
 
 def pretrain(policy, demos: Demonstrations, epochs: int, batch_size: int = 256, lr: float = 1e-3,
-             seed: int = 0) -> dict[str, float]:
+             seed: int = 0, progress: Callable[[int], None] | None = None) -> dict[str, float]:
     """Fit ``policy``'s (an SB3 ``ActorCriticPolicy``) mean action to the expert's and its value to
-    the returns; the log-std is left as it is. Returns the last epoch's losses."""
+    the returns; the log-std is left as it is. Returns the last epoch's losses. ``progress`` is
+    called with the number of finished epochs after each."""
     gen = th.Generator().manual_seed(seed)
     obs = th.as_tensor(demos.obs, device=policy.device)
     actions = th.as_tensor(demos.actions, device=policy.device)
@@ -147,7 +152,7 @@ def pretrain(policy, demos: Demonstrations, epochs: int, batch_size: int = 256, 
     optimizer = th.optim.Adam(params, lr=lr)
     policy.set_training_mode(True)
     losses = {}
-    for _ in range(epochs):
+    for epoch in range(epochs):
         order = th.randperm(len(obs), generator=gen)
         total_actor = total_critic = 0.0
         for start in range(0, len(obs), batch_size):
@@ -162,6 +167,8 @@ def pretrain(policy, demos: Demonstrations, epochs: int, batch_size: int = 256, 
             total_actor += actor_loss.item() * len(idx)
             total_critic += critic_loss.item() * len(idx)
         losses = {"actor_mse": total_actor / len(obs), "critic_mse": total_critic / len(obs)}
+        if progress is not None:
+            progress(epoch + 1)
     policy.set_training_mode(False)
     return losses
 

@@ -57,6 +57,7 @@ from sb3_snn.provenance import machine, software_versions  # noqa: E402
 from sb3_snn.vec_env import VectorEnvAdapter  # noqa: E402
 from spacearm_lab.energy_report import scripted_energy_table  # noqa: E402
 from spacearm_lab.evaluation import evaluate_success  # noqa: E402
+from spacearm_lab.progress import PhaseProgress  # noqa: E402
 
 OBS_MODE_BY_SIZE = {58: "multimodal", 39: "unimodal"}
 #: Video frame widths (pixels) the scene renders: its offscreen buffer is 640 x 480 (the MJCF's ``offwidth``).
@@ -85,6 +86,8 @@ class EvalArgs:
     video_episodes: int = field(default=1, metadata={"help": "episodes in episode.gif (0: no video)"})
     video_size: int = field(default=320, metadata={"help": "video frame width in pixels"})
     energy_episodes: int = field(default=2, metadata={"help": "scripted episodes of observations for the energy table"})
+    quiet: bool = field(default=False, metadata={"help": "no progress output (a bar on a terminal, else a line "
+                                                         "every 30 s)"})
     hold_feature: list[str] = field(default_factory=list, metadata={
         "help": "NAME=VALUE: hold an observation entry (a feature name such as semantic/attached) at VALUE "
                 "in every episode, an input ablation; repeatable"})
@@ -99,6 +102,9 @@ def parse_args(argv: list[str] | None = None) -> EvalArgs:
                                 help=f.metadata["help"])
             continue
         kind = Path if f.name in ("vecnormalize", "out") else str if f.name == "condition" else int
+        if f.type in (bool, "bool"):
+            parser.add_argument("--" + f.name.replace("_", "-"), action="store_true", help=f.metadata["help"])
+            continue
         text = f.metadata["help"]
         parser.add_argument("--" + f.name.replace("_", "-"), type=kind, default=f.default,
                             help=text if "(default:" in text else text + " (default: %(default)s)")
@@ -260,14 +266,18 @@ def run_trials(model, obs_mode: str, args: EvalArgs, held: dict[str, float]) -> 
     (:meth:`~spacearm_lab.evaluation.SuccessReport.as_dict`), every episode's peak pad force and
     peak contact force (N)."""
     rows, peak_forces, contact_forces = [], [], []
+    phase = PhaseProgress(f"evaluation, {args.condition}", args.trials * args.n_envs, "episodes",
+                          "off" if args.quiet else "auto")
     for k in range(args.trials):
         venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, args.vecnormalize, held,
                          **CONDITIONS[args.condition].env_kwargs())
-        report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], venv, args.n_envs)
+        report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], venv, args.n_envs,
+                                  progress=lambda done, k=k: phase(k * args.n_envs + done))
         venv.close()
         rows.append({"trial": k + 1, **report.as_dict()})
         peak_forces += report.peak_forces
         contact_forces += report.peak_contact_forces
+    phase.close()
     return rows, peak_forces, contact_forces
 
 

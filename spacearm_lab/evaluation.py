@@ -57,7 +57,8 @@ class SuccessReport:
         return out
 
 
-def evaluate_success(predict: Callable[[np.ndarray], np.ndarray], venv, n_episodes: int) -> SuccessReport:
+def evaluate_success(predict: Callable[[np.ndarray], np.ndarray], venv, n_episodes: int,
+                     progress: Callable[[int], None] | None = None) -> SuccessReport:
     """Run ``n_episodes`` on a vectorised env (SB3 ``VecEnv`` API) and count the success flags.
 
     :param predict: maps a batch of observations ``(n_envs, ...)`` to actions ``(n_envs, act_dim)``,
@@ -65,6 +66,7 @@ def evaluate_success(predict: Callable[[np.ndarray], np.ndarray], venv, n_episod
     :param venv: the vectorised environment (a ``VecNormalize`` with ``training=False`` for models
         trained with normalisation). Its envs should be in the stage to evaluate (3: the full task).
     :param n_episodes: episodes to finish, counted over all envs.
+    :param progress: called with the number of finished episodes whenever one finishes.
     """
     if n_episodes < 1:
         raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
@@ -91,4 +93,6 @@ def evaluate_success(predict: Callable[[np.ndarray], np.ndarray], venv, n_episod
                     report.peak_contact_forces.append(float(info["peak_contact_force"]))
             if done:
                 returns[i] = 0.0
+        if progress is not None and dones.any():
+            progress(report.episodes)
     return report

@@ -34,6 +34,7 @@ from gym_spacearm.vector import SpaceArmGraspVectorEnv
 from sb3_snn import demonstrations
 from sb3_snn.curriculum import CurriculumSchedule
 from sb3_snn.vec_env import VectorEnvAdapter
+from spacearm_lab.progress import PhaseProgress
 
 #: The networks by their short names, as SB3 knows their policies.
 POLICIES = {"snn": "SNNPolicy", "ann": "ANNPolicy"}
@@ -115,38 +116,42 @@ def make_venv(n_envs: int, vec_env: str, kwargs: Mapping[str, Any], seed: int) -
 
 
 def collect_demonstrations(kwargs: Mapping[str, Any], n_envs: int, episodes: int, gamma: float, seed: int,
-                           batched: bool = True) -> demonstrations.Demonstrations:
+                           batched: bool = True, progress: str = "off") -> demonstrations.Demonstrations:
     """``episodes`` episodes of the scripted expert in envs of ``kwargs`` (:func:`env_kwargs`),
     seeded from ``seed + DEMO_SEED_OFFSET``; prints one line with their count and time.
 
     :param batched: run the ``n_envs`` envs as one batched engine (world ``i`` = env ``i``, the same
         episodes bit for bit as single envs), else as a loop over single envs
+    :param progress: the mode of the phase's progress (:mod:`spacearm_lab.progress`)
     """
     start = time.perf_counter()
     batch: dict[str, Any] = {}
     if batched:
         worlds = SpaceArmGraspVectorEnv(n_envs, **kwargs)
         batch = {"vec_env": VectorEnvAdapter(worlds), "targets": worlds.worlds}
-    demos = demonstrations.collect(lambda: gymnasium.make("SpaceArmGrasp-v1", **kwargs), ScriptedGraspPolicy,
-                                   n_envs, episodes, gamma, seed=seed + DEMO_SEED_OFFSET,
-                                   success_key=DEMO_SUCCESS_KEY, **batch)
+    with PhaseProgress("demonstrations", episodes, "episodes", progress) as report:
+        demos = demonstrations.collect(lambda: gymnasium.make("SpaceArmGrasp-v1", **kwargs), ScriptedGraspPolicy,
+                                       n_envs, episodes, gamma, seed=seed + DEMO_SEED_OFFSET,
+                                       success_key=DEMO_SUCCESS_KEY, progress=report, **batch)
     print(f"demonstrations: {demos.episodes} expert episodes ({demos.successes} lifted, {len(demos.obs)} steps, "
           f"{time.perf_counter() - start:.0f} s)")
     return demos
 
 
 def warm_start(policy: ActorCriticPolicy, demos: demonstrations.Demonstrations, epochs: int, log_std: float,
-               seed: int) -> dict[str, float]:
+               seed: int, progress: str = "off") -> dict[str, float]:
     """Behaviour-clone the expert's ``demos`` into ``policy`` (:func:`sb3_snn.demonstrations.pretrain`),
     then set its log-std to ``log_std`` (exploring near the expert); prints one line.
 
     The caller gives its normaliser the demonstrations' statistics (``demos.stats``): SB3's
     ``VecNormalize`` or :class:`sb3_snn.torch_ppo.TorchPPO`'s own.
 
+    :param progress: the mode of the phase's progress (:mod:`spacearm_lab.progress`)
     :return: the final losses (``actor_mse``, ``critic_mse``)
     """
     start = time.perf_counter()
-    losses = demonstrations.pretrain(policy, demos, epochs, seed=seed)
+    with PhaseProgress("warm start", epochs, "epochs", progress) as report:
+        losses = demonstrations.pretrain(policy, demos, epochs, seed=seed, progress=report)
     with th.no_grad():
         policy.log_std.fill_(log_std)
     print(f"warm start: {epochs} epochs: actor MSE {losses['actor_mse']:.4f}, critic MSE "

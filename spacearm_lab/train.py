@@ -36,7 +36,7 @@ from sb3_snn.callbacks import CurriculumCallback, EnergyCallback, EpisodeOutcome
 from sb3_snn.neurons import RESET_MECHANISMS
 from sb3_snn.normalization import vec_normalize
 from sb3_snn.provenance import machine, software_versions
-from spacearm_lab import recipe, run_folder
+from spacearm_lab import progress, recipe, run_folder
 from spacearm_lab.evaluation import SUCCESS_FLAGS, evaluate_success
 from spacearm_lab.recipe import HYPERPARAMS, POLICIES, VEC_ENVS
 
@@ -44,7 +44,7 @@ from spacearm_lab.recipe import HYPERPARAMS, POLICIES, VEC_ENVS
 SCRIPT = "examples/train.py"
 #: Arguments that do not change what is trained, so a resume may change them.
 NOT_IDENTITY = ("total_timesteps", "out", "checkpoint_every", "resume", "overwrite", "eval_episodes",
-                "hyperparams", "progress", "torch_threads")
+                "hyperparams", "progress", "quiet", "torch_threads")
 
 
 @dataclass
@@ -86,7 +86,9 @@ class TrainArgs:
                                                                "exactly; default: the hyperparameters' choice, "
                                                                "else 'subtract')"})
     hyperparams: Path = field(default=HYPERPARAMS, metadata={"help": "YAML file of PPO hyperparameters"})
-    progress: bool = field(default=True, metadata={"help": "show a progress bar"})
+    progress: bool = field(default=True, metadata={
+        "help": "progress of each phase as a bar on a terminal (--no-progress: plain lines every 30 s)"})
+    quiet: bool = field(default=False, metadata={"help": "no progress output (the phases' closing lines stay)"})
     torch_threads: int = field(default=1, metadata={"help": "torch CPU threads (batch-1 inference is "
                                                             "fastest on one)"})
 
@@ -229,6 +231,7 @@ def _train_in_held_folder(args: TrainArgs, argv: list[str] | None) -> int:
                                                    seed=args.seed)] if args.demo_weight and demos is not None else []),
         outcomes,
         energy,
+        progress.sb3_progress_callback(args.total_timesteps, progress.mode_of(args.progress, args.quiet)),
     ]
 
     # --- train; Ctrl-C saves what was learned, under the steps it was trained on
@@ -237,7 +240,7 @@ def _train_in_held_folder(args: TrainArgs, argv: list[str] | None) -> int:
     interrupted = False
     try:
         if remaining > 0:
-            model.learn(remaining, callback=CallbackList(callbacks), progress_bar=args.progress,
+            model.learn(remaining, callback=CallbackList(callbacks),
                         reset_num_timesteps=not resumed, tb_log_name=tb_log_name)
     except KeyboardInterrupt:
         interrupted = True
@@ -306,11 +309,12 @@ def _demonstrations(args: TrainArgs, model: PPO, venv: VecNormalize, stage: int,
     kept = args.out / run_folder.DEMONSTRATIONS
     if resumed:
         return demonstrations.Demonstrations.load(kept) if args.demo_weight and kept.is_file() else None
+    mode = progress.mode_of(args.progress, args.quiet)
     demos = recipe.collect_demonstrations(run_env_kwargs(args, stage), args.n_envs, args.demo_episodes,
-                                          model.gamma, args.seed, batched=args.vec_env == "batched")
+                                          model.gamma, args.seed, batched=args.vec_env == "batched", progress=mode)
     demos.save(kept)
     venv.obs_rms, venv.ret_rms = demos.stats.obs_rms.copy(), demos.stats.ret_rms.copy()
-    recipe.warm_start(model.policy, demos, args.demo_epochs, args.demo_log_std, args.seed)
+    recipe.warm_start(model.policy, demos, args.demo_epochs, args.demo_log_std, args.seed, progress=mode)
     return demos
 
 
@@ -320,7 +324,10 @@ def final_evaluation(model: PPO, args: TrainArgs):
     eval_venv = VecNormalize.load(str(args.out / "final_vecnormalize.pkl"),
                                   make_venv(args, stage=recipe.FULL_TASK_STAGE, seed=args.seed + recipe.EVAL_SEED_OFFSET))
     eval_venv.training, eval_venv.norm_reward = False, False
-    report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], eval_venv, args.eval_episodes)
+    with progress.PhaseProgress("final evaluation", args.eval_episodes, "episodes",
+                                progress.mode_of(args.progress, args.quiet)) as report_progress:
+        report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], eval_venv, args.eval_episodes,
+                                  progress=report_progress)
     eval_venv.close()
     return report
 

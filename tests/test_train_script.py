@@ -269,10 +269,12 @@ def test_training_survives_twenty_kills_without_losing_or_repeating_steps(tmp_pa
         if before:   # resumed from the newest checkpoint, or stopped in its start-up before it trained a step
             resumed = f"resuming from {before[-1].model.name} at {before[-1].steps} steps" in stdout
             assert resumed or checkpoints.complete(out / "checkpoints")[-1].steps == before[-1].steps, stdout + stderr
-        if sig == signal.SIGINT and proc.returncode == 130:   # (a SIGINT during start-up exits earlier)
-            saved = int(re.search(r"a checkpoint at (\d+) steps", stdout).group(1))
-            assert checkpoints.complete(out / "checkpoints")[-1].steps == saved   # nothing lost
+        saved = re.search(r"a checkpoint at (\d+) steps", stdout)
+        if sig == signal.SIGINT and saved:   # interrupted in PPO: saved under its last update's steps
+            assert checkpoints.complete(out / "checkpoints")[-1].steps == int(saved.group(1))   # nothing lost
             assert "--resume" in stdout.split("continue with:")[1]
+        elif sig == signal.SIGINT and proc.returncode == 130:   # interrupted in its start-up: nothing to save
+            assert "interrupted; kept in" in stderr and "--resume" in stderr.split("continue with:")[1], stderr
         else:
             assert proc.returncode in (-signal.SIGKILL, -signal.SIGINT, 1), (proc.returncode, stderr)
     final = checkpoints.complete(out / "checkpoints")

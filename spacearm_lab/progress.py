@@ -1,0 +1,150 @@
+"""Progress of a run's phases (demonstrations, warm start, PPO, evaluation): a bar, lines, or nothing.
+
+Every phase that takes longer than a few seconds reports through one :class:`PhaseProgress`:
+
+* ``"bar"``: a ``tqdm`` bar on stderr, with this module's ETA;
+* ``"lines"``: a plain line on stdout every :data:`LINE_EVERY_S` seconds and one at the end (for
+  logs, pipes and CI, where a bar's carriage returns are noise);
+* ``"off"``: nothing (``--quiet``).
+
+``"auto"`` is ``"bar"`` when stderr is a terminal, else ``"lines"``.
+
+The ETA is the work left over the rate of the last :data:`RATE_WINDOW_S` seconds (the whole
+phase until that much time has passed): a phase whose pace changes (PPO's rollouts slow down as
+episodes get longer) is estimated from its present pace, not its start's.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections import deque
+from collections.abc import Callable
+from typing import TextIO
+
+#: Allowed ``mode`` values.
+MODES = ("auto", "bar", "lines", "off")
+#: Seconds between two plain progress lines.
+LINE_EVERY_S = 30.0
+#: Seconds of recent progress the rate (and so the ETA) is measured over.
+RATE_WINDOW_S = 60.0
+
+
+def mode_of(progress: bool, quiet: bool) -> str:
+    """The mode of a script's ``--progress/--no-progress`` and ``--quiet``: ``"off"`` when quiet, else
+    ``"auto"`` with progress, ``"lines"`` without."""
+    return "off" if quiet else "auto" if progress else "lines"
+
+
+def _clock_text(seconds: float) -> str:
+    seconds = max(0, int(round(seconds)))
+    return f"{seconds // 3600}:{seconds // 60 % 60:02d}:{seconds % 60:02d}" if seconds >= 3600 \
+        else f"{seconds // 60}:{seconds % 60:02d}"
+
+
+class PhaseProgress:
+    """One phase's progress: call it with the work done so far (absolute, in ``unit``).
+
+    :param phase: the phase's name, the start of each line (``"demonstrations"``).
+    :param total: the work of the whole phase (episodes, epochs, env steps).
+    :param unit: the unit's name in the lines (``"episodes"``).
+    :param mode: one of :data:`MODES`.
+    :param initial: work already done before this process (a resumed run), counted in the lines
+        but not in the rate.
+    :param clock: seconds (``time.perf_counter``; a test passes its own).
+    """
+
+    def __init__(self, phase: str, total: int, unit: str, mode: str = "auto", initial: int = 0,
+                 stream: TextIO | None = None, clock: Callable[[], float] = time.perf_counter) -> None:
+        if mode not in MODES:
+            raise ValueError(f"mode must be one of {list(MODES)}, got {mode!r}")
+        if mode == "auto":
+            mode = "bar" if sys.stderr.isatty() else "lines"
+        self.phase, self.total, self.unit, self.mode = phase, int(total), unit, mode
+        self.done = int(initial)
+        self._clock = clock
+        self._start = clock()
+        self._samples: deque[tuple[float, int]] = deque([(self._start, self.done)])
+        self._last_line = self._start
+        self._stream = stream if stream is not None else sys.stdout
+        self._bar = None
+        if mode == "bar":
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=self.total, initial=self.done, desc=phase, unit=f" {unit}", dynamic_ncols=True,
+                             bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt}{unit} "
+                                        "[{elapsed}{postfix}]", leave=True)
+
+    # ------------------------------------------------------------------ estimates
+    def rate(self) -> float | None:
+        """Work per second over the last :data:`RATE_WINDOW_S` seconds (``None`` before any)."""
+        (t0, d0), (t1, d1) = self._samples[0], self._samples[-1]
+        return (d1 - d0) / (t1 - t0) if t1 > t0 and d1 > d0 else None
+
+    def eta_s(self) -> float | None:
+        """Seconds left at :meth:`rate` (``None`` before any progress)."""
+        rate = self.rate()
+        return None if rate is None else max(self.total - self.done, 0) / rate
+
+    def line(self) -> str:
+        """The plain progress line of now."""
+        elapsed = self._clock() - self._start
+        eta = self.eta_s()
+        share = f" ({self.done / self.total:.0%})" if self.total else ""
+        rate = self.rate()
+        return (f"{self.phase}: {self.done:,}/{self.total:,} {self.unit}{share}, {_clock_text(elapsed)} elapsed"
+                + (f", ETA {_clock_text(eta)}" if eta is not None and self.done < self.total else "")
+                + (f", {rate:,.0f} {self.unit}/s" if rate is not None and rate >= 10 else ""))
+
+    # ------------------------------------------------------------------ reporting
+    def __call__(self, done: int) -> None:
+        """Record that ``done`` (absolute) of the phase's work is done."""
+        now = self._clock()
+        previous, self.done = self.done, int(done)
+        self._samples.append((now, self.done))
+        while len(self._samples) > 2 and now - self._samples[1][0] >= RATE_WINDOW_S:
+            self._samples.popleft()
+        if self._bar is not None:
+            self._bar.update(self.done - previous)
+            eta = self.eta_s()
+            self._bar.set_postfix_str(f"ETA {_clock_text(eta)}" if eta is not None else "", refresh=False)
+        elif self.mode == "lines" and now - self._last_line >= LINE_EVERY_S and self.done < self.total:
+            self._last_line = now
+            print(self.line(), file=self._stream, flush=True)
+
+    def close(self) -> None:
+        """End the phase (the bar closed; in ``"lines"`` mode no closing line: the phase prints its own)."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+    def __enter__(self) -> PhaseProgress:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def sb3_progress_callback(total_timesteps: int, mode: str):
+    """An SB3 callback that reports PPO's env steps (the run's count, a resumed run's earlier steps
+    included) to a :class:`PhaseProgress` at every rollout's end, and closes it when training ends."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class PPOProgress(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.progress: PhaseProgress | None = None
+
+        def _on_training_start(self) -> None:
+            self.progress = PhaseProgress("PPO", total_timesteps, "env steps", mode, initial=self.model.num_timesteps)
+
+        def _on_rollout_end(self) -> None:
+            self.progress(self.model.num_timesteps)
+
+        def _on_step(self) -> bool:
+            return True
+
+        def _on_training_end(self) -> None:
+            self.progress.close()
+
+    return PPOProgress()

@@ -1,0 +1,70 @@
+"""spacearm_lab.progress: plain lines on a clock, an ETA from the recent pace, nothing when quiet."""
+
+from __future__ import annotations
+
+import io
+
+import pytest
+
+from spacearm_lab.progress import LINE_EVERY_S, RATE_WINDOW_S, PhaseProgress, mode_of
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def test_lines_come_every_half_minute_with_the_work_done_and_an_eta():
+    clock, out = Clock(), io.StringIO()
+    progress = PhaseProgress("demonstrations", 200, "episodes", "lines", stream=out, clock=clock)
+    for episode in range(1, 201):
+        clock.now = episode * 0.5          # 2 episodes per second
+        progress(episode)
+    lines = out.getvalue().splitlines()
+    assert len(lines) == int(100 / LINE_EVERY_S)   # at 30, 60, 90 s; none at the end (the phase prints its own)
+    assert lines[0] == "demonstrations: 60/200 episodes (30%), 0:30 elapsed, ETA 1:10"
+
+
+def test_the_eta_follows_the_recent_pace_not_the_start():
+    clock = Clock()
+    progress = PhaseProgress("PPO", 1_000_000, "env steps", "off", clock=clock)
+    for second in range(1, 301):            # 1,000 steps/s for 5 min, then 2,000 steps/s
+        clock.now = float(second)
+        progress(second * 1000)
+    for second in range(301, 421):
+        clock.now = float(second)
+        progress(300_000 + (second - 300) * 2000)
+    assert progress.rate() == pytest.approx(2000)   # the last RATE_WINDOW_S seconds only
+    assert RATE_WINDOW_S < 120
+    assert progress.eta_s() == pytest.approx((1_000_000 - 540_000) / 2000)
+
+
+def test_a_resumed_phase_counts_its_earlier_work_but_not_in_its_rate():
+    clock, out = Clock(), io.StringIO()
+    progress = PhaseProgress("PPO", 1000, "env steps", "lines", initial=600, stream=out, clock=clock)
+    clock.now = 40.0
+    progress(640)
+    assert progress.rate() == pytest.approx(1.0) and progress.eta_s() == pytest.approx(360)
+    assert out.getvalue().startswith("PPO: 640/1,000 env steps (64%), 0:40 elapsed, ETA 6:00")
+
+
+def test_off_prints_nothing_and_modes_are_checked(capsys):
+    progress = PhaseProgress("warm start", 3, "epochs", "off")
+    for epoch in (1, 2, 3):
+        progress(epoch)
+    progress.close()
+    assert capsys.readouterr() == ("", "")
+    with pytest.raises(ValueError, match=r"mode must be one of \['auto', 'bar', 'lines', 'off'\]"):
+        PhaseProgress("x", 1, "y", "loud")
+    assert (mode_of(True, False), mode_of(False, False), mode_of(True, True)) == ("auto", "lines", "off")
+
+
+def test_a_bar_goes_to_stderr_and_is_closed(capsys):
+    with PhaseProgress("evaluation", 4, "episodes", "bar") as progress:
+        for done in range(1, 5):
+            progress(done)
+    err = capsys.readouterr().err
+    assert "evaluation: 100%" in err and "4/4 episodes" in err
