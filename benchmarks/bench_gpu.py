@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--envs", default="1024,4096,8192,16384", help="comma-separated world counts N")
     parser.add_argument("--steps", type=int, default=100, help="timed steps per N")
     parser.add_argument("--warmup", type=int, default=10)
-    parser.add_argument("--ppo-rollouts", type=int, default=3)
+    parser.add_argument("--ppo-rollouts", type=int, default=3, help="timed TorchPPO rollouts (0: the env alone)")
     parser.add_argument("--ppo-steps", type=int, default=32, help="n_steps per env of a rollout")
     parser.add_argument("--cpu-envs", type=int, default=64, help="worlds of the numpy CPU baseline")
     args = parser.parse_args(argv)
@@ -96,9 +96,10 @@ def main(argv: list[str] | None = None) -> int:
         env = gym.make_vec("SpaceArmGrasp-v1", num_envs=n, backend=args.backend, device=args.device)
         rate = env_steps_per_s(env, args.steps, args.warmup, device)
         print(f"tensor env, N = {n:>6}: {rate:>12,.0f} env steps/s  ({rate / baseline:.2f}x the baseline)")
-    ppo = ppo_steps_per_s(env, args.ppo_rollouts, args.ppo_steps, device)
-    print(f"TorchPPO + SNNPolicy, N = {sizes[-1]}: {ppo:,.0f} env steps/s end to end ({ppo / baseline:.2f}x the "
-          "baseline env alone)")
+    if args.ppo_rollouts > 0:   # (0: the env alone)
+        ppo = ppo_steps_per_s(env, args.ppo_rollouts, args.ppo_steps, device)
+        print(f"TorchPPO + SNNPolicy, N = {sizes[-1]}: {ppo:,.0f} env steps/s end to end ({ppo / baseline:.2f}x the "
+              "baseline env alone)")
     return 0
 
 
