@@ -51,11 +51,12 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "mass_scale": (0.1, 10.0), "friction_scale": (0.1, 10.0),
 }
 
-#: Bounds of the cabin's physical constants: air density (kg/m^3; sea-level air is 1.2, water 1000:
-#: 10 allows any pressurised gas a cabin may hold), air viscosity (Pa s; air 1.8e-5, water 1e-3) and
-#: the velcro's hold (m/s^2; 0 is no hold, 100 already holds ten times what the pads can pull).
+#: Bounds of the cabin's physical constants: air density (kg/m^3; cabin air is 1.2; up to water's
+#: 1000, so that the drag can be amplified to be measured, as tests/test_physics.py does at 100x),
+#: air viscosity (Pa s; air 1.8e-5, up to water's 1e-3) and the velcro's hold (m/s^2; 0 is no hold,
+#: 100 already holds ten times what the pads can pull).
 CABIN_BOUNDS: dict[str, tuple[float, float]] = {
-    "air_density": (0.0, 10.0), "air_viscosity": (0.0, 1e-3), "velcro_hold_acceleration": (0.0, 100.0),
+    "air_density": (0.0, 1000.0), "air_viscosity": (0.0, 1e-3), "velcro_hold_acceleration": (0.0, 100.0),
 }
 
 

@@ -1,11 +1,13 @@
 """What a policy does with a NaN or infinite observation: refuse it (the default) or clamp it.
 
 A NaN or an infinity reaching the network gives an action that looks like any other (a spiking
-layer turns NaN currents into no spikes), so a broken sensor would go unnoticed. Every way into the
-networks of this package checks its input with :func:`guard_observations`: the policies'
-features (:class:`sb3_snn.policy.SNNPolicy` and :class:`sb3_snn.policy.ANNPolicy`, so SB3's
-``predict``, the rollouts and the updates) and the exported graph's runner
-(:class:`sb3_snn.export.NIRActor`, so :func:`sb3_snn.export.load_actor` too).
+layer turns NaN currents into no spikes), so a broken sensor would go unnoticed. Both ways a trained
+actor is run check their input with :func:`guard_observations`: SB3's ``predict`` of
+:class:`sb3_snn.policy.SNNPolicy` and :class:`sb3_snn.policy.ANNPolicy` (so ``evaluate.py`` too),
+and the exported graph's runner (:class:`sb3_snn.export.NIRActor`, so
+:func:`sb3_snn.export.load_actor`). Training's rollouts and updates are not checked: a check costs a
+GPU a wait per step, and their observations come from the env (SB3's ``VecCheckNan`` guards an
+env that may produce NaN).
 
 ``"raise"`` (the default) raises a ``ValueError`` naming the entries. ``"clamp"`` maps NaN to 0 and
 ``+-inf`` to ``+-CLAMP_BOUND`` in the network's input units: for an input normalised by SB3's

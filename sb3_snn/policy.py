@@ -114,20 +114,16 @@ def action_output_dim(action_space: spaces.Space) -> int:
 
 
 class _CheckedObservations(ActorCriticPolicy):
-    """Every way an observation enters the networks (``forward``, ``evaluate_actions``,
-    ``get_distribution``, ``predict_values``) passes :func:`sb3_snn.nonfinite.guard_observations`
-    under the policy's ``nonfinite_obs`` first."""
+    """SB3's ``predict`` (the way a user, ``evaluate.py`` and SB3's evaluation helpers run the policy)
+    passes :func:`sb3_snn.nonfinite.guard_observations` under the policy's ``nonfinite_obs`` first.
+    Training's rollouts and updates are not checked (a check per step would make a GPU wait on every
+    one); their observations come from the env, and SB3's ``VecCheckNan`` guards an env that may
+    produce NaN."""
 
     nonfinite_obs = "raise"
 
-    def extract_features(self, obs: Any, features_extractor: Any = None) -> Any:
-        return super().extract_features(guard_observations(obs, self.nonfinite_obs), features_extractor)
-
-    def get_distribution(self, obs: Any) -> Any:
-        return super().get_distribution(guard_observations(obs, self.nonfinite_obs))
-
-    def predict_values(self, obs: Any) -> th.Tensor:
-        return super().predict_values(guard_observations(obs, self.nonfinite_obs))
+    def _predict(self, observation: Any, deterministic: bool = False) -> th.Tensor:
+        return super()._predict(guard_observations(observation, self.nonfinite_obs), deterministic)
 
 
 class SNNPolicy(_CheckedObservations):
