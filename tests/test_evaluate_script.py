@@ -21,6 +21,16 @@ from spacearm_lab import evaluate
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _exit_of(argv: list, capsys) -> tuple[int, str]:
+    """``evaluate.py argv`` run in this process: its exit status and stderr."""
+    try:
+        code = evaluate.main([str(a) for a in argv])
+    except SystemExit as exit_:
+        code = exit_.code
+    return code, capsys.readouterr().err
+
+
+@pytest.mark.slow   # 90 s on 2 cores: it renders the figure and the gif
 def test_evaluate_writes_every_output(tmp_path):
     venv = VecNormalize(DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v1", obs_mode="unimodal")]))
     model = PPO("SNNPolicy", venv, n_steps=64, batch_size=32, policy_kwargs={"hidden_sizes": [32]}, seed=0,
@@ -76,30 +86,27 @@ def test_evaluate_in_several_conditions_writes_each_and_their_table(tmp_path):
         assert json.loads((args.out / name / "summary.json").read_text())["episodes"] == 2
 
 
-def test_evaluate_rejects_an_unknown_condition(tmp_path):
+def test_evaluate_rejects_an_unknown_condition(tmp_path, capsys):
     model = tmp_path / "m.zip"
     model.write_bytes(b"")
-    result = subprocess.run([sys.executable, str(ROOT / "examples" / "evaluate.py"), str(model), "--condition", "glued"],
-                            capture_output=True, text=True, timeout=60, cwd=ROOT)
-    assert result.returncode == 2 and "--condition must be one of ['default', 'velcro'" in result.stderr
+    code, stderr = _exit_of([model, "--condition", "glued"], capsys)
+    assert code == 2 and "--condition must be one of ['default', 'velcro'" in stderr
 
 
-def test_evaluate_rejects_a_held_feature_it_cannot_read_or_the_model_does_not_observe(tmp_path):
+def test_evaluate_rejects_a_held_feature_it_cannot_read_or_the_model_does_not_observe(tmp_path, capsys):
     model = tmp_path / "m.zip"
     model.write_bytes(b"")
-    result = subprocess.run([sys.executable, str(ROOT / "examples" / "evaluate.py"), str(model),
-                             "--hold-feature", "semantic/attached"], capture_output=True, text=True, timeout=60, cwd=ROOT)
-    assert result.returncode == 2 and "--hold-feature: a held feature is NAME=VALUE" in result.stderr
+    code, stderr = _exit_of([model, "--hold-feature", "semantic/attached"], capsys)
+    assert code == 2 and "--hold-feature: a held feature is NAME=VALUE" in stderr
     with pytest.raises(ValueError, match=r"one or more of \['geometry/mid_rel_obj_0'.*got \['semantic/attached'\]"):
         evaluate.make_env("unimodal", {"semantic/attached": 0.0})      # geometry only: no semantic entries
 
 
-def test_evaluate_given_a_run_folder_names_the_file_it_expected(tmp_path):
+def test_evaluate_given_a_run_folder_names_the_file_it_expected(tmp_path, capsys):
     (tmp_path / "final_model.zip").write_bytes(b"")
-    result = subprocess.run([sys.executable, str(ROOT / "examples" / "evaluate.py"), str(tmp_path)],
-                            capture_output=True, text=True, timeout=60, cwd=ROOT)
-    assert result.returncode == 2
-    assert f"{tmp_path} is a folder; give the model file in it, e.g. {tmp_path / 'final_model.zip'}" in result.stderr
+    code, stderr = _exit_of([tmp_path], capsys)
+    assert code == 2
+    assert f"{tmp_path} is a folder; give the model file in it, e.g. {tmp_path / 'final_model.zip'}" in stderr
 
 
 def test_evaluate_writes_beside_the_model_by_default(tmp_path):

@@ -88,13 +88,16 @@ def test_train_then_resume(tmp_path):
     (["--demo-weight", "-1"], "--demo-weight must be >= 0"),
     (["--demo-half-life", "0"], "--demo-half-life must be >= 1"),
 ])
-def test_bad_arguments_exit_non_zero_with_a_message(args, message):
-    result = _train(*args, timeout=60)
-    assert result.returncode == 2
-    assert message in result.stderr
+def test_bad_arguments_exit_non_zero_with_a_message(args, message, capsys):
+    from spacearm_lab import train
+
+    with pytest.raises(SystemExit) as exit_:   # the command line, in this process: refused before any work
+        train.main(["--no-progress", *args])
+    assert exit_.value.code == 2
+    assert message in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("vec_env", ["dummy", "subproc"])
+@pytest.mark.parametrize("vec_env", ["dummy", pytest.param("subproc", marks=pytest.mark.slow)])
 def test_train_with_single_envs_per_process_or_subprocess(tmp_path, vec_env):
     out = tmp_path / vec_env
     result = _train("--vec-env", vec_env, "--n-envs", "2", "--total-timesteps", "128", "--eval-episodes", "1",
@@ -184,6 +187,7 @@ def _tiny_run(tmp_path: Path, out: Path, *extra: str, steps: int = 128, timeout:
                   *extra, timeout=timeout)
 
 
+@pytest.mark.slow   # three tiny runs
 def test_a_second_run_into_a_used_folder_is_refused_unless_overwrite(tmp_path):
     out = tmp_path / "run"
     assert _tiny_run(tmp_path, out).returncode == 0
@@ -195,6 +199,7 @@ def test_a_second_run_into_a_used_folder_is_refused_unless_overwrite(tmp_path):
     assert json.loads((out / "run.json").read_text())["run_id"] != first_id
 
 
+@pytest.mark.slow   # a minute on 2 cores: four tiny runs
 def test_resume_refuses_other_arguments_and_other_runs_checkpoints(tmp_path):
     out, other = tmp_path / "run", tmp_path / "other"
     assert _tiny_run(tmp_path, out).returncode == 0

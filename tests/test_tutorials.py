@@ -65,6 +65,7 @@ def test_tutorial_runs(script, tmp_path):
         assert (tmp_path / name).is_file(), f"{script} did not write {name}"
 
 
+@pytest.mark.slow   # half a minute on 2 cores: renders every docs image
 def test_docs_images_script_makes_every_image(tmp_path):
     result = subprocess.run(
         [sys.executable, str(ROOT / "docs" / "scripts" / "make_images.py"), "--out", str(tmp_path),
