@@ -473,10 +473,9 @@ class NIRActor(nn.Module):
         if self.clamps_input:
             x = guard_raw_observations(x, self.nonfinite_obs, (self.input_low + self.input_high) / 2,
                                        self.input_low, self.input_high)
+            x = th.minimum(th.maximum(x, self.input_low.to(dtype)), self.input_high.to(dtype))
         else:
             x = guard_observations(x, self.nonfinite_obs)
-        if self.clamps_input:
-            x = th.minimum(th.maximum(x, self.input_low.to(dtype)), self.input_high.to(dtype))
         n_layers = len(self.synapses)
         v = [th.zeros(x.shape[0], fc.out_features, dtype=dtype) for fc in self.synapses]
         spikes: list[list[th.Tensor]] = [[] for _ in range(n_layers - 1)]
