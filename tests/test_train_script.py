@@ -8,6 +8,7 @@ import json
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import mujoco
@@ -332,12 +333,16 @@ def test_a_run_interrupted_in_its_final_evaluation_is_finished_not_retrained(tmp
     first = json.loads((out / "summary.json").read_text())
     (out / "summary.json").unlink()                 # as if killed during the final evaluation
     model_before = (out / "final_model.zip").read_bytes()
+    started = time.perf_counter()
     resumed = _tiny_run(tmp_path, out, "--resume", steps=256)
+    resumed_wall = time.perf_counter() - started
     assert resumed.returncode == 0, resumed.stderr
     assert "resuming from model_256_steps.zip at 256 steps" in resumed.stdout
     summary = json.loads((out / "summary.json").read_text())
     assert summary["env_steps"] == 256 and summary["final_stage"] == first["final_stage"]
-    assert summary["wall_s"] >= first["wall_s"] > 0
+    trained_wall = json.loads((out / "checkpoints" / "model_256_steps.json").read_text())["wall_s"]
+    assert trained_wall > 0   # the training time the checkpoint recorded is carried, not restarted from 0
+    assert trained_wall - 0.05 <= summary["wall_s"] <= trained_wall + 0.05 + resumed_wall   # rounded to 0.1 s
     assert {k for k in first if k.startswith(("energy/", "snn/"))} == {k for k in summary if k.startswith(("energy/", "snn/"))}
     from stable_baselines3 import PPO
 
