@@ -38,6 +38,8 @@ from spacearm_lab.progress import PhaseProgress
 
 #: The networks by their short names, as SB3 knows their policies.
 POLICIES = {"snn": "SNNPolicy", "ann": "ANNPolicy"}
+#: The paper's four models, ``(policy, obs_mode)``: the study's and the tuning's.
+MODELS = (("snn", "multimodal"), ("ann", "multimodal"), ("snn", "unimodal"), ("ann", "unimodal"))
 #: The PPO hyperparameters of both networks and the curriculum's schedule.
 HYPERPARAMS = Path(__file__).with_name("hyperparams.yml")
 #: How SB3's envs run: ``batched`` steps the N worlds together (one batched step,

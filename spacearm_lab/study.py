@@ -63,7 +63,7 @@ from spacearm_lab import stats as study_stats  # noqa: E402
 from spacearm_lab.energy_report import scripted_energy_table  # noqa: E402
 from spacearm_lab.evaluation import SUCCESS_FLAGS  # noqa: E402
 
-MODELS = (("snn", "multimodal"), ("ann", "multimodal"), ("snn", "unimodal"), ("ann", "unimodal"))
+MODELS = recipe.MODELS
 TERMS = ("geo", "sym", "hover", "t_g", "p_l", "success")
 #: The condition every run trains in, and the one the paper's claims are judged on.
 TRAIN_CONDITION = TRAINING_CONDITION
@@ -216,12 +216,10 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
         (run_dir / RUN_CURVES).unlink(missing_ok=True)  # the curves of an earlier finish, if any: stale now
         # A run cut short continues from its newest complete checkpoint; one cut short before its
         # first checkpoint has nothing to continue from and starts over in its folder.
-        resume = checkpoints.complete(run_dir / "checkpoints")
-        code = train.train(train.TrainArgs(
+        code = train.continue_or_start(train.TrainArgs(
             policy=policy, obs_mode=obs_mode, seed=seed, total_timesteps=args.total_timesteps,
             n_envs=args.n_envs, checkpoint_every=args.checkpoint_every, out=run_dir, hyperparams=args.hyperparams,
-            demo_episodes=args.demo_episodes, eval_episodes=1, progress=False, resume=resume,
-            overwrite=not resume and (run_dir / "run.json").is_file()))
+            demo_episodes=args.demo_episodes, eval_episodes=1, progress=False))
         if code != 0:
             raise SystemExit(code)
     for condition in EVAL_CONDITIONS:

@@ -20,12 +20,13 @@ import argparse
 import dataclasses
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import torch as th
 from stable_baselines3 import PPO
-from stable_baselines3.common.callbacks import CallbackList
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.vec_env import VecNormalize
 
 import gym_spacearm
@@ -153,7 +154,12 @@ def main(argv: list[str] | None = None) -> int:
     return train(parse_args(argv), argv)
 
 
-def train(args: TrainArgs, argv: list[str] | None = None) -> int:
+#: What :func:`train` calls at each rollout end: ``(env_steps, {flag: rolling rate})``, the
+#: training-time outcome rates of :class:`sb3_snn.callbacks.EpisodeOutcomeCallback`.
+OutcomeHook = Callable[[int, dict[str, float]], None]
+
+
+def train(args: TrainArgs, argv: list[str] | None = None, on_outcomes: OutcomeHook | None = None) -> int:
     """Train, evaluate and summarise one run in ``args.out``; the exit code (0, 2 for refused
     arguments or a folder in use by another training, 130 when interrupted).
 
@@ -161,6 +167,9 @@ def train(args: TrainArgs, argv: list[str] | None = None) -> int:
     into it is refused, naming the holder; a lock left by a dead process is taken over.
 
     :param argv: the command line the run was started with (for the resume command it prints)
+    :param on_outcomes: called at each rollout end (once an episode has finished) with the env
+        steps and the rolling outcome rates; an exception it raises stops the training there and
+        propagates (the checkpoints written so far stay: a tuner's pruning)
     """
     problems = argument_problems(args)
     if problems:
@@ -174,7 +183,7 @@ def train(args: TrainArgs, argv: list[str] | None = None) -> int:
         for folder in (args.out, args.out / run_folder.CHECKPOINTS):   # what a killed write left
             checkpoints.remove_temporary_files(folder)
         try:
-            return _train_in_held_folder(args, argv)
+            return _train_in_held_folder(args, argv, on_outcomes)
         except KeyboardInterrupt:   # before training started (demonstrations, warm start) or in the evaluation
             kept = [p.name for p in (args.out / "final_model.zip", args.out / run_folder.DEMONSTRATIONS) if p.is_file()]
             print(f"interrupted; kept in {args.out}: {', '.join(kept) or 'nothing yet'}; continue with:\n  "
@@ -182,7 +191,35 @@ def train(args: TrainArgs, argv: list[str] | None = None) -> int:
             return 130
 
 
-def _train_in_held_folder(args: TrainArgs, argv: list[str] | None) -> int:
+def continue_or_start(args: TrainArgs, on_outcomes: OutcomeHook | None = None) -> int:
+    """:func:`train` into ``args.out`` whatever it holds: a run cut short continues from its newest
+    complete checkpoint; a folder with a run but no complete checkpoint (cut short before its first)
+    starts over; an empty folder starts. What the study and the tuner run each of their runs with.
+
+    ``args.resume`` and ``args.overwrite`` are set from the folder; the exit code is :func:`train`'s.
+    """
+    resume = bool(checkpoints.complete(args.out / run_folder.CHECKPOINTS))
+    overwrite = not resume and (args.out / run_folder.RUN_FILE).is_file()
+    return train(dataclasses.replace(args, resume=resume, overwrite=overwrite), on_outcomes=on_outcomes)
+
+
+class _OutcomeHookCallback(BaseCallback):
+    """Hands each new rollout-end entry of ``outcomes.history`` to ``hook`` (placed after ``outcomes``)."""
+
+    def __init__(self, outcomes: EpisodeOutcomeCallback, hook: OutcomeHook) -> None:
+        super().__init__()
+        self.outcomes, self.hook, self.seen = outcomes, hook, 0
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        for steps, rates in self.outcomes.history[self.seen:]:
+            self.hook(steps, dict(rates))
+        self.seen = len(self.outcomes.history)
+
+
+def _train_in_held_folder(args: TrainArgs, argv: list[str] | None, on_outcomes: OutcomeHook | None = None) -> int:
     th.set_num_threads(args.torch_threads)
     config = recipe.load_hyperparams(args.hyperparams)
     ppo_kwargs = recipe.ppo_kwargs(config, args.policy, args.reset_mechanism)
@@ -230,6 +267,7 @@ def _train_in_held_folder(args: TrainArgs, argv: list[str] | None) -> int:
         *([demonstrations.DemonstrationRegularizer(demos, weight=args.demo_weight, half_life=args.demo_half_life,
                                                    seed=args.seed)] if args.demo_weight and demos is not None else []),
         outcomes,
+        *([_OutcomeHookCallback(outcomes, on_outcomes)] if on_outcomes else []),
         energy,
         progress.sb3_progress_callback(args.total_timesteps, progress.mode_of(args.progress, args.quiet)),
     ]

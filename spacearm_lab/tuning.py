@@ -1,0 +1,531 @@
+"""Tune every model with the same budget: one Optuna study per model, its trials run as Ray tasks.
+
+For each model of ``--models`` (the paper's four by default) an Optuna study (TPE, median pruning
+on the training-time lift rate; :mod:`spacearm_lab.search_space` reads both and the search space
+from ``search_space.yml``) proposes configurations; each trial is one training run of
+:func:`spacearm_lab.train.train` (the main recipe with the trial's values, seed ``seed_base +
+trial number``, the protocol's budget) and its objective is that run's final deterministic
+evaluation's lift rate. Trials run as Ray tasks (:mod:`spacearm_lab.ray_engine`): on a local Ray by
+default, on a cluster with ``--address``. The models take turns, so a sweep stopped early has as
+many finished trials of each model as it can.
+
+Why Ray core driving Optuna (and not Ray Tune): the pruning is Optuna's own (every trial's curve
+in one Optuna storage, the same rule RL Baselines3 Zoo tunes with), the studies are plain Optuna
+studies anyone can load (``optuna.load_study(study_name="snn_multimodal",
+storage=JournalStorage(JournalFileBackend("runs/tuning/optuna.journal")))``), and Ray's base install
+is all it needs.
+
+Nothing is lost and nothing counted twice:
+
+* a trial's run checkpoints as every training run does; a trial whose worker or node dies is run
+  again by Ray (``--max-retries``) and continues from its newest complete checkpoint; the
+  training-time rates it reports again for steps already reported are ignored (Optuna keeps the
+  first value of a step);
+* one process owns the studies (an actor on the driver's node), so two trials never write the
+  storage at once from different machines;
+* the driver holds ``--out`` (:func:`sb3_snn.checkpoints.held`); started again after it died, it
+  first continues the trials it left running (from their checkpoints, under their own trial
+  numbers), then proposes new ones until every model has ``trials`` finished (complete or pruned)
+  trials; a trial whose training raised is marked failed, not counted, and replaced.
+
+Written to ``--out``: ``optuna.journal`` (the studies), ``sweep.json`` (the protocol, fixed when the
+sweep starts), ``<model>/trial_<k>/`` (each trial's run folder, with its ``hyperparams.yml`` and
+``train.log``), ``trials.csv`` (every trial of every model: state, objective, values, env steps,
+wall time), ``tuned.yml`` (per model the chosen configuration by the selection rule, its
+hyperparameters block, train.py's fields and command, and the ``top`` best) and ``compute.json``
+(trials' core-hours and the sweep's wall time).
+
+    python examples/tune.py                                   # the sweep of docs/tuning.md, on this machine
+    python examples/tune.py --address auto                    # the same on the Ray cluster of this node
+    python examples/tune.py --models snn_multimodal --trials 4 --budget 20000 --out runs/tune_look  # a quick look
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import csv
+import dataclasses
+import hashlib
+import json
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from sb3_snn import checkpoints
+from spacearm_lab import ray_engine, recipe, train
+from spacearm_lab.recipe import HYPERPARAMS
+from spacearm_lab.search_space import SEARCH_SPACE, SearchSpace, load_search_space
+
+#: The models by the names the sweep and the study use.
+MODEL_NAMES = tuple(f"{policy}_{obs_mode}" for policy, obs_mode in recipe.MODELS)
+#: The sweep's Optuna storage, one file of every model's study (Optuna's journal format).
+JOURNAL = "optuna.journal"
+#: The training-time rate a trial reports for pruning (``outcome/lifted`` in TensorBoard).
+PRUNING_FLAG = "lifted"
+#: The final evaluation's rate a trial is ranked by (``summary.json``).
+OBJECTIVE = "lifted_rate"
+#: A trial's marker that it was pruned (so a trial run again after its tell was lost is not retrained).
+PRUNED_MARK = "pruned.json"
+#: The protocol keys a continued sweep must keep (``trials`` may grow).
+FIXED_PROTOCOL = ("space_sha256", "hyperparams_sha256", "budget", "eval_episodes", "seed_base", "n_envs",
+                  "demo_episodes", "checkpoint_every")
+
+
+@dataclass
+class SweepArgs:
+    """Arguments of a sweep (each becomes a ``--flag``)."""
+
+    out: Path = field(default=Path("runs/tuning"), metadata={"help": "sweep folder"})
+    space: Path = field(default=SEARCH_SPACE, metadata={"help": "search-space YAML (parameters, sampler, "
+                                                                "pruner, protocol)"})
+    hyperparams: Path = field(default=HYPERPARAMS, metadata={"help": "the recipe whose values the trials replace"})
+    models: tuple[str, ...] = field(default=MODEL_NAMES, metadata={"help": f"models to tune, among {list(MODEL_NAMES)}"})
+    trials: int = field(default=0, metadata={"help": "finished trials per model (0: the space's sweep.trials)"})
+    budget: int = field(default=0, metadata={"help": "env steps per trial (0: the space's sweep.budget)"})
+    eval_episodes: int = field(default=0, metadata={"help": "episodes of the objective (0: the space's sweep.eval_episodes)"})
+    n_envs: int = field(default=train.TrainArgs.n_envs, metadata={"help": "training envs per trial"})
+    demo_episodes: int = field(default=train.TrainArgs.demo_episodes,
+                               metadata={"help": "scripted-expert episodes each trial starts from"})
+    checkpoint_every: int = field(default=train.TrainArgs.checkpoint_every,
+                                  metadata={"help": "env steps between a trial's checkpoints"})
+    workers: int = field(default=0, metadata={"help": "trials at once (0: the Ray cluster's CPUs / --cpus-per-trial)"})
+    cpus_per_trial: int = field(default=1, metadata={"help": "CPUs Ray gives each trial (its torch threads)"})
+    address: str = field(default=ray_engine.LOCAL, metadata={"help": "Ray: 'local' starts one on this machine; "
+                                                                     "'auto' or an address joins a cluster"})
+    max_retries: int = field(default=3, metadata={"help": "times a trial whose worker or node died is run again "
+                                                          "(from its checkpoint)"})
+    max_failures: int = field(default=3, metadata={"help": "trials whose training raised, in all, before the sweep stops"})
+
+
+def parse_args(argv: list[str] | None = None) -> SweepArgs:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    for f in dataclasses.fields(SweepArgs):
+        flag = "--" + f.name.replace("_", "-")
+        if f.name == "models":
+            parser.add_argument(flag, nargs="+", default=list(f.default), help=f.metadata["help"])
+            continue
+        kind = {"int": int, "Path": Path, "str": str}[str(f.type)]
+        parser.add_argument(flag, type=kind, default=f.default, help=f.metadata["help"] + " (default: %(default)s)")
+    values = vars(parser.parse_args(argv))
+    args = SweepArgs(**{**values, "models": tuple(values["models"])})
+    problems = argument_problems(args)
+    if problems:
+        parser.error("; ".join(problems))
+    return args
+
+
+def argument_problems(args: SweepArgs) -> list[str]:
+    """What is wrong with ``args``, each naming the flag and what it allows (empty: nothing)."""
+    problems = []
+    unknown = [m for m in args.models if m not in MODEL_NAMES]
+    if unknown or not args.models or len(set(args.models)) != len(args.models):
+        problems.append(f"--models must be distinct names among {list(MODEL_NAMES)}, got {list(args.models)}")
+    for name, floor in (("trials", 0), ("budget", 0), ("eval_episodes", 0), ("workers", 0), ("max_retries", 0),
+                        ("max_failures", 0), ("n_envs", 1), ("cpus_per_trial", 1), ("checkpoint_every", 1),
+                        ("demo_episodes", 0)):
+        value = getattr(args, name)
+        if not isinstance(value, int) or isinstance(value, bool) or value < floor:
+            problems.append(f"--{name.replace('_', '-')} must be an integer >= {floor}, got {value!r}")
+    for name in ("space", "hyperparams"):
+        if not Path(getattr(args, name)).is_file():
+            problems.append(f"--{name} {getattr(args, name)}: no such file")
+    return problems
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """What every trial of a sweep shares: fixed when the sweep starts (``sweep.json``)."""
+
+    models: tuple[str, ...]
+    trials: int
+    budget: int
+    eval_episodes: int
+    seed_base: int
+    top: int
+    n_envs: int
+    demo_episodes: int
+    checkpoint_every: int
+    space_sha256: str
+    hyperparams_sha256: str
+
+    @classmethod
+    def of(cls, args: SweepArgs, space: SearchSpace) -> Protocol:
+        sweep = space.sweep
+        return cls(models=tuple(args.models), trials=args.trials or sweep["trials"], budget=args.budget or sweep["budget"],
+                   eval_episodes=args.eval_episodes or sweep["eval_episodes"], seed_base=sweep["seed_base"],
+                   top=sweep["top"], n_envs=args.n_envs, demo_episodes=args.demo_episodes,
+                   checkpoint_every=args.checkpoint_every, space_sha256=_sha256(args.space),
+                   hyperparams_sha256=_sha256(args.hyperparams))
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def check_protocol(out: Path, protocol: Protocol) -> None:
+    """Record the protocol in ``out/sweep.json``, or check a continued sweep keeps it.
+
+    :raises SystemExit: naming what differs from the sweep already in ``out``
+    """
+    path = out / "sweep.json"
+    mine = dataclasses.asdict(protocol)
+    if path.is_file():
+        earlier = checkpoints.load_json(path)
+        changed = [k for k in FIXED_PROTOCOL if earlier.get(k) != mine[k]]
+        if changed:
+            raise SystemExit(f"--out {out} holds a sweep with another protocol ({', '.join(changed)} differ): "
+                             "continue it with its own settings, or choose another --out")
+        mine["models"] = list(dict.fromkeys([*earlier.get("models", []), *protocol.models]))
+    checkpoints.save_json(mine, path)
+
+
+# --- the studies' owner (a Ray actor on the driver's node) -------------------------------------
+
+class StudyBroker:
+    """Owns every model's Optuna study (one journal file): proposes trials, records their reports
+    and results, decides pruning. Run as a Ray actor, so one process writes the storage."""
+
+    def __init__(self, journal: str, space_path: str, models: Sequence[str]) -> None:
+        import optuna
+        from optuna.storages import JournalStorage
+        from optuna.storages.journal import JournalFileBackend
+
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        self.space = load_search_space(space_path)
+        storage = JournalStorage(JournalFileBackend(journal))
+        self.studies = {model: optuna.create_study(study_name=model, storage=storage, direction="maximize",
+                                                   sampler=_sampler(self.space), pruner=_pruner(self.space),
+                                                   load_if_exists=True) for model in models}
+
+    def _trial(self, model: str, number: int) -> Any:
+        import optuna
+
+        study = self.studies[model]
+        frozen = study._storage.get_trial(study._storage.get_trial_id_from_study_id_trial_number(
+            study._study_id, number))
+        return optuna.trial.Trial(study, frozen._trial_id)
+
+    def counts(self, model: str) -> dict[str, list[int]]:
+        """Trial numbers by state: ``finished`` (complete or pruned), ``running``, ``failed``."""
+        from optuna.trial import TrialState
+
+        trials = self.studies[model].get_trials(deepcopy=False)
+        return {"finished": [t.number for t in trials if t.state in (TrialState.COMPLETE, TrialState.PRUNED)],
+                "running": [t.number for t in trials if t.state == TrialState.RUNNING],
+                "failed": [t.number for t in trials if t.state == TrialState.FAIL]}
+
+    def ask(self, model: str) -> tuple[int, dict[str, Any]]:
+        """A new trial of ``model``: its number and values."""
+        trial = self.studies[model].ask()
+        return trial.number, self.space.suggest(trial, model.split("_")[0])
+
+    def values(self, model: str, number: int) -> dict[str, Any]:
+        """The values of trial ``number`` (one left running by an earlier driver)."""
+        return dict(self._trial(model, number).params)
+
+    def report(self, model: str, number: int, step: int, value: float) -> bool:
+        """Record trial ``number``'s training-time rate at ``step`` env steps; whether to prune it.
+        A step reported before (a trial run again from a checkpoint) keeps its first value."""
+        import warnings
+
+        trial = self._trial(model, number)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")   # Optuna's warning for a step already reported
+            trial.report(float(value), int(step))
+        return bool(trial.should_prune())
+
+    def tell(self, model: str, number: int, result: Mapping[str, Any]) -> None:
+        """Finish trial ``number`` with ``result`` (``state`` complete | pruned | failed, and attributes)."""
+        from optuna.trial import TrialState
+
+        trial = self._trial(model, number)
+        for key, value in result.items():
+            if key not in ("state", "value"):
+                trial.set_user_attr(key, value)
+        state = {"complete": TrialState.COMPLETE, "pruned": TrialState.PRUNED, "failed": TrialState.FAIL}[result["state"]]
+        self.studies[model].tell(number, result.get("value") if state == TrialState.COMPLETE else None, state=state,
+                                 skip_if_finished=True)
+
+    def table(self, model: str) -> list[dict[str, Any]]:
+        """Every trial of ``model``: number, state, objective, values, attributes, last report."""
+        from optuna.trial import TrialState
+
+        rows = []
+        for t in self.studies[model].get_trials(deepcopy=False):   # (Optuna gives a pruned trial its last report as value)
+            last = max(t.intermediate_values) if t.intermediate_values else None
+            rows.append({"model": model, "trial": t.number, "state": t.state.name.lower(),
+                         "objective": t.value if t.state == TrialState.COMPLETE else None,
+                         "last_report_step": last, "last_report": t.intermediate_values.get(last) if last is not None
+                         else None, "reports": len(t.intermediate_values),
+                         **{f"param/{k}": v for k, v in t.params.items()}, **dict(t.user_attrs)})
+        return rows
+
+
+def _sampler(space: SearchSpace) -> Any:
+    """The space's Optuna sampler; a ``ValueError`` names the file and the setting Optuna refused."""
+    import optuna
+
+    kinds = {"tpe": optuna.samplers.TPESampler, "random": optuna.samplers.RandomSampler}
+    return _built(space, "sampler", kinds[space.sampler["type"]], space.sampler)
+
+
+def _pruner(space: SearchSpace) -> Any:
+    """The space's Optuna pruner (``threshold``: a floor, a trial whose rate is below ``lower``
+    after its warm-up steps stops); a ``ValueError`` names the file and the setting Optuna refused."""
+    import optuna
+
+    kinds = {"none": optuna.pruners.NopPruner, "threshold": optuna.pruners.ThresholdPruner,
+             "median": optuna.pruners.MedianPruner}
+    return _built(space, "pruner", kinds[space.pruner["type"]], space.pruner)
+
+
+def _built(space: SearchSpace, block: str, kind: Any, settings: Mapping[str, Any]) -> Any:
+    try:
+        return kind(**{k: v for k, v in settings.items() if k != "type"})
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{space.path}: {block} {dict(settings)}: {error}") from None
+
+
+# --- one trial (a Ray task) --------------------------------------------------------------------
+
+def trial_dir(out: Path, model: str, number: int) -> Path:
+    """The run folder of trial ``number`` of ``model``."""
+    return Path(out) / model / f"trial_{number:03d}"
+
+
+class _Pruned(Exception):
+    """Raised from a trial's outcome hook to stop its training (the pruner said so)."""
+
+
+def run_trial(spec: Mapping[str, Any], broker: Any) -> dict[str, Any]:
+    """Train and evaluate one trial in its folder (continuing it from a checkpoint if it has one).
+
+    :param spec: ``out``, ``model``, ``number``, ``values`` (the trial's), ``protocol`` (a
+        :class:`Protocol` as a dict), ``space`` and ``hyperparams`` (paths), ``cpus``
+    :param broker: the :class:`StudyBroker` actor the training-time rates are reported to
+    :return: ``state`` (complete | pruned), ``value`` (the objective, complete only) and attributes
+    """
+    import ray
+
+    model, number, protocol = spec["model"], int(spec["number"]), spec["protocol"]
+    policy, obs_mode = model.split("_")
+    folder = trial_dir(Path(spec["out"]), model, number)
+    folder.mkdir(parents=True, exist_ok=True)
+    attributes = {"seed": protocol["seed_base"] + number, "run_dir": str(folder)}
+    if (folder / "summary.json").is_file():     # trained and evaluated; the driver never heard
+        return _complete(folder, attributes)
+    if (folder / PRUNED_MARK).is_file():
+        return {"state": "pruned", **attributes, **checkpoints.load_json(folder / PRUNED_MARK)}
+    space = load_search_space(spec["space"])
+    config, train_fields = space.apply(spec["values"], recipe.load_hyperparams(spec["hyperparams"]), policy)
+    hyperparams = folder / "hyperparams.yml"
+    text = yaml.safe_dump(config, sort_keys=False)
+    if not hyperparams.is_file() or hyperparams.read_text() != text:
+        checkpoints.atomic_write(hyperparams, lambda tmp: Path(tmp).write_text(text))
+    args = train.TrainArgs(policy=policy, obs_mode=obs_mode, seed=attributes["seed"], out=folder,
+                           total_timesteps=protocol["budget"], n_envs=protocol["n_envs"],
+                           eval_episodes=protocol["eval_episodes"], demo_episodes=protocol["demo_episodes"],
+                           checkpoint_every=protocol["checkpoint_every"], hyperparams=hyperparams,
+                           progress=False, quiet=True, torch_threads=int(spec.get("cpus", 1)), **train_fields)
+    last: dict[str, int] = {}
+
+    def report(steps: int, rates: dict[str, float]) -> None:
+        if PRUNING_FLAG in rates:
+            last["step"] = steps
+            if ray.get(broker.report.remote(model, number, steps, rates[PRUNING_FLAG])):
+                raise _Pruned
+
+    with open(folder / "train.log", "a") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+        try:
+            code = train.continue_or_start(args, on_outcomes=report)
+        except _Pruned:
+            mark = {"pruned_at_step": last["step"]}
+            checkpoints.save_json(mark, folder / PRUNED_MARK)
+            return {"state": "pruned", **attributes, **mark}
+    if code != 0:
+        raise RuntimeError(f"trial {number} of {model}: training exited with {code} (see {folder / 'train.log'})")
+    return _complete(folder, attributes)
+
+
+def _complete(folder: Path, attributes: dict[str, Any]) -> dict[str, Any]:
+    summary = checkpoints.load_json(folder / "summary.json")
+    return {"state": "complete", "value": float(summary[OBJECTIVE]), **attributes, "env_steps": summary["env_steps"],
+            "wall_s": summary["wall_s"], "final_stage": summary["final_stage"]}
+
+
+# --- the driver ----------------------------------------------------------------------------------
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse the command line and run the sweep (:func:`sweep`); the exit code."""
+    return sweep(parse_args(argv))
+
+
+def sweep(args: SweepArgs) -> int:
+    """Run (or continue) the sweep of ``args`` until every model has its trials; the exit code
+    (0; 2 when ``--out`` is in use or holds another protocol; 1 after ``--max-failures`` failed trials)."""
+    problems = argument_problems(args)
+    if problems:
+        print("; ".join(problems), file=sys.stderr)
+        return 2
+    ray_engine.require_ray()
+    try:
+        import optuna  # noqa: F401
+    except ImportError:
+        raise SystemExit(f"tuning needs Optuna, in the 'ray' optional extra: {ray_engine.INSTALL_HINT}") from None
+    try:
+        space = load_search_space(args.space)
+        _sampler(space), _pruner(space)
+    except ValueError as error:
+        print(error, file=sys.stderr)
+        return 2
+    protocol = Protocol.of(args, space)
+    with checkpoints.held(args.out) as mine:
+        if not mine:
+            print(f"--out {args.out} is in use by another sweep ({checkpoints.holder(args.out)})", file=sys.stderr)
+            return 2
+        try:
+            check_protocol(args.out, protocol)
+        except SystemExit as error:
+            print(error, file=sys.stderr)
+            return 2
+        return _drive(args, space, protocol)
+
+
+def _drive(args: SweepArgs, space: SearchSpace, protocol: Protocol) -> int:
+    ray = ray_engine.connect(args.address, num_cpus=None)
+    start = time.perf_counter()
+    broker = ray.remote(StudyBroker).options(num_cpus=0, max_restarts=-1, max_task_retries=-1,
+                                             scheduling_strategy=ray_engine.pinned_here()).remote(
+        str((args.out / JOURNAL).resolve()), str(Path(args.space).resolve()), every_model(args.out))
+    remote_trial = ray.remote(run_trial).options(num_cpus=args.cpus_per_trial, max_retries=args.max_retries,
+                                                 retry_exceptions=False)
+    workers = args.workers or max(1, ray_engine.cluster_cpus() // args.cpus_per_trial)
+    counts = {m: ray.get(broker.counts.remote(m)) for m in protocol.models}
+    # Trials an earlier driver left running continue first, from their folders, under their numbers.
+    orphans = {m: list(counts[m]["running"]) for m in protocol.models}
+    finished = {m: len(counts[m]["finished"]) for m in protocol.models}
+    print(f"tuning {', '.join(protocol.models)}: {protocol.trials} trials each of {protocol.budget} env steps, "
+          f"{workers} at once on Ray ({args.address}); finished so far: "
+          + ", ".join(f"{m} {finished[m]}" for m in protocol.models)
+          + (f"; continuing {sum(map(len, orphans.values()))} left running" if any(orphans.values()) else ""))
+    pending: dict[Any, tuple[str, int]] = {}
+    failures = 0
+
+    def in_flight(model: str) -> int:
+        return sum(1 for m, _ in pending.values() if m == model)
+
+    while True:
+        while len(pending) < workers:
+            wanting = [m for m in protocol.models if finished[m] + in_flight(m) < protocol.trials or orphans[m]]
+            if not wanting:
+                break
+            model = min(wanting, key=lambda m: (finished[m] + in_flight(m), protocol.models.index(m)))
+            if orphans[model]:
+                number = orphans[model].pop(0)
+                values = ray.get(broker.values.remote(model, number))
+            else:
+                number, values = ray.get(broker.ask.remote(model))
+            spec = {"out": str(args.out.resolve()), "model": model, "number": number, "values": values,
+                    "protocol": dataclasses.asdict(protocol), "space": str(Path(args.space).resolve()),
+                    "hyperparams": str(Path(args.hyperparams).resolve()), "cpus": args.cpus_per_trial}
+            pending[remote_trial.remote(spec, broker)] = (model, number)
+        if not pending:
+            break
+        (done,), _ = ray.wait(list(pending), num_returns=1)
+        model, number = pending.pop(done)
+        try:
+            result = ray.get(done)
+        except Exception as error:   # the trial raised, or its worker died more than --max-retries times
+            failures += 1
+            ray.get(broker.tell.remote(model, number, {"state": "failed", "error": str(error)[-2000:]}))
+            print(f"{model} trial {number}: failed ({type(error).__name__}; {failures} of --max-failures "
+                  f"{args.max_failures}): {str(error).strip().splitlines()[-1] if str(error).strip() else ''}",
+                  file=sys.stderr)
+            if failures > args.max_failures:
+                for ref in pending:
+                    ray.cancel(ref, force=True)
+                write_report(args.out, ray, broker, protocol.top, time.perf_counter() - start, args.cpus_per_trial)
+                return 1
+            continue
+        ray.get(broker.tell.remote(model, number, result))
+        finished[model] += 1
+        outcome = (f"objective {result['value']:.2f}" if result["state"] == "complete"
+                   else f"pruned at {result['pruned_at_step']} steps")
+        print(f"{model} trial {number}: {outcome} ({finished[model]}/{protocol.trials})", flush=True)
+    write_report(args.out, ray, broker, protocol.top, time.perf_counter() - start, args.cpus_per_trial)
+    print(f"wrote {args.out / 'trials.csv'}, {args.out / 'tuned.yml'}, {args.out / 'compute.json'}")
+    return 0
+
+
+# --- the report ----------------------------------------------------------------------------------
+
+def every_model(out: Path) -> list[str]:
+    """The models of the sweep in ``out`` (``sweep.json``), this session's and earlier ones'."""
+    return list(checkpoints.load_json(Path(out) / "sweep.json")["models"])
+
+
+def write_report(out: Path, ray: Any, broker: Any, top: int, wall_s: float, cpus_per_trial: int) -> None:
+    """``trials.csv``, ``tuned.yml`` and ``compute.json`` of every model the sweep folder holds.
+
+    :param wall_s: this session's wall time (added to the earlier sessions')
+    """
+    models = every_model(out)
+    rows = [row for m in models for row in ray.get(broker.table.remote(m))]
+    write_trials(rows, out / "trials.csv")
+    tuned = choose(rows, top)
+    checkpoints.atomic_write(out / "tuned.yml", lambda tmp: Path(tmp).write_text(yaml.safe_dump(tuned, sort_keys=False)))
+    compute = checkpoints.load_json(out / "compute.json") if (out / "compute.json").is_file() else {}
+    trial_s = sum(float(r.get("wall_s") or 0.0) for r in rows if r["state"] == "complete")
+    checkpoints.save_json({"sweep_wall_s": round(float(compute.get("sweep_wall_s", 0.0)) + wall_s, 1),
+                           "completed_trials_wall_s": round(trial_s, 1),
+                           "completed_trials_core_hours": round(trial_s * cpus_per_trial / 3600, 3),
+                           "trials": {m: sum(1 for r in rows if r["model"] == m and r["state"] in ("complete", "pruned"))
+                                      for m in models}}, out / "compute.json")
+
+
+def write_trials(rows: list[dict[str, Any]], path: Path) -> None:
+    """Every trial as one CSV row (the union of the rows' columns; a missing value is empty)."""
+    columns = list(dict.fromkeys(k for r in rows for k in r))
+    def write(tmp: str) -> None:
+        with open(tmp, "w", newline="") as f:
+            writer = csv.DictWriter(f, columns, restval="")
+            writer.writeheader()
+            writer.writerows({k: json.dumps(v) if isinstance(v, (list, dict)) else v for k, v in r.items()} for r in rows)
+    checkpoints.atomic_write(path, write)
+
+
+def choose(rows: list[dict[str, Any]], top: int) -> dict[str, Any]:
+    """Per model, the selection rule applied to its completed trials: the highest objective, ties to
+    the earlier trial; with its hyperparameters block, train.py's fields and command, and the ``top`` best."""
+    tuned: dict[str, Any] = {}
+    for model in dict.fromkeys(r["model"] for r in rows):
+        completed = sorted((r for r in rows if r["model"] == model and r["state"] == "complete"),
+                           key=lambda r: (-r["objective"], r["trial"]))
+        if not completed:
+            continue
+        best = completed[0]
+        folder = Path(best["run_dir"])
+        train_args = checkpoints.load_json(folder / "args.json")
+        fields = {k: train_args[k] for k in ("demo_log_std", "demo_weight", "demo_half_life")}
+        tuned[model] = {
+            "trial": best["trial"], "objective": best["objective"],
+            "values": {k.split("/", 1)[1]: v for k, v in best.items() if k.startswith("param/")},
+            "hyperparams": recipe.load_hyperparams(folder / "hyperparams.yml")[model.split("_")[0]],
+            "train": fields,
+            "command": "python examples/train.py " + " ".join(
+                [f"--policy {model.split('_')[0]}", f"--obs-mode {model.split('_')[1]}",
+                 f"--hyperparams {folder / 'hyperparams.yml'}"] + [f"--{k.replace('_', '-')} {v}" for k, v in fields.items()]),
+            "top": [{"trial": r["trial"], "objective": r["objective"],
+                     "values": {k.split("/", 1)[1]: v for k, v in r.items() if k.startswith("param/")}}
+                    for r in completed[:top]],
+        }
+    return tuned
+
+if __name__ == "__main__":
+    sys.exit(main())

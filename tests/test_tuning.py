@@ -1,0 +1,242 @@
+"""The tuner: the search space file, and sweeps on a local Ray with a tiny budget (trials trained,
+pruned, continued after the driver or a worker died, none counted twice)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from sb3_snn import checkpoints
+from spacearm_lab import recipe, tuning
+from spacearm_lab.search_space import SEARCH_SPACE, load_search_space
+
+ROOT = Path(__file__).resolve().parents[1]
+#: The tiny protocol of these tests: 1,024 env steps per trial over 2 envs, 2 demonstration episodes.
+TINY = ["--n-envs", "2", "--demo-episodes", "2", "--checkpoint-every", "256"]
+
+
+def tiny_space(tmp_path: Path, pruner: dict | None = None, trials: int = 2, budget: int = 1024, name="space.yml") -> Path:
+    """The shipped search space with a tiny protocol (and ``pruner`` instead of the median rule)."""
+    space = yaml.safe_load(SEARCH_SPACE.read_text())
+    space["pruner"] = pruner or {"type": "none"}
+    space["sampler"] = {"type": "tpe", "n_startup_trials": 2, "seed": 0}
+    space["sweep"] = {"trials": trials, "budget": budget, "eval_episodes": 2, "seed_base": 1000, "top": 2}
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(space))
+    return path
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    from spacearm_lab import ray_engine
+
+    ray = ray_engine.connect(ray_engine.LOCAL, num_cpus=2)
+    yield ray
+    ray.shutdown()
+
+
+# --- the search space --------------------------------------------------------------------------
+
+def test_the_shipped_space_tunes_both_networks_alike_but_their_own_knobs():
+    space = load_search_space()
+    snn, ann = {p.name for p in space.of("snn")}, {p.name for p in space.of("ann")}
+    assert snn - ann == {"num_steps"} and ann <= snn
+    assert {"learning_rate", "target_kl", "n_epochs", "batch_size", "log_std", "gamma", "ent_coef", "demo_weight",
+            "demo_half_life", "hidden_width"} <= ann
+    assert space.sweep["seed_base"] > 9   # the study's seeds 0-9 are never a tuning seed
+
+
+def test_a_trials_values_land_where_the_space_says():
+    space = load_search_space()
+    values = {"learning_rate": 1e-4, "target_kl": None, "n_epochs": 7, "batch_size": 128, "gamma": 0.99,
+              "ent_coef": 1e-3, "log_std": -1.0, "demo_weight": 0.5, "demo_half_life": 300_000,
+              "hidden_width": 64, "num_steps": 2}
+    base = recipe.load_hyperparams()
+    config, fields = space.apply(values, base, "snn")
+    block = config["snn"]
+    assert (block["learning_rate"], block["target_kl"], block["n_epochs"], block["batch_size"]) == (1e-4, None, 7, 128)
+    assert block["policy_kwargs"]["hidden_sizes"] == [64] and block["policy_kwargs"]["num_steps"] == 2
+    assert block["policy_kwargs"]["log_std_init"] == -1.0
+    assert fields == {"demo_log_std": -1.0, "demo_weight": 0.5, "demo_half_life": 300_000}
+    assert config["ann"] == base["ann"] and base["snn"]["learning_rate"] == 3e-4    # the others and the input untouched
+    with pytest.raises(ValueError, match=r"missing \['num_steps'\]"):
+        space.apply({k: v for k, v in values.items() if k != "num_steps"}, base, "snn")
+    with pytest.raises(ValueError, match=r"unknown \['num_steps'\]"):
+        space.apply(values, base, "ann")
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"parameters": {"lr": {"type": "float", "low": 0.0, "high": 1.0, "log": True, "targets": ["ppo.learning_rate"]}}},
+     "log-uniform range needs low > 0"),
+    ({"parameters": {"lr": {"type": "normal", "low": 0, "high": 1, "targets": ["ppo.learning_rate"]}}},
+     r"type must be one of \['float', 'int', 'categorical'\]"),
+    ({"parameters": {"w": {"type": "float", "low": 0, "high": 1, "targets": ["train.demo_wieght"]}}},
+     "TrainArgs has no field 'demo_wieght'"),
+    ({"parameters": {"w": {"type": "float", "low": 0, "high": 1, "targets": ["env.mass"]}}},
+     r"kind one of \['ppo', 'policy_kwargs', 'train'\]"),
+    ({"parameters": {"w": {"type": "categorical", "choices": [[64, 64]], "targets": ["policy_kwargs.hidden_sizes"]}}},
+     "choices must be a non-empty list of numbers"),
+    ({"parameters": {"T": {"type": "int", "low": 1, "high": 5, "targets": ["policy_kwargs.num_steps"],
+                           "policies": ["lstm"]}}}, r"policies must be a non-empty list among \['snn', 'ann'\]"),
+    ({"sweep": {"trials": 0, "budget": 1, "eval_episodes": 1, "seed_base": 0, "top": 1}}, "sweep.trials must be an integer >= 1"),
+    ({"sweep": {"trials": 1}}, "sweep must set exactly"),
+    ({"pruner": {"type": "hyperband"}}, r"pruner.type must be one of \['median', 'threshold', 'none'\]"),
+])
+def test_a_bad_search_space_is_refused_naming_the_entry(tmp_path, change, message):
+    space = yaml.safe_load(SEARCH_SPACE.read_text())
+    space.update(change)
+    path = tmp_path / "space.yml"
+    path.write_text(yaml.safe_dump(space))
+    with pytest.raises(ValueError, match=message) as error:
+        load_search_space(path)
+    assert str(path) in str(error.value)
+
+
+def test_a_bad_sweep_command_line_exits_2_before_any_work(tmp_path, capsys):
+    with pytest.raises(SystemExit) as code:
+        tuning.parse_args(["--models", "snn_multimodal", "lstm_multimodal", "--out", str(tmp_path)])
+    assert code.value.code == 2 and "--models must be distinct names among" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        tuning.parse_args(["--cpus-per-trial", "0"])
+    assert "--cpus-per-trial must be an integer >= 1" in capsys.readouterr().err
+    space = tiny_space(tmp_path)
+    space.write_text(space.read_text().replace("type: tpe", "type: tpe\n  n_startup_trails: 3"))
+    args = tuning.parse_args(["--space", str(space), "--out", str(tmp_path / "sweep")])
+    assert tuning.sweep(args) == 2 and "n_startup_trails" in capsys.readouterr().err
+    assert not (tmp_path / "sweep").exists()
+
+
+# --- sweeps on a local Ray -----------------------------------------------------------------------
+
+def _trials(out: Path) -> list[dict]:
+    import csv
+
+    with open(out / "trials.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def test_a_sweep_tunes_every_model_with_the_same_trials_and_continues_without_retraining(tmp_path, local_ray, capsys):
+    out = tmp_path / "sweep"
+    space = tiny_space(tmp_path)
+    argv = ["--space", str(space), "--models", "snn_multimodal", "ann_multimodal", "--out", str(out), *TINY]
+    assert tuning.main(argv) == 0
+    rows = _trials(out)
+    assert sorted((r["model"], r["trial"], r["state"]) for r in rows) == [
+        ("ann_multimodal", "0", "complete"), ("ann_multimodal", "1", "complete"),
+        ("snn_multimodal", "0", "complete"), ("snn_multimodal", "1", "complete")]
+    for r in rows:   # the trial's run: its seed, its values in its hyperparameters and arguments, its objective
+        folder = Path(r["run_dir"])
+        assert folder == tuning.trial_dir(out, r["model"], int(r["trial"]))
+        trained = checkpoints.load_json(folder / "args.json")
+        summary = checkpoints.load_json(folder / "summary.json")
+        block = recipe.load_hyperparams(folder / "hyperparams.yml")[r["model"].split("_")[0]]
+        assert int(r["seed"]) == trained["seed"] == 1000 + int(r["trial"])
+        assert float(r["objective"]) == summary["lifted_rate"] and summary["env_steps"] == 1024
+        assert block["learning_rate"] == float(r["param/learning_rate"])
+        assert block["policy_kwargs"]["hidden_sizes"] == [int(r["param/hidden_width"])]
+        assert trained["demo_weight"] == float(r["param/demo_weight"]) and trained["eval_episodes"] == 2
+        assert ("num_steps" in block["policy_kwargs"]) == r["model"].startswith("snn")
+    tuned = yaml.safe_load((out / "tuned.yml").read_text())
+    assert set(tuned) == {"snn_multimodal", "ann_multimodal"}
+    for model, chosen in tuned.items():
+        mine = [r for r in rows if r["model"] == model]
+        best = max(mine, key=lambda r: (float(r["objective"]), -int(r["trial"])))
+        assert chosen["trial"] == int(best["trial"]) and len(chosen["top"]) == 2
+        assert chosen["hyperparams"] == recipe.load_hyperparams(Path(best["run_dir"]) / "hyperparams.yml")[model[:3]]
+    compute = json.loads((out / "compute.json").read_text())
+    assert compute["trials"] == {"snn_multimodal": 2, "ann_multimodal": 2} and compute["completed_trials_core_hours"] > 0
+    capsys.readouterr()
+
+    # The same command again: every model has its trials, nothing is trained.
+    before = {p: p.stat().st_mtime_ns for p in out.rglob("summary.json")}
+    assert tuning.main(argv) == 0
+    assert "finished so far: snn_multimodal 2, ann_multimodal 2" in capsys.readouterr().out
+    assert {p: p.stat().st_mtime_ns for p in out.rglob("summary.json")} == before and len(_trials(out)) == 4
+    # Another protocol in the same folder is refused, naming what differs.
+    assert tuning.main([*argv, "--budget", "2048"]) == 2
+    assert "budget differ" in capsys.readouterr().err
+
+
+def test_a_pruned_trial_stops_early_and_counts_as_finished(tmp_path, local_ray):
+    out = tmp_path / "sweep"
+    # A floor no tiny run reaches: every trial is pruned at its first report after 512 steps.
+    space = tiny_space(tmp_path, pruner={"type": "threshold", "lower": 0.99, "n_warmup_steps": 512}, trials=1,
+                       budget=4096)
+    assert tuning.main(["--space", str(space), "--models", "ann_unimodal", "--out", str(out), *TINY]) == 0
+    (row,) = _trials(out)
+    folder = Path(row["run_dir"])
+    assert row["state"] == "pruned" and row["objective"] == ""
+    assert not (folder / "summary.json").exists()
+    stopped = checkpoints.load_json(folder / tuning.PRUNED_MARK)["pruned_at_step"]
+    assert 512 <= stopped < 4096 and int(row["last_report_step"]) == stopped
+    assert yaml.safe_load((out / "tuned.yml").read_text()) in (None, {})   # nothing completed: nothing chosen
+
+
+def _lock_pid(folder: Path) -> int | None:
+    try:
+        return json.loads((folder / checkpoints.LOCK_NAME).read_text() or "{}").get("pid")
+    except (OSError, json.JSONDecodeError):
+        return None
+
+
+def _first_trial_with_a_checkpoint(out: Path, deadline: float) -> Path:
+    while time.monotonic() < deadline:
+        for folder in sorted(out.glob("*/trial_*")):
+            if checkpoints.complete(folder / "checkpoints") and not (folder / "summary.json").exists() \
+                    and _lock_pid(folder):
+                return folder
+        time.sleep(0.2)
+    raise AssertionError(f"no trial in {out} reached a checkpoint in time")
+
+
+@pytest.mark.slow
+def test_a_trial_whose_worker_dies_is_run_again_from_its_checkpoint(tmp_path, local_ray):
+    out = tmp_path / "sweep"
+    space = tiny_space(tmp_path, trials=1, budget=6144)
+    killed: dict[str, object] = {}
+
+    def kill_a_worker() -> None:
+        folder = _first_trial_with_a_checkpoint(out, time.monotonic() + 300)
+        killed["folder"], killed["pid"] = folder, _lock_pid(folder)
+        os.kill(killed["pid"], signal.SIGKILL)
+
+    killer = threading.Thread(target=kill_a_worker, daemon=True)
+    killer.start()
+    assert tuning.main(["--space", str(space), "--models", "snn_unimodal", "--out", str(out), *TINY]) == 0
+    killer.join(5)
+    (row,) = _trials(out)
+    assert row["state"] == "complete" and Path(row["run_dir"]) == killed["folder"]
+    log = (killed["folder"] / "train.log").read_text()
+    assert "resuming from model_" in log
+    assert checkpoints.load_json(killed["folder"] / "summary.json")["env_steps"] == 6144
+
+
+@pytest.mark.slow
+def test_a_sweep_whose_driver_dies_continues_its_trials_and_counts_each_once(tmp_path):
+    out = tmp_path / "sweep"
+    space = tiny_space(tmp_path, trials=2, budget=6144)
+    command = [sys.executable, str(ROOT / "examples" / "tune.py"), "--space", str(space), "--models", "ann_multimodal",
+               "--workers", "1", "--out", str(out), *TINY]
+    driver = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              start_new_session=True)
+    try:
+        orphan = _first_trial_with_a_checkpoint(out, time.monotonic() + 300)
+    finally:
+        os.killpg(driver.pid, signal.SIGKILL)    # the driver and the local Ray it started
+        driver.wait()
+    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert "continuing 1 left running" in done.stdout
+    rows = _trials(out)
+    assert sorted((r["trial"], r["state"]) for r in rows) == [("0", "complete"), ("1", "complete")]
+    assert "resuming from model_" in (orphan / "train.log").read_text()
+    assert all(checkpoints.load_json(Path(r["run_dir"]) / "summary.json")["env_steps"] == 6144 for r in rows)
