@@ -130,6 +130,7 @@ nav:
       - 6. Export to NIR: tutorials/06_export_to_nir.md
   - Results: results.md
   - The microgravity study: study.md
+  - Tuning every model: tuning.md
   - SNNPolicy on MuJoCo tasks: mujoco-tasks.md
   - Performance: performance.md
   - API:
@@ -198,3 +199,6 @@ nav:
           - energy_report: api/spacearm_lab.energy_report.md
           - study: api/spacearm_lab.study.md
           - stats: api/spacearm_lab.stats.md
+          - search_space: api/spacearm_lab.search_space.md
+          - tuning: api/spacearm_lab.tuning.md
+          - ray_engine: api/spacearm_lab.ray_engine.md

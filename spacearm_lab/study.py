@@ -27,6 +27,13 @@ balanced. A run whose ``summary.json`` exists is not trained again, an evaluatio
 checkpoint: the same command continues a study. Several processes may share one ``--out`` (one
 per core): each run's folder is held by the process training it (:func:`sb3_snn.checkpoints.held`)
 and the others go on to the next run; the process that finishes last reports every run.
+With ``--address`` the runs are Ray tasks instead (:mod:`spacearm_lab.ray_engine`; ``local``
+starts a Ray on this machine, ``auto`` or an address joins a cluster whose nodes share ``--out``):
+``--workers`` at once, a run whose worker or node died run again from its newest checkpoint.
+``--tuned`` trains each model with the configuration the tuner chose for it
+(``runs/tuning/tuned.yml`` of :mod:`spacearm_lab.tuning`), written into each run's folder as
+its ``hyperparams.yml``; the study's seeds lie below the tuning seeds (``seed_base`` of the search
+space), so no study run repeats a tuning run.
 ``--report-only`` writes the report of the runs finished so far and trains nothing; ``--export DIR``
 copies the report with every run's final model, evaluations and training-time curves (each finished
 run keeps its curves in ``training_curves.csv``, so it needs no TensorBoard files): what
@@ -37,18 +44,21 @@ was committed.
 
     python examples/study.py                                       # docs/results.md: 10 + 10 + 5 + 5 runs of 1M steps
     python examples/study.py --seeds 0 1 --unimodal-seeds 0 1 --total-timesteps 20000 --trials 2 --n-envs 4  # a quick look
+    python examples/study.py --tuned runs/tuning/tuned.yml --address local   # tuned models, runs as Ray tasks
     python -m spacearm_lab.study --help                            # the same command line
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import sys
 from pathlib import Path
 
 import matplotlib
 import numpy as np
+import yaml
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -58,10 +68,12 @@ from gym_spacearm.conditions import CONDITIONS, TRAINING_CONDITION  # noqa: E402
 from sb3_snn import checkpoints  # noqa: E402
 from sb3_snn.energy_report import load_model, to_csv, to_markdown  # noqa: E402
 from sb3_snn.outcomes import OUTCOME_WINDOW  # noqa: E402
-from spacearm_lab import evaluate, recipe, train  # noqa: E402
+from spacearm_lab import evaluate, ray_engine, recipe, train  # noqa: E402
 from spacearm_lab import stats as study_stats  # noqa: E402
 from spacearm_lab.energy_report import scripted_energy_table  # noqa: E402
 from spacearm_lab.evaluation import SUCCESS_FLAGS  # noqa: E402
+from spacearm_lab.search_space import load_search_space  # noqa: E402
+from spacearm_lab.tuning import load_tuned  # noqa: E402
 
 MODELS = recipe.MODELS
 TERMS = ("geo", "sym", "hover", "t_g", "p_l", "success")
@@ -102,6 +114,16 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="copy the reported study (runs.csv and what it names: each run's final model, "
                              "statistics, arguments and evaluations; the statistics and figures) into DIR, "
                              "without TensorBoard files or checkpoints; trains nothing")
+    parser.add_argument("--tuned", type=Path, metavar="TUNED_YML",
+                        help="train each model with its tuned configuration (tuned.yml of examples/tune.py) "
+                             "instead of --hyperparams' block")
+    parser.add_argument("--address", help="run the runs as Ray tasks: 'local' starts a Ray on this machine, "
+                                          "'auto' or an address joins a cluster (default: in this process, one by one)")
+    parser.add_argument("--workers", type=int, default=0,
+                        help="with --address: runs at once (0: the Ray cluster's CPUs / --cpus-per-run)")
+    parser.add_argument("--cpus-per-run", type=int, default=1, help="with --address: CPUs Ray gives each run")
+    parser.add_argument("--max-retries", type=int, default=3,
+                        help="with --address: times a run whose worker or node died is run again (from its checkpoint)")
     parser.add_argument("--models", nargs="+", default=[f"{p}_{o}" for p, o in MODELS],
                         help="which of snn_multimodal, ann_multimodal, snn_unimodal, ann_unimodal")
     args = parser.parse_args(argv)
@@ -111,10 +133,23 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(f"--models must be among {sorted(known)}, got {unknown}")
     if args.total_timesteps < 1 or args.trials < 1 or args.eval_envs < 1 or args.n_envs < 1:
         parser.error("--total-timesteps, --n-envs, --trials and --eval-envs must be >= 1")
+    tuning_seeds = load_search_space().sweep["seed_base"]
     for name in ("seeds", "unimodal_seeds"):
         seeds = getattr(args, name)
-        if len(set(seeds)) != len(seeds) or min(seeds) < 0:
-            parser.error(f"--{name.replace('_', '-')} must be distinct seeds >= 0, got {seeds}")
+        if len(set(seeds)) != len(seeds) or min(seeds) < 0 or max(seeds) >= tuning_seeds:
+            parser.error(f"--{name.replace('_', '-')} must be distinct seeds in [0, {tuning_seeds}) (from "
+                         f"{tuning_seeds} on, the tuner's), got {seeds}")
+    if args.workers < 0 or args.cpus_per_run < 1 or args.max_retries < 0:
+        parser.error("--workers and --max-retries must be >= 0, --cpus-per-run >= 1")
+    if args.tuned is not None:
+        try:
+            tuned = load_tuned(args.tuned)
+        except ValueError as error:
+            parser.error(f"--tuned: {error}")
+        missing = [m for m in args.models if m not in tuned]
+        if missing:
+            parser.error(f"--tuned {args.tuned} has no configuration of {missing} (tuned: {sorted(tuned)}): "
+                         "tune them first (examples/tune.py --models ...)")
     return args
 
 
@@ -209,6 +244,22 @@ def finished(run_dir: Path) -> bool:
         (run_dir / f"eval_{condition}" / "summary.json").is_file() for condition in EVAL_CONDITIONS)
 
 
+def model_recipe(args: argparse.Namespace, policy: str, obs_mode: str, run_dir: Path) -> tuple[Path, dict]:
+    """The hyperparameters file and the ``TrainArgs`` fields a run of ``policy``/``obs_mode`` trains with:
+    ``--hyperparams`` as it is, or with ``--tuned``'s block of the model written into the run's folder."""
+    if getattr(args, "tuned", None) is None:
+        return args.hyperparams, {}
+    chosen = load_tuned(args.tuned)[f"{policy}_{obs_mode}"]
+    config = recipe.load_hyperparams(args.hyperparams)
+    config[policy] = chosen["hyperparams"]
+    path = run_dir / "hyperparams.yml"
+    text = yaml.safe_dump(config, sort_keys=False)
+    if not path.is_file() or path.read_text() != text:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        checkpoints.atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+    return path, dict(chosen["train"])
+
+
 def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> dict:
     """Train (or continue, or reuse) one run, evaluate it in every condition (or reuse), return its row."""
     run_dir = args.out / f"{policy}_{obs_mode}_seed{seed}"
@@ -216,10 +267,12 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
         (run_dir / RUN_CURVES).unlink(missing_ok=True)  # the curves of an earlier finish, if any: stale now
         # A run cut short continues from its newest complete checkpoint; one cut short before its
         # first checkpoint has nothing to continue from and starts over in its folder.
+        hyperparams, fields = model_recipe(args, policy, obs_mode, run_dir)
         code = train.continue_or_start(train.TrainArgs(
             policy=policy, obs_mode=obs_mode, seed=seed, total_timesteps=args.total_timesteps,
-            n_envs=args.n_envs, checkpoint_every=args.checkpoint_every, out=run_dir, hyperparams=args.hyperparams,
-            demo_episodes=args.demo_episodes, eval_episodes=1, progress=False))
+            n_envs=args.n_envs, checkpoint_every=args.checkpoint_every, out=run_dir, hyperparams=hyperparams,
+            demo_episodes=args.demo_episodes, eval_episodes=1, progress=False,
+            torch_threads=getattr(args, "cpus_per_run", 1) if getattr(args, "address", None) else 1, **fields))
         if code != 0:
             raise SystemExit(code)
     for condition in EVAL_CONDITIONS:
@@ -405,6 +458,62 @@ def export(out: Path, target: Path) -> int:
     return len(rows)
 
 
+def run_held(args: argparse.Namespace, policy: str, obs_mode: str, seed: int, log: bool = False) -> dict | None:
+    """:func:`run_one` while holding the run's folder; ``None`` when another process holds it.
+
+    :param log: write the run's output to its ``train.log`` (a Ray task's) instead of this process's
+    """
+    run_dir = args.out / f"{policy}_{obs_mode}_seed{seed}"
+    with checkpoints.held(run_dir) as mine:
+        if not mine:
+            return None
+        if not log:
+            return run_one(args, policy, obs_mode, seed)
+        with open(run_dir / "train.log", "a", buffering=1) as out, contextlib.redirect_stdout(out), \
+                contextlib.redirect_stderr(out):
+            return run_one(args, policy, obs_mode, seed)
+
+
+def _report_run(policy: str, obs_mode: str, seed: int, row: dict | None) -> None:
+    if row is None:
+        print(f"{policy}_{obs_mode} seed {seed}: being trained by another process, skipped", flush=True)
+    else:
+        print(f"{policy}_{obs_mode} seed {seed}: grasp {row[f'{TRAIN_CONDITION}/grasped_rate']:.0%}, "
+              f"lift {row[f'{TRAIN_CONDITION}/lifted_rate']:.0%} on {TRAIN_CONDITION}", flush=True)
+
+
+def train_here(args: argparse.Namespace, runs: list[tuple[str, str, int]]) -> int:
+    """Train and evaluate ``runs`` one by one in this process; how many another process holds."""
+    skipped = 0
+    for run in runs:
+        row = run_held(args, *run)
+        _report_run(*run, row)
+        skipped += row is None
+    return skipped
+
+
+def train_on_ray(args: argparse.Namespace, runs: list[tuple[str, str, int]]) -> int:
+    """Train and evaluate ``runs`` as Ray tasks, ``--workers`` at once, in their order (seed by seed);
+    a run whose worker or node died is run again by Ray from its newest checkpoint. How many another
+    process holds. A run that raises stops the study, as in this process."""
+    ray = ray_engine.connect(args.address)
+    remote = ray.remote(run_held).options(num_cpus=args.cpus_per_run, max_retries=args.max_retries,
+                                          retry_exceptions=False)
+    workers = args.workers or max(1, ray_engine.cluster_cpus() // args.cpus_per_run)
+    print(f"{len(runs)} runs on Ray ({args.address}), {workers} at once; each run's output in its train.log", flush=True)
+    queue, pending, skipped = list(runs), {}, 0
+    while queue or pending:
+        while queue and len(pending) < workers:
+            run = queue.pop(0)
+            pending[remote.remote(args, *run, log=True)] = run
+        (done,), _ = ray.wait(list(pending), num_returns=1)
+        run = pending.pop(done)
+        row = ray.get(done)
+        _report_run(*run, row)
+        skipped += row is None
+    return skipped
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     if args.export is not None:
@@ -412,19 +521,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     args.out.mkdir(parents=True, exist_ok=True)
     planned = planned_runs(args)
-    held_elsewhere = 0
-    for policy, obs_mode, seed in planned if not args.report_only else ():
-        run_dir = args.out / f"{policy}_{obs_mode}_seed{seed}"
-        if finished(run_dir):
-            continue
-        with checkpoints.held(run_dir) as mine:
-            if not mine:
-                print(f"{policy}_{obs_mode} seed {seed}: being trained by another process, skipped", flush=True)
-                held_elsewhere += 1
-                continue
-            row = run_one(args, policy, obs_mode, seed)
-        print(f"{policy}_{obs_mode} seed {seed}: grasp {row[f'{TRAIN_CONDITION}/grasped_rate']:.0%}, "
-              f"lift {row[f'{TRAIN_CONDITION}/lifted_rate']:.0%} on {TRAIN_CONDITION}", flush=True)
+    to_run = [run for run in planned if not finished(args.out / f"{run[0]}_{run[1]}_seed{run[2]}")] \
+        if not args.report_only else []
+    held_elsewhere = (train_on_ray if args.address else train_here)(args, to_run)
     # The report: every finished run, whichever process trained it.
     try:
         rows = [run_one(args, *run) for run in planned if finished(args.out / f"{run[0]}_{run[1]}_seed{run[2]}")]

@@ -341,7 +341,7 @@ def run_trial(spec: Mapping[str, Any], broker: Any) -> dict[str, Any]:
             if ray.get(broker.report.remote(model, number, steps, rates[PRUNING_FLAG])):
                 raise _Pruned
 
-    with open(folder / "train.log", "a") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+    with open(folder / "train.log", "a", buffering=1) as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
         try:
             code = train.continue_or_start(args, on_outcomes=report)
         except _Pruned:
@@ -398,69 +398,97 @@ def sweep(args: SweepArgs) -> int:
 
 
 def _drive(args: SweepArgs, space: SearchSpace, protocol: Protocol) -> int:
-    ray = ray_engine.connect(args.address, num_cpus=None)
-    start = time.perf_counter()
-    broker = ray.remote(StudyBroker).options(num_cpus=0, max_restarts=-1, max_task_retries=-1,
-                                             scheduling_strategy=ray_engine.pinned_here()).remote(
-        str((args.out / JOURNAL).resolve()), str(Path(args.space).resolve()), every_model(args.out))
-    remote_trial = ray.remote(run_trial).options(num_cpus=args.cpus_per_trial, max_retries=args.max_retries,
-                                                 retry_exceptions=False)
-    workers = args.workers or max(1, ray_engine.cluster_cpus() // args.cpus_per_trial)
-    counts = {m: ray.get(broker.counts.remote(m)) for m in protocol.models}
-    # Trials an earlier driver left running continue first, from their folders, under their numbers.
-    orphans = {m: list(counts[m]["running"]) for m in protocol.models}
-    finished = {m: len(counts[m]["finished"]) for m in protocol.models}
-    print(f"tuning {', '.join(protocol.models)}: {protocol.trials} trials each of {protocol.budget} env steps, "
-          f"{workers} at once on Ray ({args.address}); finished so far: "
-          + ", ".join(f"{m} {finished[m]}" for m in protocol.models)
-          + (f"; continuing {sum(map(len, orphans.values()))} left running" if any(orphans.values()) else ""))
-    pending: dict[Any, tuple[str, int]] = {}
-    failures = 0
-
-    def in_flight(model: str) -> int:
-        return sum(1 for m, _ in pending.values() if m == model)
-
+    driver = _Driver(args, protocol)
     while True:
-        while len(pending) < workers:
-            wanting = [m for m in protocol.models if finished[m] + in_flight(m) < protocol.trials or orphans[m]]
-            if not wanting:
-                break
-            model = min(wanting, key=lambda m: (finished[m] + in_flight(m), protocol.models.index(m)))
-            if orphans[model]:
-                number = orphans[model].pop(0)
-                values = ray.get(broker.values.remote(model, number))
-            else:
-                number, values = ray.get(broker.ask.remote(model))
-            spec = {"out": str(args.out.resolve()), "model": model, "number": number, "values": values,
-                    "protocol": dataclasses.asdict(protocol), "space": str(Path(args.space).resolve()),
-                    "hyperparams": str(Path(args.hyperparams).resolve()), "cpus": args.cpus_per_trial}
-            pending[remote_trial.remote(spec, broker)] = (model, number)
-        if not pending:
+        driver.fill()
+        if not driver.pending:
             break
-        (done,), _ = ray.wait(list(pending), num_returns=1)
-        model, number = pending.pop(done)
-        try:
-            result = ray.get(done)
-        except Exception as error:   # the trial raised, or its worker died more than --max-retries times
-            failures += 1
-            ray.get(broker.tell.remote(model, number, {"state": "failed", "error": str(error)[-2000:]}))
-            print(f"{model} trial {number}: failed ({type(error).__name__}; {failures} of --max-failures "
-                  f"{args.max_failures}): {str(error).strip().splitlines()[-1] if str(error).strip() else ''}",
-                  file=sys.stderr)
-            if failures > args.max_failures:
-                for ref in pending:
-                    ray.cancel(ref, force=True)
-                write_report(args.out, ray, broker, protocol.top, time.perf_counter() - start, args.cpus_per_trial)
-                return 1
-            continue
-        ray.get(broker.tell.remote(model, number, result))
-        finished[model] += 1
-        outcome = (f"objective {result['value']:.2f}" if result["state"] == "complete"
-                   else f"pruned at {result['pruned_at_step']} steps")
-        print(f"{model} trial {number}: {outcome} ({finished[model]}/{protocol.trials})", flush=True)
-    write_report(args.out, ray, broker, protocol.top, time.perf_counter() - start, args.cpus_per_trial)
+        if not driver.collect_one():
+            return 1
+    driver.report()
     print(f"wrote {args.out / 'trials.csv'}, {args.out / 'tuned.yml'}, {args.out / 'compute.json'}")
     return 0
+
+
+class _Driver:
+    """The sweep's loop state: the broker, the trials in flight, the finished counts per model."""
+
+    def __init__(self, args: SweepArgs, protocol: Protocol) -> None:
+        self.args, self.protocol = args, protocol
+        self.ray = ray = ray_engine.connect(args.address, num_cpus=None)
+        self.start = time.perf_counter()
+        compute = args.out / "compute.json"
+        self.earlier_wall = float(checkpoints.load_json(compute)["sweep_wall_s"]) if compute.is_file() else 0.0
+        self.broker = ray.remote(StudyBroker).options(
+            num_cpus=0, max_restarts=-1, max_task_retries=-1, scheduling_strategy=ray_engine.pinned_here(),
+        ).remote(str((args.out / JOURNAL).resolve()), str(Path(args.space).resolve()), every_model(args.out))
+        self.remote_trial = ray.remote(run_trial).options(num_cpus=args.cpus_per_trial, max_retries=args.max_retries,
+                                                          retry_exceptions=False)
+        self.workers = args.workers or max(1, ray_engine.cluster_cpus() // args.cpus_per_trial)
+        counts = {m: ray.get(self.broker.counts.remote(m)) for m in protocol.models}
+        # Trials an earlier driver left running continue first, from their folders, under their numbers.
+        self.orphans = {m: list(counts[m]["running"]) for m in protocol.models}
+        self.finished = {m: len(counts[m]["finished"]) for m in protocol.models}
+        self.pending: dict[Any, tuple[str, int]] = {}
+        self.failures = 0
+        left = sum(map(len, self.orphans.values()))
+        print(f"tuning {', '.join(protocol.models)}: {protocol.trials} trials each of {protocol.budget} env steps, "
+              f"{self.workers} at once on Ray ({args.address}); finished so far: "
+              + ", ".join(f"{m} {self.finished[m]}" for m in protocol.models)
+              + (f"; continuing {left} left running" if left else ""), flush=True)
+
+    def _in_flight(self, model: str) -> int:
+        return sum(1 for m, _ in self.pending.values() if m == model)
+
+    def fill(self) -> None:
+        """Start trials until ``workers`` are in flight or every model has its trials (the model with
+        the fewest finished and running trials first; trials left running by a dead driver before new ones)."""
+        protocol = self.protocol
+        while len(self.pending) < self.workers:
+            wanting = [m for m in protocol.models
+                       if self.finished[m] + self._in_flight(m) < protocol.trials or self.orphans[m]]
+            if not wanting:
+                return
+            model = min(wanting, key=lambda m: (self.finished[m] + self._in_flight(m), protocol.models.index(m)))
+            if self.orphans[model]:
+                number = self.orphans[model].pop(0)
+                values = self.ray.get(self.broker.values.remote(model, number))
+            else:
+                number, values = self.ray.get(self.broker.ask.remote(model))
+            spec = {"out": str(self.args.out.resolve()), "model": model, "number": number, "values": values,
+                    "protocol": dataclasses.asdict(protocol), "space": str(Path(self.args.space).resolve()),
+                    "hyperparams": str(Path(self.args.hyperparams).resolve()), "cpus": self.args.cpus_per_trial}
+            self.pending[self.remote_trial.remote(spec, self.broker)] = (model, number)
+
+    def collect_one(self) -> bool:
+        """Wait for a trial, tell the study, write the report; ``False`` once ``--max-failures`` is passed."""
+        (done,), _ = self.ray.wait(list(self.pending), num_returns=1)
+        model, number = self.pending.pop(done)
+        try:
+            result = self.ray.get(done)
+        except Exception as error:   # the trial raised, or its worker died more than --max-retries times
+            self.failures += 1
+            self.ray.get(self.broker.tell.remote(model, number, {"state": "failed", "error": str(error)[-2000:]}))
+            last_line = str(error).strip().splitlines()[-1] if str(error).strip() else ""
+            print(f"{model} trial {number}: failed ({type(error).__name__}; {self.failures} of --max-failures "
+                  f"{self.args.max_failures}): {last_line}", file=sys.stderr)
+            if self.failures > self.args.max_failures:
+                for ref in self.pending:
+                    self.ray.cancel(ref, force=True)
+                self.report()
+                return False
+            return True
+        self.ray.get(self.broker.tell.remote(model, number, result))
+        self.finished[model] += 1
+        outcome = (f"objective {result['value']:.2f}" if result["state"] == "complete"
+                   else f"pruned at {result['pruned_at_step']} steps")
+        print(f"{model} trial {number}: {outcome} ({self.finished[model]}/{self.protocol.trials})", flush=True)
+        self.report()   # after every finished trial, so a driver killed later loses no figure
+        return True
+
+    def report(self) -> None:
+        write_report(self.args.out, self.ray, self.broker, self.protocol.top,
+                     self.earlier_wall + time.perf_counter() - self.start, self.args.cpus_per_trial)
 
 
 # --- the report ----------------------------------------------------------------------------------
@@ -473,16 +501,15 @@ def every_model(out: Path) -> list[str]:
 def write_report(out: Path, ray: Any, broker: Any, top: int, wall_s: float, cpus_per_trial: int) -> None:
     """``trials.csv``, ``tuned.yml`` and ``compute.json`` of every model the sweep folder holds.
 
-    :param wall_s: this session's wall time (added to the earlier sessions')
+    :param wall_s: the sweep's wall time over all its sessions
     """
     models = every_model(out)
     rows = [row for m in models for row in ray.get(broker.table.remote(m))]
     write_trials(rows, out / "trials.csv")
     tuned = choose(rows, top)
     checkpoints.atomic_write(out / "tuned.yml", lambda tmp: Path(tmp).write_text(yaml.safe_dump(tuned, sort_keys=False)))
-    compute = checkpoints.load_json(out / "compute.json") if (out / "compute.json").is_file() else {}
     trial_s = sum(float(r.get("wall_s") or 0.0) for r in rows if r["state"] == "complete")
-    checkpoints.save_json({"sweep_wall_s": round(float(compute.get("sweep_wall_s", 0.0)) + wall_s, 1),
+    checkpoints.save_json({"sweep_wall_s": round(wall_s, 1),
                            "completed_trials_wall_s": round(trial_s, 1),
                            "completed_trials_core_hours": round(trial_s * cpus_per_trial / 3600, 3),
                            "trials": {m: sum(1 for r in rows if r["model"] == m and r["state"] in ("complete", "pruned"))
@@ -498,6 +525,27 @@ def write_trials(rows: list[dict[str, Any]], path: Path) -> None:
             writer.writeheader()
             writer.writerows({k: json.dumps(v) if isinstance(v, (list, dict)) else v for k, v in r.items()} for r in rows)
     checkpoints.atomic_write(path, write)
+
+
+def load_tuned(path: str | Path) -> dict[str, dict[str, Any]]:
+    """``tuned.yml`` (what :func:`choose` wrote): model -> its chosen configuration.
+
+    :raises ValueError: naming the file, when it is not such a file
+    """
+    path = Path(path)
+    try:
+        tuned = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as error:
+        raise ValueError(f"{path}: not a readable tuned.yml ({error})") from None
+    tuned = {} if tuned is None else tuned
+    if not isinstance(tuned, dict) or not all(isinstance(c, dict) and isinstance(c.get("hyperparams"), dict)
+                                              and isinstance(c.get("train"), dict) for c in tuned.values()):
+        raise ValueError(f"{path}: a tuned.yml maps each model to its 'hyperparams' and 'train' mappings "
+                         "(written by examples/tune.py)")
+    unknown = sorted(set(tuned) - set(MODEL_NAMES))
+    if unknown:
+        raise ValueError(f"{path}: unknown models {unknown}; models are among {list(MODEL_NAMES)}")
+    return tuned
 
 
 def choose(rows: list[dict[str, Any]], top: int) -> dict[str, Any]:

@@ -87,7 +87,8 @@ def test_a_trials_values_land_where_the_space_says():
      "choices must be a non-empty list of numbers"),
     ({"parameters": {"T": {"type": "int", "low": 1, "high": 5, "targets": ["policy_kwargs.num_steps"],
                            "policies": ["lstm"]}}}, r"policies must be a non-empty list among \['snn', 'ann'\]"),
-    ({"sweep": {"trials": 0, "budget": 1, "eval_episodes": 1, "seed_base": 0, "top": 1}}, "sweep.trials must be an integer >= 1"),
+    ({"sweep": {"trials": 0, "budget": 1, "eval_episodes": 1, "seed_base": 0, "top": 1}},
+     "sweep.trials must be an integer >= 1"),
     ({"sweep": {"trials": 1}}, "sweep must set exactly"),
     ({"pruner": {"type": "hyperband"}}, r"pruner.type must be one of \['median', 'threshold', 'none'\]"),
 ])
@@ -240,3 +241,53 @@ def test_a_sweep_whose_driver_dies_continues_its_trials_and_counts_each_once(tmp
     assert sorted((r["trial"], r["state"]) for r in rows) == [("0", "complete"), ("1", "complete")]
     assert "resuming from model_" in (orphan / "train.log").read_text()
     assert all(checkpoints.load_json(Path(r["run_dir"]) / "summary.json")["env_steps"] == 6144 for r in rows)
+
+
+# --- the study on the tuned configurations, its runs as Ray tasks --------------------------------
+
+def _tuned_file(tmp_path: Path) -> Path:
+    """A tuned.yml of one model, as examples/tune.py writes it."""
+    block = {**recipe.load_hyperparams()["ann"], "learning_rate": 1.0e-4, "n_steps": 64, "batch_size": 64}
+    block["policy_kwargs"] = {**block["policy_kwargs"], "hidden_sizes": [32]}
+    tuned = {"ann_multimodal": {"trial": 0, "objective": 0.5, "hyperparams": block,
+                                "train": {"demo_weight": 0.25, "demo_half_life": 200_000, "demo_log_std": -1.0}}}
+    path = tmp_path / "tuned.yml"
+    path.write_text(yaml.safe_dump(tuned))
+    return path
+
+
+def test_the_study_refuses_tuning_seeds_and_models_not_tuned(tmp_path, capsys):
+    from spacearm_lab import study
+
+    with pytest.raises(SystemExit):
+        study.parse_args(["--seeds", "0", "1000"])
+    assert "must be distinct seeds in [0, 1000) (from 1000 on, the tuner's)" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        study.parse_args(["--tuned", str(_tuned_file(tmp_path)), "--models", "ann_multimodal", "snn_multimodal"])
+    assert "has no configuration of ['snn_multimodal']" in capsys.readouterr().err
+    (tmp_path / "bad.yml").write_text("snn_multimodal: 3\n")
+    with pytest.raises(SystemExit):
+        study.parse_args(["--tuned", str(tmp_path / "bad.yml")])
+    assert "maps each model to its 'hyperparams' and 'train'" in capsys.readouterr().err
+
+
+@pytest.mark.slow   # a minute on 2 cores: two tiny runs, each evaluated in every named condition
+def test_the_study_trains_the_tuned_configuration_as_ray_tasks(tmp_path, local_ray):
+    from spacearm_lab import study
+
+    out, tuned = tmp_path / "study", _tuned_file(tmp_path)
+    argv = ["--models", "ann_multimodal", "--seeds", "0", "1", "--tuned", str(tuned), "--address", "local",
+            "--total-timesteps", "128", "--n-envs", "1", "--trials", "1", "--eval-envs", "1", "--demo-episodes", "1",
+            "--checkpoint-every", "64", "--reps", "100", "--out", str(out)]
+    assert study.main(argv) == 0
+    chosen = yaml.safe_load(tuned.read_text())["ann_multimodal"]
+    for seed in (0, 1):
+        run_dir = out / f"ann_multimodal_seed{seed}"
+        assert recipe.load_hyperparams(run_dir / "hyperparams.yml")["ann"] == chosen["hyperparams"]
+        trained = checkpoints.load_json(run_dir / "args.json")
+        assert {k: trained[k] for k in chosen["train"]} == chosen["train"] and trained["seed"] == seed
+        assert "demonstrations: 1 expert episodes" in (run_dir / "train.log").read_text()
+    import csv
+
+    with open(out / "runs.csv") as f:
+        assert [r["seed"] for r in csv.DictReader(f)] == ["0", "1"]
