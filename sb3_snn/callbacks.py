@@ -29,7 +29,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_snn.activity import ActivityRecorder
 from sb3_snn.curriculum import CurriculumSchedule, CurriculumTracker
-from sb3_snn.energy import FP32, INT8, NJ_PER_J, EnergyCosts, energy_saving, rollout_figures
+from sb3_snn.energy import FP32, INT8, EnergyCosts, comparison_figures
 from sb3_snn.outcomes import OUTCOME_WINDOW, EpisodeFlagLatch, OutcomeWindow
 from sb3_snn.policy import ANNPolicy
 
@@ -239,26 +239,11 @@ class EnergyCallback(BaseCallback):
         policy = self.model.policy
         if self.recorder.activity_of(policy.mlp_extractor.actor.layers[0]).samples == 0:
             return
-        figures, own = rollout_figures(self.recorder, policy)
-        if policy.dense_ann_breakdown() is not None:   # None: the policy is the ANN; else what an SNN compares with
-            ann = self._dense_estimates(policy) if self.ann_twin is None else self._twin_estimates()
-            figures["energy/ann_nJ_per_inference"] = ann["fp32"].energy_nj
-            figures["energy/ann_int8_nJ_per_inference"] = ann["int8"].energy_nj
-            figures["energy/ann_macs_per_inference"] = ann["fp32"].count("mac")
-            figures["energy/ann_measured"] = float(self.ann_twin is not None)
-            figures["energy/saving"] = energy_saving(own["fp32"].energy_j, ann["fp32"].energy_j)
-            figures["energy/saving_int8"] = energy_saving(own["int8"].energy_j, ann["int8"].energy_j)
-            figures["energy/paper_ann_nJ"] = ann["paper"].energy_j * NJ_PER_J
-            figures["energy/paper_saving"] = energy_saving(own["paper"].energy_j, ann["paper"].energy_j)
+        twin = self._twin_estimates() if self.ann_twin is not None and policy.dense_ann_breakdown() is not None else None
+        figures = comparison_figures(self.recorder, policy, twin)
         for key, value in figures.items():
             self.logger.record(key, value)
         self.last = figures
-
-    @staticmethod
-    def _dense_estimates(policy) -> dict:
-        """The dense bound of an equal-sized ANN (``r_in = r_out = 1``), every way."""
-        return {"fp32": policy.dense_ann_breakdown(EnergyCosts(FP32)), "int8": policy.dense_ann_breakdown(EnergyCosts(INT8)),
-                "paper": policy.dense_ann_estimate()}
 
     def _twin_estimates(self) -> dict:
         """The ANN twin measured on this rollout's observations, one inference, every way."""

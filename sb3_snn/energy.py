@@ -918,6 +918,40 @@ def rollout_figures(recorder: ActivityRecorder, policy: Any
     return figures, estimates
 
 
+def dense_ann_estimates(policy: Any) -> dict[str, EnergyBreakdown | EnergyEstimate]:
+    """The dense bound of the ANN of an SNN policy's size (``r_in = r_out = 1``), every way:
+    ``"fp32"``, ``"int8"`` (:class:`EnergyBreakdown`) and ``"paper"`` (:class:`EnergyEstimate`)."""
+    return {"fp32": policy.dense_ann_breakdown(EnergyCosts(FP32)), "int8": policy.dense_ann_breakdown(EnergyCosts(INT8)),
+            "paper": policy.dense_ann_estimate()}
+
+
+def comparison_figures(recorder: ActivityRecorder, policy: Any,
+                       ann: dict[str, EnergyBreakdown | EnergyEstimate] | None = None) -> dict[str, float]:
+    """:func:`rollout_figures` and, for an SNN policy, the comparison with an ANN of its size:
+    ``energy/ann_nJ_per_inference``, ``energy/ann_int8_nJ_per_inference``,
+    ``energy/ann_macs_per_inference``, ``energy/ann_measured``, ``energy/saving`` and
+    ``energy/saving_int8`` (``1 - E_SNN / E_ANN``, executed count), ``energy/paper_ann_nJ`` and
+    ``energy/paper_saving`` (the paper's). What :class:`sb3_snn.callbacks.EnergyCallback` logs.
+
+    :param ann: the ANN's estimates (as :func:`dense_ann_estimates` gives them) measured on a twin;
+        ``None``: the dense bound of :func:`dense_ann_estimates` (``energy/ann_measured`` 0)
+    """
+    figures, own = rollout_figures(recorder, policy)
+    if policy.dense_ann_breakdown() is None:   # the policy is the ANN
+        return figures
+    measured = ann is not None
+    ann = ann if measured else dense_ann_estimates(policy)
+    figures["energy/ann_nJ_per_inference"] = ann["fp32"].energy_nj
+    figures["energy/ann_int8_nJ_per_inference"] = ann["int8"].energy_nj
+    figures["energy/ann_macs_per_inference"] = ann["fp32"].count("mac")
+    figures["energy/ann_measured"] = float(measured)
+    figures["energy/saving"] = energy_saving(own["fp32"].energy_j, ann["fp32"].energy_j)
+    figures["energy/saving_int8"] = energy_saving(own["int8"].energy_j, ann["int8"].energy_j)
+    figures["energy/paper_ann_nJ"] = ann["paper"].energy_j * NJ_PER_J
+    figures["energy/paper_saving"] = energy_saving(own["paper"].energy_j, ann["paper"].energy_j)
+    return figures
+
+
 def estimate_policy_energy(
     recorder: ActivityRecorder,
     policy: Any,

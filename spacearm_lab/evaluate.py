@@ -14,8 +14,10 @@ training distribution ``default``, one end of a training range, or beyond traini
     (an input ablation: that observation entry held at 0, before normalisation, in every episode)
     python -m spacearm_lab.evaluate --help                                   # the same command line
 
-Writes to ``--out``: ``success.csv`` (one row per trial), ``summary.json``, ``energy.md`` /
-``energy.csv`` (the paper's energy table), ``trajectory.png`` (the gripper approaching the cube, and
+Writes to ``--out``: ``success.csv`` (one row per trial), ``summary.json`` (with one inference's
+energy every way on the energy benchmark's states, :func:`spacearm_lab.energy_report.benchmark_figures`:
+the figures train.py's summary and the energy report give the same model), ``energy.md`` /
+``energy.csv`` (the energy table on the same states), ``trajectory.png``  (the gripper approaching the cube, and
 the cube's lift over time) and ``episode.gif`` (rendered from the env; headless: ``MUJOCO_GL=osmesa``).
 With several conditions, those of the first condition only, and ``conditions.md`` / ``conditions.json``.
 """
@@ -49,13 +51,11 @@ import sb3_snn  # noqa: E402,F401
 from gym_spacearm.conditions import CONDITION_GROUPS, CONDITIONS, TRAINING_CONDITION, select_conditions  # noqa: E402
 from gym_spacearm.vector import SpaceArmGraspVectorEnv  # noqa: E402
 from gym_spacearm.wrappers import HoldFeatures, parse_held_features  # noqa: E402
-from sb3_snn.activity import ActivityRecorder  # noqa: E402
 from sb3_snn.checkpoints import load_sb3_model, load_vec_normalize  # noqa: E402
-from sb3_snn.energy import inference_figures  # noqa: E402
-from sb3_snn.energy_report import to_csv, to_markdown  # noqa: E402
+from sb3_snn.energy_report import energy_table, to_csv, to_markdown  # noqa: E402
 from sb3_snn.provenance import machine, software_versions  # noqa: E402
 from sb3_snn.vec_env import VectorEnvAdapter  # noqa: E402
-from spacearm_lab.energy_report import scripted_energy_table  # noqa: E402
+from spacearm_lab.energy_report import ENERGY_EPISODES, ENERGY_SEED, benchmark_observations, energy_sentence, figures_on  # noqa: E402
 from spacearm_lab.evaluation import evaluate_success  # noqa: E402
 from spacearm_lab.progress import PhaseProgress  # noqa: E402
 
@@ -85,7 +85,9 @@ class EvalArgs:
     figure_episodes: int = field(default=3, metadata={"help": "episodes drawn in trajectory.png"})
     video_episodes: int = field(default=1, metadata={"help": "episodes in episode.gif (0: no video)"})
     video_size: int = field(default=320, metadata={"help": "video frame width in pixels"})
-    energy_episodes: int = field(default=2, metadata={"help": "scripted episodes of observations for the energy table"})
+    energy_episodes: int = field(default=ENERGY_EPISODES, metadata={
+        "help": "scripted episodes of the energy benchmark, the states one inference's energy is measured on "
+                "(the same as train.py's summary and the energy report by default; 0: no energy)"})
     quiet: bool = field(default=False, metadata={"help": "no progress output (a bar on a terminal, else a line "
                                                          "every 30 s)"})
     hold_feature: list[str] = field(default_factory=list, metadata={
@@ -203,17 +205,21 @@ def record_episodes(model, obs_mode: str, args: EvalArgs, episodes: int, render:
     return traces, frames
 
 
-def write_energy_table(model, obs_mode: str, args: EvalArgs) -> list:
-    """The energy table (``energy.md``, ``energy.csv``) of the model on ``args.energy_episodes`` scripted
-    episodes' observations, normalised as the model saw them in training; its rows."""
+def write_energy_table(model, obs_mode: str, args: EvalArgs) -> tuple[list, dict[str, float]]:
+    """The energy table (``energy.md``, ``energy.csv``) and the figures of one inference
+    (:func:`spacearm_lab.energy_report.benchmark_figures`) of the model on the energy benchmark's
+    ``args.energy_episodes`` scripted episodes, normalised as the model saw them in training."""
     normalize = lambda x: x  # noqa: E731
     if args.vecnormalize is not None:
         stats = VecNormalize.load(str(args.vecnormalize), make_venv(obs_mode, 1, 0, None))
         normalize = stats.normalize_obs
-    table = scripted_energy_table([(args.model.parent.name or "model", model.policy, normalize)], args.energy_episodes)
+    observations = benchmark_observations(model.policy, normalize, args.energy_episodes)
+    table = energy_table({args.model.parent.name or "model": model.policy}, observations)
     (args.out / "energy.md").write_text(to_markdown(table))
     (args.out / "energy.csv").write_text(to_csv(table))
-    return table
+    figures = {**figures_on(model.policy, observations), "energy/benchmark_episodes": float(args.energy_episodes),
+               "energy/benchmark_seed": float(ENERGY_SEED)}
+    return table, figures
 
 
 def write_figure_and_video(model, obs_mode: str, args: EvalArgs, held: dict[str, float]) -> None:
@@ -330,8 +336,7 @@ def evaluate(args: EvalArgs) -> int:
             print(f"--hold-feature: {error}", file=sys.stderr)
             return 2
 
-    # --- K trials of N envs, the policy's activity recorded on its own observations
-    recorder = ActivityRecorder().attach(model.policy)
+    # --- K trials of N envs
     rows, peak_forces, contact_forces = run_trials(model, obs_mode, args, held)
     with open(args.out / "success.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -347,15 +352,11 @@ def evaluate(args: EvalArgs) -> int:
         values = [r[key] for r in rows]
         summary[key] = float(np.mean(values))
         summary[key + "_std"] = float(np.std(values))
-    # one inference's energy, every way (sb3_snn.energy.inference_figures), on the evaluation's own states
-    summary.update(inference_figures(recorder, model.policy))
-    recorder.detach()
     summary["versions"], summary["machine"] = software_versions(modules=(gym_spacearm,)), machine()
 
-    # --- the energy table on shared scripted observations
-    table = write_energy_table(model, obs_mode, args) if args.energy_episodes else []
-    if table:
-        summary["energy_nJ_per_inference"] = table[0].energy_nj_per_inference
+    # --- one inference's energy, every way, on the energy benchmark's states (train.py's and the report's)
+    table, figures = write_energy_table(model, obs_mode, args) if args.energy_episodes else ([], {})
+    summary.update(figures)
     if args.figure_episodes or args.video_episodes:
         write_figure_and_video(model, obs_mode, args, held)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
@@ -366,10 +367,8 @@ def evaluate(args: EvalArgs) -> int:
         print(f"  {name:8s} success {summary[key]:6.1%} +- {summary[key + '_std']:.1%} (std over trials)")
     print(f"  peak contact-point speed {summary['max_peak_contact_speed']:.3f} m/s (max over episodes), median peak "
           f"pad force {summary['median_peak_pad_force']:.1f} N")
-    print(f"  energy of one inference on these episodes' states, executed: {summary['energy/executed_nJ']:.1f} nJ "
-          f"float32, {summary['energy/executed_int8_nJ']:.1f} nJ int8 (its T time steps or one pass, memory included); "
-          f"{summary['energy/paper_nJ']:.1f} nJ per time step (the paper's eqs. (7)-(8))")
-    if table:
+    if figures:
+        print("  " + energy_sentence(figures))
         print(to_markdown(table), end="")
     print(f"wrote {args.out}")
     return 0

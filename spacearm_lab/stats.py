@@ -365,9 +365,11 @@ def to_markdown(stats: Mapping[str, object]) -> str:
 def analyze(rows: Sequence[Mapping[str, object]], variants: Sequence[str], claims_variant: str,
             reps: int = BOOTSTRAP_REPS) -> dict:
     """Everything ``stats.json`` holds, from the study's rows (one per run, with its ``time_to_80``)."""
-    # the conventions the rows record, in their order (an energy/<convention>_nJ column each)
+    # the conventions the rows record, in their order (an energy/<convention>_nJ column each, with its
+    # operation count energy/<convention>_macs; the comparison figures such as energy/paper_ann_nJ have none)
     conventions = list(dict.fromkeys(k[len("energy/"):-len("_nJ")] for r in rows for k in r
-                                     if k.startswith("energy/") and k.endswith("_nJ") and not k.endswith("memory_nJ")))
+                                     if k.startswith("energy/") and k.endswith("_nJ") and not k.endswith("memory_nJ")
+                                     and f"{k[:-len('_nJ')]}_macs" in r))
     success = {}
     for variant in variants:
         success[variant] = {}

@@ -70,7 +70,7 @@ from sb3_snn.energy_report import load_model, to_csv, to_markdown  # noqa: E402
 from sb3_snn.outcomes import OUTCOME_WINDOW  # noqa: E402
 from spacearm_lab import evaluate, ray_engine, recipe, train  # noqa: E402
 from spacearm_lab import stats as study_stats  # noqa: E402
-from spacearm_lab.energy_report import scripted_energy_table  # noqa: E402
+from spacearm_lab.energy_report import ENERGY_EPISODES, scripted_energy_table  # noqa: E402
 from spacearm_lab.evaluation import SUCCESS_FLAGS  # noqa: E402
 from spacearm_lab.search_space import load_search_space  # noqa: E402
 from spacearm_lab.tuning import load_tuned  # noqa: E402
@@ -280,7 +280,9 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
             code = evaluate.evaluate(evaluate.EvalArgs(
                 model=run_dir / "final_model.zip", vecnormalize=run_dir / "final_vecnormalize.pkl", condition=condition,
                 trials=args.trials, n_envs=args.eval_envs, out=run_dir / f"eval_{condition}",
-                figure_episodes=0, video_episodes=0, energy_episodes=0))
+                figure_episodes=0, video_episodes=0,
+                # one inference's energy on the energy benchmark (train.py's and the report's), measured once
+                energy_episodes=ENERGY_EPISODES if condition == TRAIN_CONDITION else 0))
             if code != 0:
                 raise SystemExit(code)
     trained = checkpoints.load_json(run_dir / "summary.json")

@@ -38,6 +38,7 @@ from sb3_snn.neurons import RESET_MECHANISMS
 from sb3_snn.normalization import vec_normalize
 from sb3_snn.provenance import machine, software_versions
 from spacearm_lab import progress, recipe, run_folder
+from spacearm_lab.energy_report import benchmark_figures, energy_sentence
 from spacearm_lab.evaluation import SUCCESS_FLAGS, evaluate_success
 from spacearm_lab.recipe import HYPERPARAMS, POLICIES, VEC_ENVS
 
@@ -257,7 +258,6 @@ def _train_in_held_folder(args: TrainArgs, argv: list[str] | None, on_outcomes: 
     earlier = resumed.manifest if resumed else {}       # what the run's earlier sessions measured
     start = time.perf_counter()
     manifest_extra = lambda: {"curriculum": getattr(model, "curriculum_state", None),  # noqa: E731
-                              "figures": energy.last or earlier.get("figures", {}),
                               "wall_s": earlier.get("wall_s", 0.0) + time.perf_counter() - start}
     saver = checkpoints.AtomicCheckpointCallback(args.checkpoint_every, checkpoint_dir, run_id, identity,
                                                  extra=manifest_extra)
@@ -296,7 +296,7 @@ def _train_in_held_folder(args: TrainArgs, argv: list[str] | None, on_outcomes: 
         return 130
 
     report = final_evaluation(model, args)
-    figures = energy.last or earlier.get("figures", {})
+    figures = benchmark_energy(model, args)
     curriculum_state = getattr(model, "curriculum_state", None) or {}
     summary = {
         "policy": args.policy, "obs_mode": args.obs_mode, "curriculum": args.curriculum,
@@ -370,6 +370,14 @@ def final_evaluation(model: PPO, args: TrainArgs):
     return report
 
 
+def benchmark_energy(model: PPO, args: TrainArgs) -> dict[str, float]:
+    """One inference's energy of the trained policy on the energy benchmark's states, normalised by
+    the run's final statistics (:func:`spacearm_lab.energy_report.benchmark_figures`): the figures
+    evaluate.py and the energy report give the same model. TensorBoard keeps the rollouts' own curve."""
+    stats = checkpoints.load_vec_normalize(args.out / "final_vecnormalize.pkl", model.observation_space, model.action_space)
+    return benchmark_figures(model.policy, stats.normalize_obs)
+
+
 def print_summary(args: TrainArgs, summary: dict, report, figures: dict, wall: float, tb_folder: Path) -> None:
     """The run's closing lines: budget and time, success rates against the target, one inference's
     energy and what it means, the files written and the commands that come next."""
@@ -379,17 +387,8 @@ def print_summary(args: TrainArgs, summary: dict, report, figures: dict, wall: f
     verdict = "met" if lift >= recipe.LIFT_TARGET else "missed"
     print(f"success over {report.episodes} episodes: approach {report.rate('approached'):.0%}, "
           f"grasp {report.rate('grasped'):.0%}, lift {lift:.0%} (target {recipe.LIFT_TARGET:.0%}: {verdict})")
-    if "energy/snn_nJ_per_inference" in figures:
-        e = figures
-        more = "less" if e["energy/saving"] > 0 else "more"
-        print(f"energy per inference: SNN {e['energy/snn_nJ_per_inference']:.1f} nJ "
-              f"(spike rate {e['snn/spike_rate']:.2f}) vs ANN dense bound "
-              f"{e['energy/ann_nJ_per_inference']:.1f} nJ: saving {e['energy/saving']:.1%}, i.e. the SNN spends "
-              f"{abs(e['energy/saving']):.0%} {more} than an ANN of its size, counting every operation and memory "
-              "access one inference executes (float32; docs/energy.md)")
-    elif "energy/ann_nJ_per_inference" in figures:
-        print(f"energy per inference: ANN {figures['energy/ann_nJ_per_inference']:.1f} nJ (every operation and "
-              "memory access, float32; docs/energy.md)")
+    if figures:
+        print(energy_sentence(figures))
     written = [n for n in ("final_model.zip", "final_vecnormalize.pkl", "summary.json", LEARNING_CURVE)
                if (args.out / n).is_file()]
     print(f"wrote in {args.out}: {', '.join(written)}; TensorBoard logs in {tb_folder}")

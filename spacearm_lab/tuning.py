@@ -31,9 +31,10 @@ Nothing is lost and nothing counted twice:
 Written to ``--out``: ``optuna.journal`` (the studies), ``sweep.json`` (the protocol, fixed when the
 sweep starts), ``<model>/trial_<k>/`` (each trial's run folder, with its ``hyperparams.yml`` and
 ``train.log``), ``trials.csv`` (every trial of every model: state, objective, values, env steps,
-wall time), ``tuned.yml`` (per model the chosen configuration by the selection rule, its
-hyperparameters block, train.py's fields and command, and the ``top`` best) and ``compute.json``
-(trials' core-hours and the sweep's wall time).
+wall time), ``trials.png`` (each model's objectives by trial), ``tuned.yml`` (per model the chosen
+configuration by the selection rule, its hyperparameters block, train.py's fields and command, and
+the ``top`` best) and ``compute.json`` (the trials' wall time and core-hours, every attempt's
+demonstrations, training and evaluation included, and the sweep's wall time).
 
     python examples/tune.py                                   # the sweep of docs/tuning.md, on this machine
     python examples/tune.py --address auto                    # the same on the Ray cluster of this node
@@ -311,12 +312,32 @@ def run_trial(spec: Mapping[str, Any], broker: Any) -> dict[str, Any]:
     :param broker: the :class:`StudyBroker` actor the training-time rates are reported to
     :return: ``state`` (complete | pruned), ``value`` (the objective, complete only) and attributes
     """
+    folder = trial_dir(Path(spec["out"]), spec["model"], int(spec["number"]))
+    folder.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    try:
+        result = _run_trial(spec, broker, folder)
+    finally:   # every attempt's time, the demonstrations and evaluations included (a killed attempt's is lost)
+        spent = _add_trial_time(folder, time.perf_counter() - start)
+    return {**result, "trial_wall_s": round(spent, 1)}
+
+
+#: A trial's own file of the wall time its attempts took, in all.
+TRIAL_TIME = "trial_time.json"
+
+
+def _add_trial_time(folder: Path, seconds: float) -> float:
+    path = folder / TRIAL_TIME
+    total = float(checkpoints.load_json(path)["wall_s"]) if path.is_file() else 0.0
+    checkpoints.save_json({"wall_s": total + seconds}, path)
+    return total + seconds
+
+
+def _run_trial(spec: Mapping[str, Any], broker: Any, folder: Path) -> dict[str, Any]:
     import ray
 
     model, number, protocol = spec["model"], int(spec["number"]), spec["protocol"]
     policy, obs_mode = model.split("_")
-    folder = trial_dir(Path(spec["out"]), model, number)
-    folder.mkdir(parents=True, exist_ok=True)
     attributes = {"seed": protocol["seed_base"] + number, "run_dir": str(folder)}
     if (folder / "summary.json").is_file():     # trained and evaluated; the driver never heard
         return _complete(folder, attributes)
@@ -506,12 +527,14 @@ def write_report(out: Path, ray: Any, broker: Any, top: int, wall_s: float, cpus
     models = every_model(out)
     rows = [row for m in models for row in ray.get(broker.table.remote(m))]
     write_trials(rows, out / "trials.csv")
+    plot_trials(rows, out / "trials.png")
     tuned = choose(rows, top)
     checkpoints.atomic_write(out / "tuned.yml", lambda tmp: Path(tmp).write_text(yaml.safe_dump(tuned, sort_keys=False)))
-    trial_s = sum(float(r.get("wall_s") or 0.0) for r in rows if r["state"] == "complete")
+    trial_s = sum(float(r.get("trial_wall_s") or 0.0) for r in rows)
     checkpoints.save_json({"sweep_wall_s": round(wall_s, 1),
-                           "completed_trials_wall_s": round(trial_s, 1),
-                           "completed_trials_core_hours": round(trial_s * cpus_per_trial / 3600, 3),
+                           "trials_wall_s": round(trial_s, 1),
+                           "trials_core_hours": round(trial_s * cpus_per_trial / 3600, 3),
+                           "ppo_wall_s": round(sum(float(r.get("wall_s") or 0.0) for r in rows), 1),
                            "trials": {m: sum(1 for r in rows if r["model"] == m and r["state"] in ("complete", "pruned"))
                                       for m in models}}, out / "compute.json")
 
@@ -525,6 +548,36 @@ def write_trials(rows: list[dict[str, Any]], path: Path) -> None:
             writer.writeheader()
             writer.writerows({k: json.dumps(v) if isinstance(v, (list, dict)) else v for k, v in r.items()} for r in rows)
     checkpoints.atomic_write(path, write)
+
+
+def plot_trials(rows: list[dict[str, Any]], path: Path) -> None:
+    """``trials.png``: per model, each completed trial's objective by trial number (the chosen one
+    ringed) and each pruned trial's last reported rate at the bottom; the spread a sweep found."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    models = list(dict.fromkeys(r["model"] for r in rows))
+    if not models:
+        return
+    fig, axes = plt.subplots(1, len(models), figsize=(3.2 * len(models), 3.2), sharey=True, squeeze=False)
+    for ax, model in zip(axes[0], models, strict=True):
+        mine = [r for r in rows if r["model"] == model]
+        done = [r for r in mine if r["state"] == "complete"]
+        pruned = [r for r in mine if r["state"] == "pruned"]
+        ax.plot([r["trial"] for r in done], [r["objective"] for r in done], "o", color="tab:blue", label="complete")
+        ax.plot([r["trial"] for r in pruned], [r["last_report"] or 0.0 for r in pruned], "x", color="tab:gray",
+                label="pruned (last rate)")
+        if done:
+            best = max(done, key=lambda r: (r["objective"], -r["trial"]))
+            ax.plot([best["trial"]], [best["objective"]], "o", mfc="none", mec="tab:red", ms=12, label="chosen")
+        ax.set(title=model, xlabel="trial", ylim=(-0.05, 1.05))
+    axes[0][0].set_ylabel("lift rate (objective)")
+    axes[0][0].legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    checkpoints.atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=80, format="png"))
+    plt.close(fig)
 
 
 def load_tuned(path: str | Path) -> dict[str, dict[str, Any]]:

@@ -54,7 +54,7 @@ def test_evaluate_writes_every_output(tmp_path):
     assert summary["condition"] == "velcro" and summary["held_features"] == {"geometry/gap": 0.05}
     assert not summary["held_out"]
     assert 0.0 < summary["max_peak_contact_speed"] <= 0.375 and summary["median_peak_pad_force"] >= 0.0
-    assert summary["energy_nJ_per_inference"] > 0
+    assert summary["energy/executed_nJ"] > 0 and summary["energy/benchmark_episodes"] == 1
     assert summary["versions"]["mujoco"] == mujoco.__version__ and "torch" in summary["versions"]
     assert summary["machine"] == machine()
     assert "| N0 |" in (out / "energy.md").read_text() and "| 39 |" in (out / "energy.md").read_text()

@@ -57,6 +57,24 @@ def test_the_conditions_table_is_the_committed_evaluations_and_the_pages_show_it
     assert table in (MICROGRAVITY / "README.md").read_text()
 
 
+def test_the_main_jobs_quoted_energy_is_the_committed_models_on_the_energy_benchmark():
+    """The energy line getting-started quotes, the README's figures and the committed evaluation's
+    energy are the committed model's one figure, recomputed here (the energy benchmark's states)."""
+    from sb3_snn.checkpoints import load_sb3_model, load_vec_normalize
+    from spacearm_lab.energy_report import benchmark_figures, energy_sentence
+
+    model = load_sb3_model(MICROGRAVITY / "final_model.zip")
+    stats = load_vec_normalize(MICROGRAVITY / "final_vecnormalize.pkl", model.observation_space, model.action_space)
+    figures = benchmark_figures(model.policy, stats.normalize_obs)
+    assert energy_sentence(figures) in (ROOT / "docs" / "getting-started.md").read_text()
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert (f"SNN {figures['energy/executed_nJ']:.1f} nJ per inference against the ANN's dense bound of "
+            f"{figures['energy/ann_nJ_per_inference']:.1f} nJ") in readme
+    assert f"the SNN spends {-100 * figures['energy/saving']:.1f} % more" in readme
+    evaluated = json.loads((MICROGRAVITY / "eval" / "default" / "summary.json").read_text())
+    assert evaluated["energy/executed_nJ"] == pytest.approx(figures["energy/executed_nJ"], rel=1e-9)
+
+
 @pytest.mark.slow
 def test_evaluate_reproduces_the_first_trial_of_the_microgravity_model(tmp_path):
     """Deterministic policy, fixed seeds: trial 1 of 10 envs in the training distribution gives the committed row.

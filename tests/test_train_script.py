@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import io
 import itertools
 import json
@@ -42,18 +43,39 @@ def _train(*args: str, timeout: int = 300) -> subprocess.CompletedProcess:
                           text=True, timeout=timeout, cwd=ROOT)
 
 
+def _one_energy_figure_everywhere(tmp_path: Path, out: Path, summary: dict, stdout: str) -> None:
+    """The model's energy per inference, each convention, is one figure: train.py's summary and closing
+    line, evaluate.py's summary and the energy report measure it on the same benchmark states."""
+    from spacearm_lab import energy_report, evaluate
+
+    model, stats = out / "final_model.zip", out / "final_vecnormalize.pkl"
+    assert evaluate.main([str(model), "--trials", "1", "--n-envs", "1", "--figure-episodes", "0", "--video-episodes",
+                          "0", "--quiet", "--out", str(tmp_path / "eval")]) == 0
+    evaluated = json.loads((tmp_path / "eval" / "summary.json").read_text())
+    assert energy_report.main([f"snn={model}:{stats}", "--csv", str(tmp_path / "report.csv")]) == 0
+    with open(tmp_path / "report.csv") as f:
+        (reported,) = list(csv.DictReader(f))
+    for key, column in (("energy/executed_nJ", "executed_fp32_nJ"), ("energy/executed_int8_nJ", "executed_int8_nJ"),
+                        ("energy/paper_nJ", "paper_nJ")):
+        assert summary[key] == evaluated[key] == pytest.approx(float(reported[column]), rel=1e-9), key
+    assert summary["energy/saving"] == evaluated["energy/saving"]
+    assert f"SNN {summary['energy/executed_nJ']:.1f} nJ" in stdout
+
+
 def test_train_then_resume(tmp_path):
     out, hp = tmp_path / "run", _tiny_hyperparams(tmp_path)
     common = ["--out", str(out), "--hyperparams", str(hp), "--n-envs", "2", "--checkpoint-every", "128",
               "--eval-episodes", "2", "--demo-episodes", "0"]
     first = _train("--total-timesteps", "256", *common)
     assert first.returncode == 0, first.stderr
-    assert "success over 2 episodes" in first.stdout and "energy per inference: SNN" in first.stdout
+    assert "success over 2 episodes" in first.stdout
+    assert "energy per inference (2 scripted episodes' states): SNN" in first.stdout
     # the closing lines say what the numbers mean and what comes next
     assert "(target 80%: " in first.stdout and "than an ANN of its size" in first.stdout
     assert f"python examples/evaluate.py {out / 'final_model.zip'}" in first.stdout and "tensorboard --logdir" in first.stdout
     summary = json.loads((out / "summary.json").read_text())
     assert summary["env_steps"] == 256 and "energy/saving" in summary and "lifted_rate" in summary
+    _one_energy_figure_everywhere(tmp_path, out, summary, first.stdout)
     # the software that made it, recorded beside its numbers
     assert summary["versions"]["mujoco"] == mujoco.__version__
     assert summary["versions"]["gym_spacearm"] == gym_spacearm.__version__

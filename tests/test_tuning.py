@@ -20,16 +20,16 @@ from spacearm_lab import recipe, tuning
 from spacearm_lab.search_space import SEARCH_SPACE, load_search_space
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The tiny protocol of these tests: 1,024 env steps per trial over 2 envs, 2 demonstration episodes.
+#: The tiny protocol of these tests: 512 env steps (one rollout) per trial over 2 envs, 2 demonstration episodes.
 TINY = ["--n-envs", "2", "--demo-episodes", "2", "--checkpoint-every", "256"]
 
 
-def tiny_space(tmp_path: Path, pruner: dict | None = None, trials: int = 2, budget: int = 1024, name="space.yml") -> Path:
+def tiny_space(tmp_path: Path, pruner: dict | None = None, trials: int = 2, budget: int = 512, name="space.yml") -> Path:
     """The shipped search space with a tiny protocol (and ``pruner`` instead of the median rule)."""
     space = yaml.safe_load(SEARCH_SPACE.read_text())
     space["pruner"] = pruner or {"type": "none"}
     space["sampler"] = {"type": "tpe", "n_startup_trials": 2, "seed": 0}
-    space["sweep"] = {"trials": trials, "budget": budget, "eval_episodes": 2, "seed_base": 1000, "top": 2}
+    space["sweep"] = {"trials": trials, "budget": budget, "eval_episodes": 1, "seed_base": 1000, "top": 2}
     path = tmp_path / name
     path.write_text(yaml.safe_dump(space))
     return path
@@ -141,10 +141,10 @@ def test_a_sweep_tunes_every_model_with_the_same_trials_and_continues_without_re
         summary = checkpoints.load_json(folder / "summary.json")
         block = recipe.load_hyperparams(folder / "hyperparams.yml")[r["model"].split("_")[0]]
         assert int(r["seed"]) == trained["seed"] == 1000 + int(r["trial"])
-        assert float(r["objective"]) == summary["lifted_rate"] and summary["env_steps"] == 1024
+        assert float(r["objective"]) == summary["lifted_rate"] and summary["env_steps"] == 512
         assert block["learning_rate"] == float(r["param/learning_rate"])
         assert block["policy_kwargs"]["hidden_sizes"] == [int(r["param/hidden_width"])]
-        assert trained["demo_weight"] == float(r["param/demo_weight"]) and trained["eval_episodes"] == 2
+        assert trained["demo_weight"] == float(r["param/demo_weight"]) and trained["eval_episodes"] == 1
         assert ("num_steps" in block["policy_kwargs"]) == r["model"].startswith("snn")
     tuned = yaml.safe_load((out / "tuned.yml").read_text())
     assert set(tuned) == {"snn_multimodal", "ann_multimodal"}
@@ -153,8 +153,11 @@ def test_a_sweep_tunes_every_model_with_the_same_trials_and_continues_without_re
         best = max(mine, key=lambda r: (float(r["objective"]), -int(r["trial"])))
         assert chosen["trial"] == int(best["trial"]) and len(chosen["top"]) == 2
         assert chosen["hyperparams"] == recipe.load_hyperparams(Path(best["run_dir"]) / "hyperparams.yml")[model[:3]]
+    assert (out / "trials.png").stat().st_size > 5_000
     compute = json.loads((out / "compute.json").read_text())
-    assert compute["trials"] == {"snn_multimodal": 2, "ann_multimodal": 2} and compute["completed_trials_core_hours"] > 0
+    assert compute["trials"] == {"snn_multimodal": 2, "ann_multimodal": 2}
+    assert compute["trials_wall_s"] > compute["ppo_wall_s"] > 0 and compute["trials_core_hours"] > 0
+    assert compute["sweep_wall_s"] >= max(float(r["trial_wall_s"]) for r in rows)
     capsys.readouterr()
 
     # The same command again: every model has its trials, nothing is trained.
