@@ -88,6 +88,9 @@ class EvalArgs:
     energy_episodes: int = field(default=ENERGY_EPISODES, metadata={
         "help": "scripted episodes of the energy benchmark, the states one inference's energy is measured on "
                 "(the same as train.py's summary and the energy report by default; 0: no energy)"})
+    stochastic: bool = field(default=False, metadata={
+        "help": "sample each action from the policy's distribution (torch seeded per trial from --seed) instead "
+                "of taking its mean; the mean is the primary protocol, sampling the training-time behaviour"})
     quiet: bool = field(default=False, metadata={"help": "no progress output (a bar on a terminal, else a line "
                                                          "every 30 s)"})
     hold_feature: list[str] = field(default_factory=list, metadata={
@@ -277,8 +280,13 @@ def run_trials(model, obs_mode: str, args: EvalArgs, held: dict[str, float]) -> 
     for k in range(args.trials):
         venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, args.vecnormalize, held,
                          **CONDITIONS[args.condition].env_kwargs())
-        report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], venv, args.n_envs,
-                                  progress=lambda done, k=k: phase(k * args.n_envs + done))
+        # sampled actions: each trial's from its own seed (it repeats alone, in any order), the caller's
+        # torch random state left as it was
+        with th.random.fork_rng(devices=[], enabled=args.stochastic):
+            if args.stochastic:
+                th.manual_seed(args.seed + k * args.n_envs)
+            report = evaluate_success(lambda obs: model.predict(obs, deterministic=not args.stochastic)[0], venv,
+                                      args.n_envs, progress=lambda done, k=k: phase(k * args.n_envs + done))
         venv.close()
         rows.append({"trial": k + 1, **report.as_dict()})
         peak_forces += report.peak_forces
@@ -344,6 +352,7 @@ def evaluate(args: EvalArgs) -> int:
         writer.writerows(rows)
     summary = {"model": str(args.model), "obs_mode": obs_mode, "condition": args.condition,
                "held_out": CONDITIONS[args.condition].held_out, "trials": args.trials,
+               "actions": "stochastic" if args.stochastic else "deterministic",
                "n_envs": args.n_envs, "episodes": args.trials * args.n_envs, "held_features": held}
     summary["max_peak_contact_speed"] = max(r["max_peak_contact_speed"] for r in rows)
     summary["median_peak_pad_force"] = float(np.median(peak_forces))
@@ -362,6 +371,7 @@ def evaluate(args: EvalArgs) -> int:
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
 
     print(f"{args.model}: {obs_mode}, condition {args.condition}, {args.trials} trials x {args.n_envs} envs"
+          + (", stochastic actions" if args.stochastic else "")
           + "".join(f", {name} held at {value:g}" for name, value in held.items()))
     for key, name in (("approached_rate", "approach"), ("grasped_rate", "grasp"), ("lifted_rate", "lift")):
         print(f"  {name:8s} success {summary[key]:6.1%} +- {summary[key + '_std']:.1%} (std over trials)")

@@ -3,8 +3,10 @@
 For every (policy, obs_mode, seed) it trains with :func:`spacearm_lab.train.train` (the curriculum on, the
 training distribution: every variant, every range), evaluates the final model with
 :func:`spacearm_lab.evaluate.evaluate` in every named condition of :mod:`gym_spacearm.conditions`
-(``--trials`` x ``--eval-envs`` episodes each, seeds from 1,000,000: never seen in training), then
-writes, in ``--out``:
+(``--trials`` x ``--eval-envs`` episodes each, seeds from 1,000,000: never seen in training) with
+deterministic actions, the primary protocol fixed before the runs, and once more in the training
+condition with sampled actions (``default_stochastic``, the secondary: the behaviour training saw),
+then writes, in ``--out``:
 
 * ``runs.csv``: one row per run (env steps, wall time, per condition approach / grasp / lift / held
   rates, one inference's energy both ways with its operation counts and rates, time to 80 %);
@@ -79,8 +81,12 @@ MODELS = recipe.MODELS
 TERMS = ("geo", "sym", "hover", "t_g", "p_l", "success")
 #: The condition every run trains in, and the one the paper's claims are judged on.
 TRAIN_CONDITION = TRAINING_CONDITION
-#: The conditions every model is evaluated in.
-EVAL_CONDITIONS = tuple(CONDITIONS)
+#: The evaluation of the training condition with sampled actions (``evaluate.py --stochastic``): the
+#: secondary mode. The primary, fixed before any run, is the deterministic mean of every condition.
+STOCHASTIC_EVALUATION = f"{TRAIN_CONDITION}_stochastic"
+#: Every run's evaluations by name (each its ``eval_<name>/`` folder and its ``<name>/...`` columns):
+#: every named condition with deterministic actions, then :data:`STOCHASTIC_EVALUATION`.
+EVAL_CONDITIONS = (*CONDITIONS, STOCHASTIC_EVALUATION)
 #: The training-time outcome of the learning curves (``EpisodeOutcomeCallback`` in :mod:`spacearm_lab.train`).
 CURVE_TAG = "outcome/lifted"
 #: The training-time curves ``curves.csv`` keeps of every run.
@@ -275,14 +281,16 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
             torch_threads=getattr(args, "cpus_per_run", 1) if getattr(args, "address", None) else 1, **fields))
         if code != 0:
             raise SystemExit(code)
-    for condition in EVAL_CONDITIONS:
-        if not (run_dir / f"eval_{condition}" / "summary.json").is_file():
+    for name in EVAL_CONDITIONS:
+        if not (run_dir / f"eval_{name}" / "summary.json").is_file():
+            stochastic = name == STOCHASTIC_EVALUATION
             code = evaluate.evaluate(evaluate.EvalArgs(
-                model=run_dir / "final_model.zip", vecnormalize=run_dir / "final_vecnormalize.pkl", condition=condition,
-                trials=args.trials, n_envs=args.eval_envs, out=run_dir / f"eval_{condition}",
+                model=run_dir / "final_model.zip", vecnormalize=run_dir / "final_vecnormalize.pkl",
+                condition=TRAIN_CONDITION if stochastic else name, stochastic=stochastic,
+                trials=args.trials, n_envs=args.eval_envs, out=run_dir / f"eval_{name}",
                 figure_episodes=0, video_episodes=0,
                 # one inference's energy on the energy benchmark (train.py's and the report's), measured once
-                energy_episodes=ENERGY_EPISODES if condition == TRAIN_CONDITION else 0))
+                energy_episodes=ENERGY_EPISODES if name == TRAIN_CONDITION else 0))
             if code != 0:
                 raise SystemExit(code)
     trained = checkpoints.load_json(run_dir / "summary.json")
@@ -563,8 +571,8 @@ def stats_main(argv: list[str] | None = None) -> int:
     parser.add_argument("study", type=Path, help="a study folder (with runs.csv), e.g. runs/study")
     parser.add_argument("--reps", type=int, default=study_stats.BOOTSTRAP_REPS, help="bootstrap replications")
     parser.add_argument("--conditions", default=",".join(EVAL_CONDITIONS),
-                        help="the evaluation conditions (column prefixes of runs.csv), joined by commas "
-                             "(default: the named conditions of gym_spacearm.conditions)")
+                        help="the evaluations (column prefixes of runs.csv), joined by commas (default: the named "
+                             f"conditions of gym_spacearm.conditions and {STOCHASTIC_EVALUATION})")
     parser.add_argument("--claims-condition", default=TRAIN_CONDITION,
                         help="the condition the paper's claims are judged in (default: %(default)s)")
     args = parser.parse_args(argv)

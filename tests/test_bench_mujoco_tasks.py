@@ -9,6 +9,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+import pytest
 from conftest import load_script
 from stable_baselines3 import PPO
 
@@ -23,6 +24,7 @@ def _run(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True, timeout=600, cwd=ROOT)
 
 
+@pytest.mark.slow   # a benchmark's own run: 36 s on 2 cores
 def test_a_run_trains_evaluates_and_resumes_from_its_checkpoint(tmp_path):
     common = ["--tasks", "Hopper-v5", "--policies", "SNNPolicy", "--seeds", "0", "--checkpoint-every", "512",
               "--eval-episodes", "1", "--out", str(tmp_path)]

@@ -86,6 +86,31 @@ def test_evaluate_in_several_conditions_writes_each_and_their_table(tmp_path):
         assert json.loads((args.out / name / "summary.json").read_text())["episodes"] == 2
 
 
+def test_stochastic_actions_are_sampled_reproducibly_and_leave_the_callers_random_state(tmp_path):
+    """--stochastic samples the policy's actions (the training-time behaviour) from each trial's own
+    seed: the same command gives the same episodes, the mean's episodes differ, and the caller's torch
+    random state is left as it was."""
+    import torch as th
+
+    venv = VecNormalize(DummyVecEnv([lambda: gym.make("SpaceArmGrasp-v1", obs_mode="unimodal")]))
+    model = PPO("ANNPolicy", venv, n_steps=64, batch_size=32, policy_kwargs={"hidden_sizes": [16]}, seed=0,
+                device="cpu")
+    model.save(tmp_path / "final_model")
+    venv.save(str(tmp_path / "final_vecnormalize.pkl"))
+    common = [str(tmp_path / "final_model.zip"), "--trials", "2", "--n-envs", "1", "--figure-episodes", "0",
+              "--video-episodes", "0", "--energy-episodes", "0", "--quiet"]
+    returns = {}
+    for name, extra in (("sampled", ["--stochastic"]), ("again", ["--stochastic"]), ("mean", [])):
+        before = th.get_rng_state()
+        assert evaluate.main([*common, *extra, "--out", str(tmp_path / name)]) == 0
+        assert th.equal(th.get_rng_state(), before)
+        summary = json.loads((tmp_path / name / "summary.json").read_text())
+        assert summary["actions"] == ("stochastic" if extra else "deterministic")
+        with open(tmp_path / name / "success.csv") as f:
+            returns[name] = [float(r["mean_return"]) for r in csv.DictReader(f)]
+    assert returns["sampled"] == returns["again"] and returns["sampled"] != returns["mean"]
+
+
 def test_evaluate_rejects_an_unknown_condition(tmp_path, capsys):
     model = tmp_path / "m.zip"
     model.write_bytes(b"")

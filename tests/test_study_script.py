@@ -45,6 +45,9 @@ def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
     assert all(r["cpu"] == machine()["cpu"] for r in rows)           # and on which CPU
     # 128 steps of one env finish no 100 episodes: no run's rolling rate is over a full window yet
     assert all(math.isnan(float(r["time_to_80"])) for r in rows)
+    stochastic = json.loads((out / "snn_multimodal_seed1" / "eval_default_stochastic" / "summary.json").read_text())
+    assert stochastic["condition"] == "default" and stochastic["actions"] == "stochastic"
+    assert all(0 <= float(r["default_stochastic/lifted_rate"]) <= 1 for r in rows)
     for condition in CONDITIONS:  # every model in every named condition, unseen seeds
         assert all(0 <= float(r[f"{condition}/lifted_rate"]) <= 1 for r in rows)
         evaluated = json.loads((out / "snn_multimodal_seed1" / f"eval_{condition}" / "summary.json").read_text())
@@ -114,7 +117,7 @@ def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
     # lines, no model or evaluation is rewritten.
     done = {p: p.stat().st_mtime_ns for pattern in ("*/final_model.zip", "*/eval_*/summary.json")
             for p in out.glob(pattern)}
-    assert len(done) == 4 + 4 * len(CONDITIONS)
+    assert len(done) == 4 + 4 * len(study.EVAL_CONDITIONS)
     again = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert again.returncode == 0, again.stderr
     assert "env steps in" not in again.stdout and "demonstrations:" not in again.stdout

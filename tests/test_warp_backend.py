@@ -34,6 +34,7 @@ def test_free_motion_matches_the_c_engine_for_every_kind_and_variant():
         assert np.array_equal(rw.flags, rc.flags) and not rw.diverged.any()
 
 
+@pytest.mark.slow   # a whole scripted episode on Warp's CPU device: 38 s on 2 cores
 def test_the_scripted_grasp_and_lift_matches_the_c_engine():
     """Contact: the expert's grasp and lift (actions from the C engine's frames, applied to both).
     Up to the first touch the states agree to 1e-4 m; through the squeeze, float32 and float64
