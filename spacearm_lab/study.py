@@ -75,7 +75,7 @@ from spacearm_lab import stats as study_stats  # noqa: E402
 from spacearm_lab.energy_report import ENERGY_EPISODES, scripted_energy_table  # noqa: E402
 from spacearm_lab.evaluation import SUCCESS_FLAGS  # noqa: E402
 from spacearm_lab.search_space import load_search_space  # noqa: E402
-from spacearm_lab.tuning import load_tuned  # noqa: E402
+from spacearm_lab.tuning import load_tuned, tuned_configuration  # noqa: E402
 
 MODELS = recipe.MODELS
 TERMS = ("geo", "sym", "hover", "t_g", "p_l", "success")
@@ -123,6 +123,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--tuned", type=Path, metavar="TUNED_YML",
                         help="train each model with its tuned configuration (tuned.yml of examples/tune.py) "
                              "instead of --hyperparams' block")
+    parser.add_argument("--tuned-rank", type=int, default=1,
+                        help="with --tuned: train each model's configuration of this rank among its top ones "
+                             "(1: the chosen; 2, 3: the sensitivity of each verdict to the choice)")
+    parser.add_argument("--curriculum", action=argparse.BooleanOptionalAction, default=True,
+                        help="the three-stage curriculum (--no-curriculum: the full task from the start, an ablation)")
     parser.add_argument("--address", help="run the runs as Ray tasks: 'local' starts a Ray on this machine, "
                                           "'auto' or an address joins a cluster (default: in this process, one by one)")
     parser.add_argument("--workers", type=int, default=0,
@@ -147,16 +152,30 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                          f"{tuning_seeds} on, the tuner's), got {seeds}")
     if args.workers < 0 or args.cpus_per_run < 1 or args.max_retries < 0:
         parser.error("--workers and --max-retries must be >= 0, --cpus-per-run >= 1")
-    if args.tuned is not None:
-        try:
-            tuned = load_tuned(args.tuned)
-        except ValueError as error:
-            parser.error(f"--tuned: {error}")
-        missing = [m for m in args.models if m not in tuned]
-        if missing:
-            parser.error(f"--tuned {args.tuned} has no configuration of {missing} (tuned: {sorted(tuned)}): "
-                         "tune them first (examples/tune.py --models ...)")
+    problem = _tuned_problem(args)
+    if problem:
+        parser.error(problem)
     return args
+
+
+def _tuned_problem(args: argparse.Namespace) -> str | None:
+    """What is wrong with ``--tuned`` and ``--tuned-rank`` (a file, a model it lacks, a rank), or ``None``."""
+    if args.tuned is None:
+        return "--tuned-rank needs --tuned" if args.tuned_rank != 1 else None
+    try:
+        tuned = load_tuned(args.tuned)
+    except ValueError as error:
+        return f"--tuned: {error}"
+    missing = [m for m in args.models if m not in tuned]
+    if missing:
+        return (f"--tuned {args.tuned} has no configuration of {missing} (tuned: {sorted(tuned)}): "
+                "tune them first (examples/tune.py --models ...)")
+    for model in args.models:
+        try:
+            tuned_configuration(tuned, model, args.tuned_rank)
+        except ValueError as error:
+            return f"--tuned-rank: {error}"
+    return None
 
 
 def planned_runs(args: argparse.Namespace) -> list[tuple[str, str, int]]:
@@ -253,9 +272,9 @@ def finished(run_dir: Path) -> bool:
 def model_recipe(args: argparse.Namespace, policy: str, obs_mode: str, run_dir: Path) -> tuple[Path, dict]:
     """The hyperparameters file and the ``TrainArgs`` fields a run of ``policy``/``obs_mode`` trains with:
     ``--hyperparams`` as it is, or with ``--tuned``'s block of the model written into the run's folder."""
-    if getattr(args, "tuned", None) is None:
+    if args.tuned is None:
         return args.hyperparams, {}
-    chosen = load_tuned(args.tuned)[f"{policy}_{obs_mode}"]
+    chosen = tuned_configuration(load_tuned(args.tuned), f"{policy}_{obs_mode}", args.tuned_rank)
     config = recipe.load_hyperparams(args.hyperparams)
     config[policy] = chosen["hyperparams"]
     path = run_dir / "hyperparams.yml"
@@ -278,7 +297,8 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
             policy=policy, obs_mode=obs_mode, seed=seed, total_timesteps=args.total_timesteps,
             n_envs=args.n_envs, checkpoint_every=args.checkpoint_every, out=run_dir, hyperparams=hyperparams,
             demo_episodes=args.demo_episodes, eval_episodes=1, progress=False,
-            torch_threads=getattr(args, "cpus_per_run", 1) if getattr(args, "address", None) else 1, **fields))
+            curriculum=args.curriculum,
+            torch_threads=args.cpus_per_run if args.address else 1, **fields))
         if code != 0:
             raise SystemExit(code)
     for name in EVAL_CONDITIONS:

@@ -436,6 +436,8 @@ class _Driver:
 
     def __init__(self, args: SweepArgs, protocol: Protocol) -> None:
         self.args, self.protocol = args, protocol
+        self.train_fields = sorted({t.split(".", 1)[1] for p in load_search_space(args.space).parameters
+                                    for t in p.targets if t.startswith("train.")})
         self.ray = ray = ray_engine.connect(args.address, num_cpus=None)
         self.start = time.perf_counter()
         compute = args.out / "compute.json"
@@ -509,7 +511,7 @@ class _Driver:
 
     def report(self) -> None:
         write_report(self.args.out, self.ray, self.broker, self.protocol.top,
-                     self.earlier_wall + time.perf_counter() - self.start, self.args.cpus_per_trial)
+                     self.earlier_wall + time.perf_counter() - self.start, self.args.cpus_per_trial, self.train_fields)
 
 
 # --- the report ----------------------------------------------------------------------------------
@@ -519,7 +521,8 @@ def every_model(out: Path) -> list[str]:
     return list(checkpoints.load_json(Path(out) / "sweep.json")["models"])
 
 
-def write_report(out: Path, ray: Any, broker: Any, top: int, wall_s: float, cpus_per_trial: int) -> None:
+def write_report(out: Path, ray: Any, broker: Any, top: int, wall_s: float, cpus_per_trial: int,
+                 train_fields: Sequence[str]) -> None:
     """``trials.csv``, ``tuned.yml`` and ``compute.json`` of every model the sweep folder holds.
 
     :param wall_s: the sweep's wall time over all its sessions
@@ -528,7 +531,7 @@ def write_report(out: Path, ray: Any, broker: Any, top: int, wall_s: float, cpus
     rows = [row for m in models for row in ray.get(broker.table.remote(m))]
     write_trials(rows, out / "trials.csv")
     plot_trials(rows, out / "trials.png")
-    tuned = choose(rows, top)
+    tuned = choose(rows, top, train_fields)
     checkpoints.atomic_write(out / "tuned.yml", lambda tmp: Path(tmp).write_text(yaml.safe_dump(tuned, sort_keys=False)))
     trial_s = sum(float(r.get("trial_wall_s") or 0.0) for r in rows)
     checkpoints.save_json({"sweep_wall_s": round(wall_s, 1),
@@ -601,32 +604,53 @@ def load_tuned(path: str | Path) -> dict[str, dict[str, Any]]:
     return tuned
 
 
-def choose(rows: list[dict[str, Any]], top: int) -> dict[str, Any]:
+def tuned_configuration(tuned: Mapping[str, Any], model: str, rank: int = 1) -> dict[str, Any]:
+    """The ``rank``-th best configuration of ``model`` in ``tuned`` (:func:`load_tuned`; 1: the chosen one).
+
+    :raises ValueError: naming the model and the ranks ``tuned`` holds for it
+    """
+    if model not in tuned:
+        raise ValueError(f"no tuned configuration of {model} (tuned: {sorted(tuned)})")
+    ranked = tuned[model].get("top") or [tuned[model]]
+    if not isinstance(rank, int) or not 1 <= rank <= len(ranked):
+        raise ValueError(f"rank must be 1-{len(ranked)} for {model} (its top configurations), got {rank!r}")
+    chosen = ranked[rank - 1]
+    if not isinstance(chosen.get("hyperparams"), dict) or not isinstance(chosen.get("train"), dict):
+        raise ValueError(f"{model}'s configuration of rank {rank} lacks its 'hyperparams' and 'train' mappings")
+    return chosen
+
+
+def choose(rows: list[dict[str, Any]], top: int, train_fields: Sequence[str]) -> dict[str, Any]:
     """Per model, the selection rule applied to its completed trials: the highest objective, ties to
-    the earlier trial; with its hyperparameters block, train.py's fields and command, and the ``top`` best."""
+    the earlier trial. Each model's entry is its chosen trial (:func:`_configuration`) with ``top``, the
+    ``top`` best in order (the chosen first), each a configuration of the same form.
+
+    :param train_fields: the ``TrainArgs`` fields the search space sets (its ``train.`` targets)
+    """
     tuned: dict[str, Any] = {}
     for model in dict.fromkeys(r["model"] for r in rows):
         completed = sorted((r for r in rows if r["model"] == model and r["state"] == "complete"),
                            key=lambda r: (-r["objective"], r["trial"]))
-        if not completed:
-            continue
-        best = completed[0]
-        folder = Path(best["run_dir"])
-        train_args = checkpoints.load_json(folder / "args.json")
-        fields = {k: train_args[k] for k in ("demo_log_std", "demo_weight", "demo_half_life")}
-        tuned[model] = {
-            "trial": best["trial"], "objective": best["objective"],
-            "values": {k.split("/", 1)[1]: v for k, v in best.items() if k.startswith("param/")},
-            "hyperparams": recipe.load_hyperparams(folder / "hyperparams.yml")[model.split("_")[0]],
-            "train": fields,
-            "command": "python examples/train.py " + " ".join(
-                [f"--policy {model.split('_')[0]}", f"--obs-mode {model.split('_')[1]}",
-                 f"--hyperparams {folder / 'hyperparams.yml'}"] + [f"--{k.replace('_', '-')} {v}" for k, v in fields.items()]),
-            "top": [{"trial": r["trial"], "objective": r["objective"],
-                     "values": {k.split("/", 1)[1]: v for k, v in r.items() if k.startswith("param/")}}
-                    for r in completed[:top]],
-        }
+        if completed:
+            ranked = [_configuration(model, r, train_fields) for r in completed[:top]]
+            tuned[model] = {**ranked[0], "top": ranked}
     return tuned
+
+
+def _configuration(model: str, row: Mapping[str, Any], train_fields: Sequence[str]) -> dict[str, Any]:
+    """One trial as a configuration: trial, objective, values, its hyperparameters block, the
+    ``TrainArgs`` fields it set and the ``train.py`` command that trains it again."""
+    policy, obs_mode = model.split("_")
+    folder = Path(row["run_dir"])
+    trained = checkpoints.load_json(folder / "args.json")
+    fields = {k: trained[k] for k in train_fields}
+    flags = [f"--policy {policy}", f"--obs-mode {obs_mode}", f"--hyperparams {folder / 'hyperparams.yml'}",
+             *(f"--{k.replace('_', '-')} {v}" for k, v in fields.items())]
+    return {"trial": row["trial"], "objective": row["objective"],
+            "values": {k.split("/", 1)[1]: v for k, v in row.items() if k.startswith("param/")},
+            "hyperparams": recipe.load_hyperparams(folder / "hyperparams.yml")[policy], "train": fields,
+            "command": "python examples/train.py " + " ".join(flags)}
+
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -153,6 +153,11 @@ def test_a_sweep_tunes_every_model_with_the_same_trials_and_continues_without_re
         best = max(mine, key=lambda r: (float(r["objective"]), -int(r["trial"])))
         assert chosen["trial"] == int(best["trial"]) and len(chosen["top"]) == 2
         assert chosen["hyperparams"] == recipe.load_hyperparams(Path(best["run_dir"]) / "hyperparams.yml")[model[:3]]
+        second = tuning.tuned_configuration(tuned, model, 2)     # the runner-up, for the verdicts' sensitivity
+        other = next(r for r in mine if int(r["trial"]) == second["trial"])
+        assert second["trial"] != chosen["trial"] and second == chosen["top"][1]
+        assert second["hyperparams"] == recipe.load_hyperparams(Path(other["run_dir"]) / "hyperparams.yml")[model[:3]]
+        assert second["train"]["demo_weight"] == float(other["param/demo_weight"])
     assert (out / "trials.png").stat().st_size > 5_000
     compute = json.loads((out / "compute.json").read_text())
     assert compute["trials"] == {"snn_multimodal": 2, "ann_multimodal": 2}
@@ -268,6 +273,12 @@ def test_the_study_refuses_tuning_seeds_and_models_not_tuned(tmp_path, capsys):
     with pytest.raises(SystemExit):
         study.parse_args(["--tuned", str(_tuned_file(tmp_path)), "--models", "ann_multimodal", "snn_multimodal"])
     assert "has no configuration of ['snn_multimodal']" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        study.parse_args(["--tuned", str(_tuned_file(tmp_path)), "--models", "ann_multimodal", "--tuned-rank", "2"])
+    assert "--tuned-rank: rank must be 1-1 for ann_multimodal" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        study.parse_args(["--tuned-rank", "2"])
+    assert "--tuned-rank needs --tuned" in capsys.readouterr().err
     (tmp_path / "bad.yml").write_text("snn_multimodal: 3\n")
     with pytest.raises(SystemExit):
         study.parse_args(["--tuned", str(tmp_path / "bad.yml")])
@@ -279,7 +290,7 @@ def test_the_study_trains_the_tuned_configuration_as_ray_tasks(tmp_path, local_r
     from spacearm_lab import study
 
     out, tuned = tmp_path / "study", _tuned_file(tmp_path)
-    argv = ["--models", "ann_multimodal", "--seeds", "0", "1", "--tuned", str(tuned), "--address", "local",
+    argv = ["--models", "ann_multimodal", "--seeds", "0", "1", "--tuned", str(tuned), "--address", "local", "--no-curriculum",
             "--total-timesteps", "128", "--n-envs", "1", "--trials", "1", "--eval-envs", "1", "--demo-episodes", "1",
             "--checkpoint-every", "64", "--reps", "100", "--out", str(out)]
     assert study.main(argv) == 0
@@ -289,6 +300,7 @@ def test_the_study_trains_the_tuned_configuration_as_ray_tasks(tmp_path, local_r
         assert recipe.load_hyperparams(run_dir / "hyperparams.yml")["ann"] == chosen["hyperparams"]
         trained = checkpoints.load_json(run_dir / "args.json")
         assert {k: trained[k] for k in chosen["train"]} == chosen["train"] and trained["seed"] == seed
+        assert trained["curriculum"] is False
         assert "demonstrations: 1 expert episodes" in (run_dir / "train.log").read_text()
     import csv
 
