@@ -24,7 +24,8 @@ then writes, in ``--out``:
   (SNN against ANN) of the first seed's models, on the same scripted observations.
 
 Runs go seed by seed (every model's seed 0, then seed 1, ...), so a study stopped early is
-balanced. A run whose ``summary.json`` exists is not trained again, an evaluation whose
+balanced; after each run a line gives the study's own progress (``study: 3/30 runs (10%), ...``,
+its ETA from the pace of the last runs). A run whose ``summary.json`` exists is not trained again, an evaluation whose
 ``summary.json`` exists is not run again, and a run cut short continues from its newest complete
 checkpoint: the same command continues a study. Several processes may share one ``--out`` (one
 per core): each run's folder is held by the process training it (:func:`sb3_snn.checkpoints.held`)
@@ -70,7 +71,7 @@ from gym_spacearm.conditions import CONDITIONS, TRAINING_CONDITION  # noqa: E402
 from sb3_snn import checkpoints  # noqa: E402
 from sb3_snn.energy_report import load_model, to_csv, to_markdown  # noqa: E402
 from sb3_snn.outcomes import OUTCOME_WINDOW  # noqa: E402
-from spacearm_lab import evaluate, ray_engine, recipe, train  # noqa: E402
+from spacearm_lab import evaluate, progress, ray_engine, recipe, train  # noqa: E402
 from spacearm_lab import stats as study_stats  # noqa: E402
 from spacearm_lab.energy_report import ENERGY_EPISODES, scripted_energy_table  # noqa: E402
 from spacearm_lab.evaluation import SUCCESS_FLAGS  # noqa: E402
@@ -512,13 +513,21 @@ def _report_run(policy: str, obs_mode: str, seed: int, row: dict | None) -> None
               f"lift {row[f'{TRAIN_CONDITION}/lifted_rate']:.0%} on {TRAIN_CONDITION}", flush=True)
 
 
+def study_progress(runs: int) -> progress.PhaseProgress:
+    """The study's own progress over its ``runs``: :meth:`~spacearm_lab.progress.PhaseProgress.line`
+    printed after each run (its ETA from the pace of the last runs)."""
+    return progress.PhaseProgress("study", runs, "runs", mode="off")
+
+
 def train_here(args: argparse.Namespace, runs: list[tuple[str, str, int]]) -> int:
     """Train and evaluate ``runs`` one by one in this process; how many another process holds."""
-    skipped = 0
-    for run in runs:
+    skipped, overall = 0, study_progress(len(runs))
+    for done, run in enumerate(runs, 1):
         row = run_held(args, *run)
         _report_run(*run, row)
         skipped += row is None
+        overall(done)
+        print(overall.line(), flush=True)
     return skipped
 
 
@@ -531,7 +540,7 @@ def train_on_ray(args: argparse.Namespace, runs: list[tuple[str, str, int]]) -> 
                                           retry_exceptions=False)
     workers = args.workers or max(1, ray_engine.cluster_cpus() // args.cpus_per_run)
     print(f"{len(runs)} runs on Ray ({args.address}), {workers} at once; each run's output in its train.log", flush=True)
-    queue, pending, skipped = list(runs), {}, 0
+    queue, pending, skipped, overall = list(runs), {}, 0, study_progress(len(runs))
     while queue or pending:
         while queue and len(pending) < workers:
             run = queue.pop(0)
@@ -541,6 +550,8 @@ def train_on_ray(args: argparse.Namespace, runs: list[tuple[str, str, int]]) -> 
         row = ray.get(done)
         _report_run(*run, row)
         skipped += row is None
+        overall(len(runs) - len(queue) - len(pending))
+        print(overall.line(), flush=True)
     return skipped
 
 

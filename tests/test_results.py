@@ -75,6 +75,24 @@ def test_the_main_jobs_quoted_energy_is_the_committed_models_on_the_energy_bench
     assert evaluated["energy/executed_nJ"] == pytest.approx(figures["energy/executed_nJ"], rel=1e-9)
 
 
+def test_the_main_jobs_output_on_the_getting_started_page_is_the_committed_runs():
+    """getting-started's block of the main job's output is what the committed run printed
+    (train_log.txt, its folder named as the default's), but the energy line, which the test above
+    recomputes; the README's rates are the run's summary."""
+    import re
+
+    page = (ROOT / "docs" / "getting-started.md").read_text()
+    block = re.search(r"```text\n(demonstrations: 200 expert episodes.*?)```", page, re.S).group(1).splitlines()
+    printed = (MICROGRAVITY / "train_log.txt").read_text().replace("/work/runs/main_v1", "runs/snn_multimodal")
+    quoted = [line for line in block if not line.startswith("energy per inference")]
+    assert len(quoted) >= 10 and all(line in printed.splitlines() for line in quoted)
+    summary = json.loads((MICROGRAVITY / "summary.json").read_text())
+    percent = {key: f"{summary[key]:.0%}".replace("%", " %") for key in ("approached_rate", "grasped_rate", "lifted_rate")}
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert (f"approach {percent['approached_rate']}, grasp {percent['grasped_rate']}, **lift "
+            f"{percent['lifted_rate']}** of 100 episodes") in readme
+
+
 @pytest.mark.slow
 def test_evaluate_reproduces_the_first_trial_of_the_microgravity_model(tmp_path):
     """Deterministic policy, fixed seeds: trial 1 of 10 envs in the training distribution gives the committed row.

@@ -286,7 +286,7 @@ def test_the_study_refuses_tuning_seeds_and_models_not_tuned(tmp_path, capsys):
 
 
 @pytest.mark.slow   # a minute on 2 cores: two tiny runs, each evaluated in every named condition
-def test_the_study_trains_the_tuned_configuration_as_ray_tasks(tmp_path, local_ray):
+def test_the_study_trains_the_tuned_configuration_as_ray_tasks(tmp_path, local_ray, capsys):
     from spacearm_lab import study
 
     out, tuned = tmp_path / "study", _tuned_file(tmp_path)
@@ -294,6 +294,8 @@ def test_the_study_trains_the_tuned_configuration_as_ray_tasks(tmp_path, local_r
             "--total-timesteps", "128", "--n-envs", "1", "--trials", "1", "--eval-envs", "1", "--demo-episodes", "1",
             "--checkpoint-every", "64", "--reps", "100", "--out", str(out)]
     assert study.main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "study: 1/2 runs (50%)" in printed and "study: 2/2 runs (100%)" in printed   # the study's own progress
     chosen = yaml.safe_load(tuned.read_text())["ann_multimodal"]
     for seed in (0, 1):
         run_dir = out / f"ann_multimodal_seed{seed}"

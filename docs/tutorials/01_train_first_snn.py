@@ -63,7 +63,7 @@ def main() -> None:
 
     # 3. Train, then save the model and the normalisation statistics (both are needed to reload).
     start = time.perf_counter()
-    model.learn(args.total_timesteps)
+    model.learn(args.total_timesteps, progress_bar=True)   # SB3's bar (tqdm and rich)
     wall = time.perf_counter() - start
     print(f"trained {model.num_timesteps} env steps in {wall:.0f} s ({model.num_timesteps / wall:.0f} steps/s)")
     model.save(args.out / "model")

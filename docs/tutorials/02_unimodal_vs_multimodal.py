@@ -64,7 +64,7 @@ def train_and_evaluate(obs_mode: str, args: argparse.Namespace) -> dict[str, flo
                 batch_size=min(256, n_steps), n_epochs=5, gamma=0.98,
                 policy_kwargs=dict(hidden_sizes=[256], num_steps=5, log_std_init=-0.5))
     energy = EnergyCallback()                              # spike rate and energy of each rollout
-    model.learn(args.total_timesteps, callback=energy)
+    model.learn(args.total_timesteps, callback=energy, progress_bar=True)
     model.save(args.out / f"snn_{obs_mode}")
 
     eval_venv = make_vec_env("SpaceArmGrasp-v1", n_envs=1, seed=args.seed + 1000, env_kwargs=env_kwargs)

@@ -61,7 +61,7 @@ def main() -> None:
 
     curriculum = CurriculumCallback(CurriculumSchedule(window=20, min_steps=0))
     energy = EnergyCallback(ann_twin=twin)
-    model.learn(args.total_timesteps, callback=CallbackList([curriculum, energy]), tb_log_name="snn")
+    model.learn(args.total_timesteps, callback=CallbackList([curriculum, energy]), tb_log_name="snn", progress_bar=True)
     venv.training = False                                  # freeze the statistics from here on
 
     # 1. Read the event file back (what TensorBoard shows) and print each scalar's last value.

@@ -105,7 +105,7 @@ def main() -> None:
     model = PPO("SNNPolicy", venv, seed=args.seed, device="cpu", n_steps=n_steps, batch_size=min(256, n_steps),
                 n_epochs=5, gamma=0.98, policy_kwargs=dict(num_steps=5, log_std_init=-0.5))
     model.set_logger(configure(str(args.out), ["csv"]))  # what TensorBoard would show, as progress.csv
-    model.learn(args.total_timesteps, callback=curriculum)
+    model.learn(args.total_timesteps, callback=curriculum, progress_bar=True)
     model.save(args.out / "model")                        # model.curriculum_state goes with it
     venv.close()
     print(f"stage changes (env steps, stage): {curriculum.history}")

@@ -59,7 +59,7 @@ def main() -> None:
         n_steps = max(64, min(1024, args.total_timesteps))
         model = PPO("SNNPolicy", venv, n_steps=n_steps, batch_size=min(256, n_steps), gamma=0.98, seed=args.seed,
                     device="cpu", policy_kwargs={"neuron_kwargs": {"reset_mechanism": "zero"}, "log_std_init": -0.5})
-        model.learn(args.total_timesteps)
+        model.learn(args.total_timesteps, progress_bar=True)
     else:
         venv = VecNormalize.load(str(args.model / "final_vecnormalize.pkl"), env)  # (a pickle: trusted files only)
         model = PPO.load(args.model / "final_model.zip", device="cpu")
