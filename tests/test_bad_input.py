@@ -20,7 +20,6 @@ import gym_spacearm  # noqa: F401
 import sb3_snn  # noqa: F401
 from gym_spacearm import SpaceArmGraspEnv
 from gym_spacearm import rewards as R
-from gym_spacearm.conditions import CONDITIONS
 from gym_spacearm.control import ControlConfig
 from gym_spacearm.microgravity import MicrogravityConfig
 from gym_spacearm.start import ResetConfig
@@ -96,7 +95,7 @@ def files(tmp_path_factory) -> dict[str, Path]:
     shutil.copy(out["model.zip"], out["foreign.nir"])
 
     run = folder / "study" / "snn_multimodal_seed0"
-    for condition in CONDITIONS:
+    for condition in study.EVAL_CONDITIONS:   # every evaluation finished: only the run's summary is damaged
         (run / f"eval_{condition}").mkdir(parents=True)
         (run / f"eval_{condition}" / "summary.json").write_text("{}")
     (run / "summary.json").write_text('{"env_steps": 10')   # a write cut short
