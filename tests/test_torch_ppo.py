@@ -247,6 +247,7 @@ def test_bad_input_is_named():
         TorchPPO("SNNPolicy", env, PPOConfig(n_steps=8, batch_size=8), SMALL).learn(0)
 
 
+@pytest.mark.slow   # 25 s on 2 cores: two runs of the script in subprocesses (TorchPPO itself is tested above)
 def test_train_torch_script_trains_saves_sb3_files_and_resumes(tmp_path):
     """examples/train_torch.py: a tiny run writes SB3 files evaluate.py reads, and --resume continues it."""
     import json
