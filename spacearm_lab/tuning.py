@@ -389,7 +389,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def sweep(args: SweepArgs) -> int:
     """Run (or continue) the sweep of ``args`` until every model has its trials; the exit code
-    (0; 2 when ``--out`` is in use or holds another protocol; 1 after ``--max-failures`` failed trials)."""
+    (0; 2 when ``--out`` is in use or holds another protocol; 1 after ``--max-failures`` failed trials;
+    130 when interrupted, the trials in flight left to continue from their checkpoints)."""
     problems = argument_problems(args)
     if problems:
         print("; ".join(problems), file=sys.stderr)
@@ -415,7 +416,13 @@ def sweep(args: SweepArgs) -> int:
         except SystemExit as error:
             print(error, file=sys.stderr)
             return 2
-        return _drive(args, space, protocol)
+        try:
+            return _drive(args, space, protocol)
+        except KeyboardInterrupt:   # the trials in flight keep their checkpoints; the next run resumes them
+            print(f"interrupted: the finished trials are in {args.out / JOURNAL}, the ones in flight continue from "
+                  f"their checkpoints; continue with the same command:\n  python examples/tune.py "
+                  f"{' '.join(sys.argv[1:]) if sys.argv[1:] else ''}".rstrip(), file=sys.stderr)
+            return 130
 
 
 def _drive(args: SweepArgs, space: SearchSpace, protocol: Protocol) -> int:

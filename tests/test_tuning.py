@@ -3,6 +3,7 @@ pruned, continued after the driver or a worker died, none counted twice)."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -230,18 +231,25 @@ def test_a_trial_whose_worker_dies_is_run_again_from_its_checkpoint(tmp_path, lo
 
 
 @pytest.mark.slow
-def test_a_sweep_whose_driver_dies_continues_its_trials_and_counts_each_once(tmp_path):
+@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGINT], ids=["killed", "ctrl-c"])
+def test_a_sweep_whose_driver_dies_continues_its_trials_and_counts_each_once(tmp_path, how):
     out = tmp_path / "sweep"
     space = tiny_space(tmp_path, trials=2, budget=6144)
     command = [sys.executable, str(ROOT / "examples" / "tune.py"), "--space", str(space), "--models", "ann_multimodal",
                "--workers", "1", "--out", str(out), *TINY]
-    driver = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    driver = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                               start_new_session=True)
     try:
         orphan = _first_trial_with_a_checkpoint(out, time.monotonic() + 300)
     finally:
-        os.killpg(driver.pid, signal.SIGKILL)    # the driver and the local Ray it started
+        if how == signal.SIGINT:          # Ctrl-C: the driver alone, as a terminal delivers it to the foreground job
+            os.kill(driver.pid, signal.SIGINT)
+            stderr = driver.communicate(timeout=120)[1]
+        with contextlib.suppress(ProcessLookupError):   # after Ctrl-C the driver took its Ray down itself
+            os.killpg(driver.pid, signal.SIGKILL)    # the driver and the local Ray it started
         driver.wait()
+    if how == signal.SIGINT:
+        assert driver.returncode == 130 and "continue with the same command" in stderr, stderr
     done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     assert "continuing 1 left running" in done.stdout
