@@ -59,22 +59,16 @@ def benchmark_figures(policy: Any, normalize: Callable[[Any], Any], episodes: in
 
     :param normalize: the model's observation normalisation (``VecNormalize.normalize_obs``)
     """
-    observations = benchmark_observations(policy, normalize, episodes, seed)
-    return {**figures_on(policy, observations), "energy/benchmark_episodes": float(episodes),
-            "energy/benchmark_seed": float(seed)}
-
-
-def figures_on(policy: Any, observations: Any) -> dict[str, float]:
-    """:func:`benchmark_figures`' energy figures of ``policy`` on ``observations`` ``(B, N0)`` (normalised)."""
     import torch as th
 
     from sb3_snn.activity import ActivityRecorder
     from sb3_snn.energy import comparison_figures, inference_figures
 
-    obs = th.as_tensor(observations, dtype=th.float32, device=policy.device)
+    obs = th.as_tensor(benchmark_observations(policy, normalize, episodes, seed), dtype=th.float32, device=policy.device)
     with ActivityRecorder().attach(policy) as recorder, th.no_grad():
         policy.get_distribution(obs)
-    return {**inference_figures(recorder, policy), **comparison_figures(recorder, policy)}
+    return {**inference_figures(recorder, policy), **comparison_figures(recorder, policy),
+            "energy/benchmark_episodes": float(episodes), "energy/benchmark_seed": float(seed)}
 
 
 def energy_sentence(figures: dict[str, float]) -> str:
@@ -104,7 +98,7 @@ def scripted_energy_table(models: Sequence[tuple[str, Any, Callable[[Any], Any]]
 
     :raises ValueError: naming a model whose inputs match no observation mode
     """
-    raw = scripted_observations(episodes, seed)
+    raw = list(_scripted_states(episodes, seed))
     policies, batches = {}, {}
     for name, policy, normalize in models:
         try:

@@ -52,10 +52,10 @@ from gym_spacearm.conditions import CONDITION_GROUPS, CONDITIONS, TRAINING_CONDI
 from gym_spacearm.vector import SpaceArmGraspVectorEnv  # noqa: E402
 from gym_spacearm.wrappers import HoldFeatures, parse_held_features  # noqa: E402
 from sb3_snn.checkpoints import load_sb3_model, load_vec_normalize  # noqa: E402
-from sb3_snn.energy_report import energy_table, to_csv, to_markdown  # noqa: E402
+from sb3_snn.energy_report import to_csv, to_markdown  # noqa: E402
 from sb3_snn.provenance import machine, software_versions  # noqa: E402
 from sb3_snn.vec_env import VectorEnvAdapter  # noqa: E402
-from spacearm_lab.energy_report import ENERGY_EPISODES, ENERGY_SEED, benchmark_observations, energy_sentence, figures_on  # noqa: E402
+from spacearm_lab.energy_report import ENERGY_EPISODES, benchmark_figures, energy_sentence, scripted_energy_table  # noqa: E402
 from spacearm_lab.evaluation import evaluate_success  # noqa: E402
 from spacearm_lab.progress import PhaseProgress  # noqa: E402
 
@@ -216,13 +216,10 @@ def write_energy_table(model, obs_mode: str, args: EvalArgs) -> tuple[list, dict
     if args.vecnormalize is not None:
         stats = VecNormalize.load(str(args.vecnormalize), make_venv(obs_mode, 1, 0, None))
         normalize = stats.normalize_obs
-    observations = benchmark_observations(model.policy, normalize, args.energy_episodes)
-    table = energy_table({args.model.parent.name or "model": model.policy}, observations)
+    table = scripted_energy_table([(args.model.parent.name or "model", model.policy, normalize)], args.energy_episodes)
     (args.out / "energy.md").write_text(to_markdown(table))
     (args.out / "energy.csv").write_text(to_csv(table))
-    figures = {**figures_on(model.policy, observations), "energy/benchmark_episodes": float(args.energy_episodes),
-               "energy/benchmark_seed": float(ENERGY_SEED)}
-    return table, figures
+    return table, benchmark_figures(model.policy, normalize, args.energy_episodes)
 
 
 def write_figure_and_video(model, obs_mode: str, args: EvalArgs, held: dict[str, float]) -> None:
