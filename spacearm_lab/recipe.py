@@ -70,6 +70,18 @@ def load_hyperparams(path: str | Path = HYPERPARAMS) -> dict[str, Any]:
     return config
 
 
+def save_hyperparams(config: Mapping[str, Any], path: str | Path) -> Path:
+    """Write ``config`` as a hyperparameters file at ``path`` (atomically, and only when its text
+    changes: a run continued with the same configuration finds its file as it was); ``path``."""
+    from sb3_snn.checkpoints import atomic_write
+
+    path, text = Path(path), yaml.safe_dump(dict(config), sort_keys=False)
+    if not path.is_file() or path.read_text() != text:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+    return path
+
+
 def ppo_kwargs(config: Mapping[str, Any], policy: str, reset_mechanism: str = "") -> dict[str, Any]:
     """The SB3 ``PPO`` keyword arguments of ``policy`` (``"snn"`` or ``"ann"``) from ``config``.
 

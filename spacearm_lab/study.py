@@ -61,7 +61,6 @@ from pathlib import Path
 
 import matplotlib
 import numpy as np
-import yaml
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -278,12 +277,7 @@ def model_recipe(args: argparse.Namespace, policy: str, obs_mode: str, run_dir: 
     chosen = tuned_configuration(load_tuned(args.tuned), f"{policy}_{obs_mode}", args.tuned_rank)
     config = recipe.load_hyperparams(args.hyperparams)
     config[policy] = chosen["hyperparams"]
-    path = run_dir / "hyperparams.yml"
-    text = yaml.safe_dump(config, sort_keys=False)
-    if not path.is_file() or path.read_text() != text:
-        run_dir.mkdir(parents=True, exist_ok=True)
-        checkpoints.atomic_write(path, lambda tmp: Path(tmp).write_text(text))
-    return path, dict(chosen["train"])
+    return recipe.save_hyperparams(config, run_dir / "hyperparams.yml"), dict(chosen["train"])
 
 
 def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> dict:

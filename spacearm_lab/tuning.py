@@ -345,10 +345,7 @@ def _run_trial(spec: Mapping[str, Any], broker: Any, folder: Path) -> dict[str, 
         return {"state": "pruned", **attributes, **checkpoints.load_json(folder / PRUNED_MARK)}
     space = load_search_space(spec["space"])
     config, train_fields = space.apply(spec["values"], recipe.load_hyperparams(spec["hyperparams"]), policy)
-    hyperparams = folder / "hyperparams.yml"
-    text = yaml.safe_dump(config, sort_keys=False)
-    if not hyperparams.is_file() or hyperparams.read_text() != text:
-        checkpoints.atomic_write(hyperparams, lambda tmp: Path(tmp).write_text(text))
+    hyperparams = recipe.save_hyperparams(config, folder / "hyperparams.yml")
     args = train.TrainArgs(policy=policy, obs_mode=obs_mode, seed=attributes["seed"], out=folder,
                            total_timesteps=protocol["budget"], n_envs=protocol["n_envs"],
                            eval_episodes=protocol["eval_episodes"], demo_episodes=protocol["demo_episodes"],
