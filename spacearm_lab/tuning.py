@@ -423,7 +423,7 @@ def sweep(args: SweepArgs) -> int:
 
 
 def _drive(args: SweepArgs, space: SearchSpace, protocol: Protocol) -> int:
-    driver = _Driver(args, protocol)
+    driver = _Driver(args, space, protocol)
     while True:
         driver.fill()
         if not driver.pending:
@@ -438,10 +438,10 @@ def _drive(args: SweepArgs, space: SearchSpace, protocol: Protocol) -> int:
 class _Driver:
     """The sweep's loop state: the broker, the trials in flight, the finished counts per model."""
 
-    def __init__(self, args: SweepArgs, protocol: Protocol) -> None:
+    def __init__(self, args: SweepArgs, space: SearchSpace, protocol: Protocol) -> None:
         self.args, self.protocol = args, protocol
-        self.train_fields = sorted({t.split(".", 1)[1] for p in load_search_space(args.space).parameters
-                                    for t in p.targets if t.startswith("train.")})
+        self.train_fields = sorted({t.split(".", 1)[1] for p in space.parameters for t in p.targets
+                                    if t.startswith("train.")})
         self.ray = ray = ray_engine.connect(args.address, num_cpus=None)
         self.start = time.perf_counter()
         compute = args.out / "compute.json"
