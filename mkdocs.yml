@@ -170,6 +170,8 @@ nav:
           - energy: api/sb3_snn.energy.md
           - energy_report: api/sb3_snn.energy_report.md
           - quantization: api/sb3_snn.quantization.md
+          - delta: api/sb3_snn.delta.md
+          - regularization: api/sb3_snn.regularization.md
           - normalization: api/sb3_snn.normalization.md
           - nonfinite: api/sb3_snn.nonfinite.md
           - export: api/sb3_snn.export.md
@@ -197,6 +199,7 @@ nav:
           - evaluate: api/spacearm_lab.evaluate.md
           - quantize: api/spacearm_lab.quantize.md
           - energy_report: api/spacearm_lab.energy_report.md
+          - energy_front: api/spacearm_lab.energy_front.md
           - study: api/spacearm_lab.study.md
           - stats: api/spacearm_lab.stats.md
           - search_space: api/spacearm_lab.search_space.md

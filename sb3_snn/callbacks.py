@@ -192,7 +192,9 @@ class EnergyCallback(BaseCallback):
     :class:`~sb3_snn.policy.ANNPolicy`: ``ann/active_rate`` (and per layer), ``ann/dead_fraction``,
     ``energy/ann_nJ_per_inference``, ``energy/ann_memory_nJ_per_inference``,
     ``energy/ann_int8_nJ_per_inference``, ``energy/ann_macs_per_inference`` (measured) and
-    ``energy/paper_ann_nJ``.
+    ``energy/paper_ann_nJ``. With an ``SNNPolicy``'s ``spike_penalty > 0``, also the last update's
+    ``train/penalized_spike_rate`` (the mean rate the penalty saw over its minibatches) and
+    ``train/spike_penalty_loss`` (``spike_penalty`` times that rate).
 
     :param ann_twin: an equal-sized :class:`~sb3_snn.policy.ANNPolicy` (or a model holding one) to
         run on the rollout's observations for a measured ANN figure; without it, the dense bound.
@@ -237,6 +239,10 @@ class EnergyCallback(BaseCallback):
 
     def _on_rollout_end(self) -> None:
         policy = self.model.policy
+        penalized = policy.pop_penalized_rate() if hasattr(policy, "pop_penalized_rate") else None
+        if penalized is not None:   # the spike penalty of the last update (SNNPolicy's spike_penalty)
+            self.logger.record("train/penalized_spike_rate", penalized)
+            self.logger.record("train/spike_penalty_loss", policy.spike_penalty * penalized)
         if self.recorder.activity_of(policy.mlp_extractor.actor.layers[0]).samples == 0:
             return
         twin = self._twin_estimates() if self.ann_twin is not None and policy.dense_ann_breakdown() is not None else None

@@ -372,10 +372,44 @@ class _Ledger:
 
 #: The readouts of the SNN's LI output layer that :func:`snn_breakdown` counts.
 LI_READOUTS = ("last", "mean", "max")
+#: How the first layer receives the observation (:func:`snn_breakdown`, :func:`ann_breakdown`):
+#:
+#: * ``"dense"``: every inference computes its weighted sum ``W x + b`` afresh, a MAC per nonzero
+#:   input (``input_rate`` the nonzero fraction);
+#: * ``"delta"``: send-on-delta coding across control steps (:mod:`sb3_snn.delta`): the layer keeps
+#:   its sum ``W x_hat + b`` and the last sent value ``x_hat`` of each input; an inference compares
+#:   every input with its ``x_hat`` and sends those that moved by more than a threshold, each a MAC
+#:   per target into the kept sum (``input_rate`` the sent fraction).
+INPUT_CODINGS = ("dense", "delta")
+
+
+def _check_input_coding(input_coding: object) -> str:
+    if input_coding not in INPUT_CODINGS:
+        raise ValueError(f"input_coding must be one of {list(INPUT_CODINGS)}, got {input_coding!r}")
+    return str(input_coding)
+
+
+def _charge_delta_input(ledger: _Ledger, layer: str, n_in: int, n: int, sent_rate: float, sum_bits: int,
+                        sum_name: str) -> None:
+    """The first layer's synapses under ``"delta"`` coding (:data:`INPUT_CODINGS`): per input a read
+    of it and of its last sent value, a subtract and a compare; per sent input its new value written
+    and a MAC per target into the kept sum; the kept sum (``n`` values of ``sum_bits``, the bias in
+    it) read and written once."""
+    p = ledger.p
+    macs = sent_rate * n_in * n
+    ledger.op(layer, "delta compare", 2 * n_in, p.acc_add_pj)
+    ledger.op(layer, "mac", macs, p.mult_pj + p.acc_add_pj)
+    ledger.read(layer, "input read", n_in, p.activation_bits)
+    ledger.read(layer, "sent input read", n_in, p.activation_bits)
+    ledger.write(layer, "sent input write", sent_rate * n_in, p.activation_bits)
+    ledger.read(layer, "weight read", macs, p.weight_bits, weights=True)
+    ledger.read(layer, f"{sum_name} read", n, sum_bits)
+    ledger.write(layer, f"{sum_name} write", n, sum_bits)
 
 
 def snn_breakdown(layer_sizes: Sequence[int], steps: int, spike_rates: Sequence[float], input_rate: float = 1.0,
-                  costs: EnergyCosts | None = None, readout: str = "last") -> EnergyBreakdown:
+                  costs: EnergyCosts | None = None, readout: str = "last", input_coding: str = "dense"
+                  ) -> EnergyBreakdown:
     """
     What one inference of the SNN executes (observation held for ``steps`` time steps), per layer.
 
@@ -396,12 +430,18 @@ def snn_breakdown(layer_sizes: Sequence[int], steps: int, spike_rates: Sequence[
     ``N2`` outputs. Weights and biases live in one SRAM of their total size, the rest in a data
     buffer of what it holds (:class:`MemoryCosts`).
 
+    With ``input_coding="delta"`` the held input current is kept across inferences and ``hidden1``'s
+    synapses are charged as :data:`INPUT_CODINGS` says (its per-step current reads and LIF updates
+    are unchanged).
+
     :param layer_sizes: ``(N0, N1, ..., N_L, N2)``
     :param steps: T, time steps per inference
     :param spike_rates: ``(r_1, ..., r_L)``, fraction of each hidden layer's neurons spiking per step
-    :param input_rate: r_in, fraction of nonzero observation inputs
+    :param input_rate: r_in, fraction of nonzero observation inputs (``"dense"``) or of inputs sent
+        (``"delta"``)
     :param costs: the constants (default :class:`EnergyCosts`, float32)
     :param readout: the LI readout (:data:`LI_READOUTS`)
+    :param input_coding: how the first layer receives the observation (:data:`INPUT_CODINGS`)
     :return: the breakdown of one inference
     """
     costs = EnergyCosts() if costs is None else costs
@@ -409,15 +449,19 @@ def snn_breakdown(layer_sizes: Sequence[int], steps: int, spike_rates: Sequence[
     _check_count_inputs(layer_sizes, spike_rates, "spike_rates", input_rate, costs)
     if readout not in LI_READOUTS:
         raise ValueError(f"readout must be one of {list(LI_READOUTS)}, got {readout!r}")
+    delta = _check_input_coding(input_coding) == "delta"
     sizes, p, T = [int(n) for n in layer_sizes], costs.precision, steps
     hidden = sizes[1:-1]
-    buffer_bits = (sizes[0] * p.activation_bits + hidden[0] * p.state_bits + sum(n * (p.state_bits + 1) for n in hidden)
-                   + sizes[-1] * (p.state_bits + p.output_bits))
+    buffer_bits = (sizes[0] * p.activation_bits * (2 if delta else 1) + hidden[0] * p.state_bits
+                   + sum(n * (p.state_bits + 1) for n in hidden) + sizes[-1] * (p.state_bits + p.output_bits))
     ledger = _Ledger(sizes, costs, buffer_bits)
     spikes_in = 0.0
     for index, (n_in, n) in enumerate(zip(sizes[:-2], hidden, strict=True)):
         name, rate = f"hidden{index + 1}", float(spike_rates[index])
-        if index == 0:
+        if index == 0 and delta:
+            _charge_delta_input(ledger, name, n_in, n, input_rate, p.state_bits, "current")
+            ledger.read(name, "current read", T * n, p.state_bits)
+        elif index == 0:
             macs = input_rate * n_in * n
             ledger.op(name, "mac", macs, p.mult_pj + p.acc_add_pj)
             ledger.op(name, "bias", n, p.acc_add_pj)
@@ -457,12 +501,13 @@ def snn_breakdown(layer_sizes: Sequence[int], steps: int, spike_rates: Sequence[
     ledger.read("output", "state read", T * n, p.state_bits)
     ledger.write("output", "state write", T * n, p.state_bits)
     ledger.write("output", "output write", n, p.output_bits)
-    rates = {"T": T, "r_in": float(input_rate), "spike_rates": tuple(float(r) for r in spike_rates)}
+    rates = {"T": T, "r_in": float(input_rate), "spike_rates": tuple(float(r) for r in spike_rates),
+             "input_coding": input_coding}
     return EnergyBreakdown("snn", p.name, tuple(ledger.charges), rates)
 
 
 def ann_breakdown(layer_sizes: Sequence[int], input_rate: float, hidden_rates: Sequence[float],
-                  costs: EnergyCosts | None = None) -> EnergyBreakdown:
+                  costs: EnergyCosts | None = None, input_coding: str = "dense") -> EnergyBreakdown:
     """
     What one inference (one pass) of the ANN twin executes, by the rules of :func:`snn_breakdown`.
 
@@ -473,21 +518,36 @@ def ann_breakdown(layer_sizes: Sequence[int], input_rate: float, hidden_rates: S
     per MAC and its ``N_l`` biases and writes its ``N_l`` outputs (activations; the action outputs
     at ``output_bits``).
 
+    With ``input_coding="delta"`` the first layer keeps its pre-activation sum (``N1`` values at
+    ``accumulator_bits``) across inferences and its synapses are charged as :data:`INPUT_CODINGS`
+    says; its ReLU, rescale and activation write are unchanged.
+
     :param layer_sizes: ``(N0, N1, ..., N_L, N2)``
-    :param input_rate: r_in, fraction of nonzero observation inputs
+    :param input_rate: r_in, fraction of nonzero observation inputs (``"dense"``) or of inputs sent
+        (``"delta"``)
     :param hidden_rates: ``(r_out_1, ..., r_out_L)``, fraction of each hidden layer's units ``> 0``
     :param costs: the constants (default :class:`EnergyCosts`, float32)
+    :param input_coding: how the first layer receives the observation (:data:`INPUT_CODINGS`)
     :return: the breakdown of one inference
     """
     costs = EnergyCosts() if costs is None else costs
     _check_count_inputs(layer_sizes, hidden_rates, "hidden_rates", input_rate, costs)
+    delta = _check_input_coding(input_coding) == "delta"
     sizes, p = [int(n) for n in layer_sizes], costs.precision
     buffer_bits = sizes[0] * p.activation_bits + sum(sizes[1:-1]) * p.activation_bits + sizes[-1] * p.output_bits
+    if delta:
+        buffer_bits += sizes[0] * p.activation_bits + sizes[1] * p.accumulator_bits
     ledger = _Ledger(sizes, costs, buffer_bits)
     gates = [float(input_rate), *(float(r) for r in hidden_rates)]
     for index, (n_in, n) in enumerate(itertools.pairwise(sizes)):
         last = index == len(sizes) - 2
         name = "output" if last else f"hidden{index + 1}"
+        if index == 0 and delta:
+            _charge_delta_input(ledger, name, n_in, n, gates[0], p.accumulator_bits, "sum")
+            ledger.op(name, "relu", n, p.acc_add_pj)
+            ledger.requant(name, n)
+            ledger.write(name, "activation write", n, p.activation_bits)
+            continue
         macs = gates[index] * n_in * n
         ledger.op(name, "mac", macs, p.mult_pj + p.acc_add_pj)
         ledger.op(name, "bias", n, p.acc_add_pj)
@@ -501,7 +561,7 @@ def ann_breakdown(layer_sizes: Sequence[int], input_rate: float, hidden_rates: S
             ledger.write(name, "output write", n, p.output_bits)
         else:
             ledger.write(name, "activation write", n, p.activation_bits)
-    rates = {"r_in": float(input_rate), "hidden_rates": tuple(gates[1:])}
+    rates = {"r_in": float(input_rate), "hidden_rates": tuple(gates[1:]), "input_coding": input_coding}
     return EnergyBreakdown("ann", p.name, tuple(ledger.charges), rates)
 
 

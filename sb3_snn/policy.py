@@ -57,6 +57,7 @@ from sb3_snn.initialization import (
 from sb3_snn.layers import ActorCriticEncoder, NLIFReadout, ReLUEncoder, SpikingEncoder
 from sb3_snn.neurons import LIF, NonSpikingLIF, check_choice, check_num_steps
 from sb3_snn.nonfinite import check_nonfinite_mode, guard_observations
+from sb3_snn.regularization import add_to_loss, check_spike_penalty
 
 #: Default hidden layer sizes (the paper's N1 = 256).
 DEFAULT_HIDDEN_SIZES: tuple[int, ...] = (256,)
@@ -152,6 +153,9 @@ class SNNPolicy(_CheckedObservations):
     :param use_sde: must be ``False`` (gSDE is not supported by the spiking readout)
     :param nonfinite_obs: a NaN or inf observation ``"raise"``-s a ``ValueError`` (the default) or
         is ``"clamp"``-ed (:mod:`sb3_snn.nonfinite`)
+    :param spike_penalty: lambda >= 0 of a spike-activity penalty: PPO minimises its loss plus
+        ``lambda * r``, ``r`` the fraction of the actor's LIF neurons spiking per time step on each
+        minibatch (:mod:`sb3_snn.regularization`); 0 (the default) adds nothing
     :param kwargs: the remaining :class:`ActorCriticPolicy` arguments (optimizer, features extractor ...)
     """
 
@@ -173,10 +177,14 @@ class SNNPolicy(_CheckedObservations):
         log_std_init: float = 0.0,
         use_sde: bool = False,
         nonfinite_obs: str = "raise",
+        spike_penalty: float = 0.0,
         **kwargs: Any,
     ):
         _check_policy_kwargs(observation_space, kwargs, "SNNPolicy", log_std_init)
         self.nonfinite_obs = check_nonfinite_mode(nonfinite_obs)
+        self.spike_penalty = check_spike_penalty(spike_penalty)
+        #: sum and count of the penalised spike rates of the minibatches since :meth:`pop_penalized_rate`
+        self._penalized_rates = [0.0, 0]
         if kwargs.pop("ortho_init", False):
             raise ValueError("SNNPolicy does not take ortho_init=True; its init is set by init_firing_rate")
         if use_sde:
@@ -321,9 +329,37 @@ class SNNPolicy(_CheckedObservations):
                 init_firing_rate=self.init_firing_rate,
                 input_rms=self.input_rms,
                 nonfinite_obs=self.nonfinite_obs,
+                spike_penalty=self.spike_penalty,
             )
         )
         return data
+
+    # ------------------------------------------------------------------ the spike-activity penalty
+    def evaluate_actions(self, obs: Any, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor | None]:
+        """SB3's ``evaluate_actions``; with ``spike_penalty > 0`` the returned log-probabilities also
+        carry the gradient of ``spike_penalty * r`` (``r``: the actor's LIF spikes per neuron and
+        step on this batch), so that PPO's loss is minimised with the penalty added."""
+        if self.spike_penalty == 0.0:
+            return super().evaluate_actions(obs, actions)
+        spikes: list[th.Tensor] = []
+        layers = list(self.mlp_extractor.actor.layers)
+        keys = [layer.add_probe(lambda _module, tensors: spikes.append(tensors["spikes"])) for layer in layers]
+        try:
+            values, log_prob, entropy = super().evaluate_actions(obs, actions)
+        finally:
+            for layer, key in zip(layers, keys, strict=True):
+                layer.remove_probe(key)
+        rate = th.cat([s.reshape(-1) for s in spikes]).mean()
+        self._penalized_rates[0] += float(rate.detach())
+        self._penalized_rates[1] += 1
+        return values, add_to_loss(log_prob, self.spike_penalty * rate), entropy
+
+    def pop_penalized_rate(self) -> float | None:
+        """The mean spike rate the penalty saw over the minibatches since the last call (``None``
+        when it saw none: no penalty, or no update yet); resets the mean."""
+        total, count = self._penalized_rates
+        self._penalized_rates = [0.0, 0]
+        return total / count if count else None
 
 
     # ------------------------------------------------------------------ energy (each policy counts its own)
@@ -346,13 +382,19 @@ class SNNPolicy(_CheckedObservations):
                             self.num_steps if steps is None else steps, self.actor_layer_sizes,
                             [layer.rate for layer in layers], readout.rate, mac_pj, ac_pj)
 
-    def energy_breakdown(self, recorder: ActivityRecorder, costs: EnergyCosts | None = None) -> EnergyBreakdown:
+    def energy_breakdown(self, recorder: ActivityRecorder, costs: EnergyCosts | None = None,
+                         delta_sent_rate: float | None = None) -> EnergyBreakdown:
         """What one inference of the actor path executes (:func:`~sb3_snn.energy.snn_breakdown`) at
         ``costs`` (default float32), from the rates ``recorder`` measured: the first layer's
-        nonzero-input rate, each LIF layer's spike rate; the readout as configured."""
+        nonzero-input rate, each LIF layer's spike rate; the readout as configured.
+
+        :param delta_sent_rate: the observation was delta-coded (:mod:`sb3_snn.delta`) and this
+            fraction of its inputs sent per inference (``DeltaEncoder.sent_rate``); ``None``: dense
+        """
         layers = _recorded_actor_layers(recorder, self)
+        coding, r_in = ("dense", layers[0].input_nonzero_rate) if delta_sent_rate is None else ("delta", delta_sent_rate)
         return snn_breakdown(self.actor_layer_sizes, self.num_steps, [layer.rate for layer in layers],
-                             layers[0].input_nonzero_rate, costs, self.action_net.integrator.readout)
+                             r_in, costs, self.action_net.integrator.readout, coding)
 
     def activity_figures(self, recorder: ActivityRecorder) -> dict[str, float]:
         """What the recorder measured, as named figures: the mean and per-layer spike rates, dead and
@@ -465,13 +507,17 @@ class ANNPolicy(_CheckedObservations):
         return ann_estimate(first.samples if batch_size is None else batch_size, 1 if steps is None else steps,
                             self.actor_layer_sizes, r_in, [layer.rate for layer in layers], mac_pj, ac_pj)
 
-    def energy_breakdown(self, recorder: ActivityRecorder, costs: EnergyCosts | None = None) -> EnergyBreakdown:
+    def energy_breakdown(self, recorder: ActivityRecorder, costs: EnergyCosts | None = None,
+                         delta_sent_rate: float | None = None) -> EnergyBreakdown:
         """What one pass of the actor path executes (:func:`~sb3_snn.energy.ann_breakdown`) at ``costs``
         (default float32), from the rates ``recorder`` measured: the first layer's nonzero-input rate,
-        each hidden layer's ReLU activity."""
+        each hidden layer's ReLU activity.
+
+        :param delta_sent_rate: as :meth:`SNNPolicy.energy_breakdown`'s (``None``: dense input)
+        """
         layers = _recorded_actor_layers(recorder, self)
-        return ann_breakdown(self.actor_layer_sizes, layers[0].input_nonzero_rate, [layer.rate for layer in layers],
-                             costs)
+        coding, r_in = ("dense", layers[0].input_nonzero_rate) if delta_sent_rate is None else ("delta", delta_sent_rate)
+        return ann_breakdown(self.actor_layer_sizes, r_in, [layer.rate for layer in layers], costs, coding)
 
     def activity_figures(self, recorder: ActivityRecorder) -> dict[str, float]:
         """What the recorder measured, as named figures: the mean and per-layer active (ReLU > 0)

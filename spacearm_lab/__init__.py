@@ -10,7 +10,9 @@ nothing of each other; this package imports both, as the RL Zoo (``rl_zoo3``) si
 * :mod:`spacearm_lab.train_torch`: training with PPO on device tensors (``examples/train_torch.py``);
 * :mod:`spacearm_lab.evaluate`: the paper's evaluation protocol (``examples/evaluate.py``);
 * :mod:`spacearm_lab.study`: the four-model study (``examples/study.py``) and
-  :mod:`spacearm_lab.stats`, its statistics (rliable).
+  :mod:`spacearm_lab.stats`, its statistics (rliable);
+* :mod:`spacearm_lab.energy_front`: lift rate against executed energy per inference, dense,
+  delta-coded and int8 (``examples/energy_front.py``).
 
 The scripts in ``examples/`` are the command lines of these modules; ``python -m
 spacearm_lab.<module>`` runs the same.

@@ -117,6 +117,55 @@ def test_tiny_ann_counted_by_hand(precision, requant):
     assert breakdown.energy_pj == pytest.approx(_total(hand))
 
 
+def _delta_input_by_hand(p: Precision, sum_bits: int, sum_name: str):
+    """The tiny first layer's synapses under delta coding: 1 of the 3 inputs sent (rate 1/3)."""
+    a = MEM[p.activation_bits]
+    return [
+        ("hidden1", "delta compare", 6, p.acc_add_pj),     # a subtract and a compare per input
+        ("hidden1", "mac", 2, p.mult_pj + p.acc_add_pj),   # 1 sent input x 2 targets
+        ("hidden1", "input read", 3, a),
+        ("hidden1", "sent input read", 3, a),              # the last sent value of each input
+        ("hidden1", "sent input write", 1, a),             # the sent input's new value
+        ("hidden1", "weight read", 2, MEM[p.weight_bits]),
+        ("hidden1", f"{sum_name} read", 2, MEM[sum_bits]),  # the kept sum, updated in place
+        ("hidden1", f"{sum_name} write", 2, MEM[sum_bits]),
+    ]
+
+
+@pytest.mark.parametrize("precision, requant", [(FP32, False), (INT8, True)])
+def test_tiny_delta_coded_nets_counted_by_hand(precision, requant):
+    """Delta coding changes only the first layer's synapses; the bias sits in the kept sum."""
+    snn = snn_breakdown(SIZES, T, (R,), 1 / 3, EnergyCosts(precision), input_coding="delta")
+    dense = _snn_by_hand(precision, requant)
+    hand = (_delta_input_by_hand(precision, precision.state_bits, "current")
+            + [line for line in dense if line[0] == "hidden1" and line[1] not in
+               ("mac", "bias", "input read", "weight read", "bias read", "current write")]
+            + [line for line in dense if line[0] == "output"])
+    assert _charges(snn) == hand and snn.energy_pj == pytest.approx(_total(hand))
+    assert snn.rates["input_coding"] == "delta"
+    ann = ann_breakdown(SIZES, 1 / 3, (R_OUT,), EnergyCosts(precision), input_coding="delta")
+    hand = (_delta_input_by_hand(precision, precision.accumulator_bits, "sum")
+            + [("hidden1", "relu", 2, precision.acc_add_pj)]
+            + ([("hidden1", "requant", 2, precision.requant_pj)] if requant else [])
+            + [("hidden1", "activation write", 2, MEM[precision.activation_bits])]
+            + [line for line in _ann_by_hand(precision, requant) if line[0] == "output"])
+    assert _charges(ann) == hand and ann.energy_pj == pytest.approx(_total(hand))
+
+
+def test_delta_coding_saves_in_both_nets_alike_and_rejects_unknown_codings():
+    sizes = (58, 256, 7)
+    for rate in (0.1, 0.5):
+        snn_saved = (snn_breakdown(sizes, 5, (0.15,), 1.0).energy_nj
+                     - snn_breakdown(sizes, 5, (0.15,), rate, input_coding="delta").energy_nj)
+        ann_saved = (ann_breakdown(sizes, 1.0, (0.5,)).energy_nj
+                     - ann_breakdown(sizes, rate, (0.5,), input_coding="delta").energy_nj)
+        assert snn_saved > 0 and snn_saved == pytest.approx(ann_saved, rel=0.02)
+    with pytest.raises(ValueError, match=r"input_coding must be one of \['dense', 'delta'\]"):
+        snn_breakdown(sizes, 5, (0.15,), 1.0, input_coding="event")
+    with pytest.raises(ValueError, match="input_coding"):
+        ann_breakdown(sizes, 1.0, (0.5,), input_coding=None)
+
+
 def test_tiny_totals_written_out():
     """The fp32 totals, summed by hand from the lines above (pJ)."""
     snn = snn_breakdown(SIZES, T, (R,), R_IN)
