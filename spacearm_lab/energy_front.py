@@ -16,7 +16,8 @@ episodes, and the policy's ``energy_breakdown`` (:mod:`sb3_snn.energy`, the exec
 precision's costs) turns them into nJ per inference.
 
 Writes ``points.csv`` (one row per model and way), ``front.csv`` and ``front.md`` (the mean over the
-models of a group, the Pareto-optimal rows marked) and ``front.png``.
+models of a group, the Pareto-optimal rows marked) and ``front.png``. ``--merge A B ...`` adds the
+``points.csv`` of earlier runs (e.g. one process per model, run side by side) to the summary.
 """
 
 from __future__ import annotations
@@ -233,6 +234,14 @@ def plot_front(rows: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
+def read_points(folder: Path) -> list[Point]:
+    """The points of an earlier run's ``points.csv`` in ``folder``."""
+    types = {f: Point.__dataclass_fields__[f].type for f in Point.__dataclass_fields__}
+    convert = {"str": str, "int": int, "float": float}
+    with open(folder / "points.csv", newline="") as f:
+        return [Point(**{k: convert[types[k]](v) for k, v in row.items()}) for row in csv.DictReader(f)]
+
+
 def write_outputs(points: list[Point], out: Path, args: argparse.Namespace) -> list[dict]:
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "points.csv", "w", newline="") as f:
@@ -246,7 +255,8 @@ def write_outputs(points: list[Point], out: Path, args: argparse.Namespace) -> l
         writer.writerows(rows)
     (out / "front.md").write_text(front_markdown(rows))
     (out / "protocol.json").write_text(json.dumps({
-        "command": "python examples/energy_front.py " + " ".join(sys.argv[1:]), "condition": args.condition,
+        "command": "python examples/energy_front.py " + " ".join(sys.argv[1:]),
+        "models": sorted({p.label for p in points}), "condition": args.condition,
         "trials": args.trials, "n_envs": args.n_envs, "seed": args.seed, "thresholds": list(args.thresholds),
         "precisions": list(args.precisions), "steps": list(args.steps),
         "calibration_episodes": args.calibration_episodes, "calibration_seed": args.calibration_seed}, indent=2))
@@ -280,7 +290,7 @@ def _precisions(text: str) -> tuple[str, ...]:
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("models", nargs="+", help="group/label=path/to/final_model.zip (statistics beside it)")
+    parser.add_argument("models", nargs="*", help="group/label=path/to/final_model.zip (statistics beside it)")
     parser.add_argument("--out", type=Path, required=True, help="folder for points.csv, front.csv, front.md, front.png")
     parser.add_argument("--condition", default=TRAINING_CONDITION, choices=list(CONDITIONS),
                         help="the named condition episodes are drawn from (default: %(default)s)")
@@ -295,8 +305,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="other T to run a spiking model at (float32, dense), comma-separated (default: none)")
     parser.add_argument("--calibration-episodes", type=int, default=4, help="episodes of int8 calibration observations")
     parser.add_argument("--calibration-seed", type=int, default=2_000_000, help="seed of the first calibration env")
+    parser.add_argument("--merge", type=Path, nargs="+", default=[],
+                        help="folders of earlier runs whose points.csv join the summary")
     parser.add_argument("--quiet", action="store_true", help="print nothing but errors")
     args = parser.parse_args(argv)
+    if not args.models and not args.merge:
+        parser.error("give models (group/label=path) or --merge folders")
+    for folder in args.merge:
+        if not (folder / "points.csv").is_file():
+            parser.error(f"--merge {folder}: no points.csv there")
     for name, low in (("trials", 1), ("n_envs", 1), ("seed", 0), ("calibration_episodes", 1), ("calibration_seed", 0)):
         if getattr(args, name) < low:
             parser.error(f"--{name.replace('_', '-')} must be >= {low}, got {getattr(args, name)}")
@@ -310,7 +327,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     th.set_num_threads(1)
-    points = []
+    points = [p for folder in args.merge for p in read_points(folder)]
     for group, label, path in args.parsed_models:
         points += model_points(group, label, path, args)
     rows = write_outputs(points, args.out, args)

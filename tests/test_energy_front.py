@@ -33,6 +33,9 @@ def test_delta_coding_at_threshold_zero_keeps_every_action_and_costs_less(tmp_pa
         assert (out / name).is_file()
     assert "| snn | 5 | fp32 | delta | 0.5 |" in (out / "front.md").read_text()
     assert "snn/0: fp32 delta 0.5 T=5: lift" in capsys.readouterr().out
+    merged = tmp_path / "merged"                         # a summary of earlier runs' points, read back
+    assert main(["--merge", str(out), "--out", str(merged), "--quiet"]) == 0
+    assert (merged / "front.md").read_text() == (out / "front.md").read_text()
 
 
 def _point(group, lift, energy):
@@ -49,6 +52,8 @@ def test_the_front_keeps_only_rows_nothing_beats_on_both_axes():
 
 @pytest.mark.parametrize("argv, message", [
     (["snn/0", "--out", "x"], "group/label=path/to/final_model.zip"),
+    (["--out", "x"], "give models (group/label=path) or --merge folders"),
+    (["--merge", "nowhere", "--out", "x"], "--merge nowhere: no points.csv there"),
     (["snn/0=missing.zip", "--out", "x"], "no file missing.zip"),
     ([f"snn/0={MODEL}", "--out", "x", "--thresholds", "-1"], "thresholds must be finite numbers >= 0"),
     ([f"snn/0={MODEL}", "--out", "x", "--precisions", "fp16"], "precisions must be among"),
