@@ -1,0 +1,69 @@
+"""How right PPO's ETA was: finished runs' progress replayed through ``spacearm_lab.progress.PhaseProgress``.
+
+    python benchmarks/eta_replay.py runs/snn_multimodal [more run folders ...]
+
+A run's TensorBoard log holds each rollout's end as (wall time, env steps): the moments at which
+``train.py``'s PPO progress was updated. Replaying them through :class:`PhaseProgress` with that
+clock gives the ETA each progress line showed; the run's real end gives the time that was left.
+Prints, per run, the relative error of the ETA (``ETA / time left - 1``) after the first minute and
+before the last 30 s, as its range and the share of moments off by more than 20 %, and the pace
+(env steps/s) of each minute, whose changes are what no estimate from the past can foresee.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from spacearm_lab.progress import PhaseProgress
+
+
+def rollout_ends(run: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(seconds since the first rollout's end, env steps) of each rollout of ``run``'s TensorBoard log."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    files = sorted((run / "tb").rglob("events.out.tfevents.*"))
+    if not files:
+        raise SystemExit(f"{run}: no TensorBoard log under {run / 'tb'}")
+    accumulator = EventAccumulator(str(files[-1]), size_guidance={"scalars": 0})
+    accumulator.Reload()
+    events = accumulator.Scalars("time/fps")
+    wall = np.array([e.wall_time for e in events])
+    return wall - wall[0], np.array([e.step for e in events])
+
+
+def replay(times: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """Relative ETA errors after the first minute and before the last 30 s."""
+    clock = [0.0]
+    progress = PhaseProgress("PPO", int(steps[-1]), "env steps", mode="off", initial=int(steps[0]), clock=lambda: clock[0])
+    errors = []
+    for t, done in zip(times[1:], steps[1:], strict=True):
+        clock[0] = float(t)
+        progress(int(done))
+        left = times[-1] - t
+        eta = progress.eta_s()
+        if t >= 60 and left >= 30 and eta is not None:
+            errors.append(eta / left - 1)
+    return np.array(errors)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", nargs="+", type=Path, help="finished run folders (train.py --out)")
+    args = parser.parse_args(argv)
+    for run in args.runs:
+        times, steps = rollout_ends(run)
+        errors = replay(times, steps)
+        minutes = [float(np.ptp(steps[(times >= m) & (times < m + 60)]) / 60) for m in range(0, int(times[-1]) - 59, 60)]
+        print(f"{run}: {steps[-1]:,} env steps in {times[-1] / 60:.1f} min; ETA error after the first minute "
+              f"{errors.min():+.0%} to {errors.max():+.0%}, off by more than 20 % at {np.mean(np.abs(errors) > 0.2):.0%} "
+              f"of {len(errors)} updates")
+        print("  pace per minute (env steps/s): " + ", ".join(f"{m:,.0f}" for m in minutes))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
