@@ -16,7 +16,9 @@ episodes, and the policy's ``energy_breakdown`` (:mod:`sb3_snn.energy`, the exec
 precision's costs) turns them into nJ per inference.
 
 Writes ``points.csv`` (one row per model and way), ``front.csv`` and ``front.md`` (the mean over the
-models of a group, the Pareto-optimal rows marked) and ``front.png``. ``--merge A B ...`` adds the
+models of a group, the Pareto-optimal rows marked), ``front.png``, and with spiking and ANN models
+both, ``goal.md``: each spiking group's cheapest way within 2 points of the ANN's best lift rate,
+against the ANN's cheapest way within the same (:func:`goal_rows`). ``--merge A B ...`` adds the
 ``points.csv`` of earlier runs (e.g. one process per model, run side by side) to the summary.
 """
 
@@ -187,6 +189,62 @@ def summarize(points: list[Point]) -> list[dict]:
     return sorted(out, key=lambda r: r["energy_nJ"])
 
 
+#: The goal a spiking group is checked against: within this many points of the reference's lift rate ...
+GOAL_LIFT_MARGIN = 0.02
+#: ... with at least this much less energy per inference.
+GOAL_SAVING = 0.5
+
+
+def _way_text(row: dict) -> str:
+    return (f"T={row['T']}, " if row["policy"] == "snn" else "") + (
+        "dense" if row["coding"] == "dense" else f"delta {row['threshold']:g}")
+
+
+def goal_rows(rows: list[dict]) -> list[dict]:
+    """For each precision, each spiking group against the ANN reference: the ANN's highest lift rate at
+    that precision sets the bar, and the reference is the ANN's cheapest row within
+    :data:`GOAL_LIFT_MARGIN` of it (once among its dense rows, once among all its rows, delta-coded
+    included). Then the spiking group's cheapest row within :data:`GOAL_LIFT_MARGIN` of the same bar,
+    and its saving ``1 - E_SNN / E_ANN``."""
+    out = []
+    precisions = list(dict.fromkeys(r["precision"] for r in rows))
+    snn_groups = list(dict.fromkeys(r["group"] for r in rows if r["policy"] == "snn"))
+    for precision in precisions:
+        for reference_coding in ("dense", "any"):
+            anns = [r for r in rows if r["policy"] == "ann" and r["precision"] == precision
+                    and reference_coding in ("any", r["coding"])]
+            if not anns:
+                continue
+            bar = max(r["lifted_rate"] for r in anns) - GOAL_LIFT_MARGIN - 1e-9   # (rates are counts / episodes)
+            ann = min((r for r in anns if r["lifted_rate"] >= bar), key=lambda r: r["energy_nJ"])
+            for group in snn_groups:
+                close = [r for r in rows if r["group"] == group and r["precision"] == precision
+                         and r["lifted_rate"] >= bar]
+                best = min(close, key=lambda r: r["energy_nJ"]) if close else None
+                saving = 1 - best["energy_nJ"] / ann["energy_nJ"] if best else float("nan")
+                out.append({"precision": precision, "reference": f"{ann['group']} ({_way_text(ann)})",
+                            "reference_input": reference_coding, "bar": bar, "reference_lift": ann["lifted_rate"],
+                            "reference_nJ": ann["energy_nJ"], "group": group,
+                            "way": _way_text(best) if best else "none within the margin",
+                            "lift": best["lifted_rate"] if best else float("nan"),
+                            "nJ": best["energy_nJ"] if best else float("nan"), "saving": saving,
+                            "met": bool(best) and saving >= GOAL_SAVING})
+    return out
+
+
+def goal_markdown(rows: list[dict]) -> str:
+    lines = [f"| precision | ANN ways searched | lift bar (ANN best - {100 * GOAL_LIFT_MARGIN:.0f} points) | "
+             "ANN reference: cheapest over the bar | its lift | its nJ | SNN group | SNN's cheapest way over the bar "
+             f"| lift | nJ | saving | goal (>= {GOAL_SAVING:.0%}) |",
+             "|---|---|---:|---|---:|---:|---|---|---:|---:|---:|---|"]
+    for g in goal_rows(rows):
+        lines.append(f"| {g['precision']} | {'dense only' if g['reference_input'] == 'dense' else 'all'} | "
+                     f"{g['bar']:.1%} | {g['reference']} | "
+                     f"{g['reference_lift']:.1%} | {g['reference_nJ']:.1f} | {g['group']} | {g['way']} | "
+                     f"{g['lift']:.1%} | {g['nJ']:.1f} | {g['saving']:+.1%} | {'met' if g['met'] else 'not met'} |")
+    return "\n".join(lines) + "\n"
+
+
 def front_markdown(rows: list[dict]) -> str:
     lines = ["| group | T | precision | input | threshold | models | lift (min-max) | nJ per inference | first layer nJ "
              "| memory nJ | input rate | hidden rate | Pareto |",
@@ -254,6 +312,8 @@ def write_outputs(points: list[Point], out: Path, args: argparse.Namespace) -> l
         writer.writeheader()
         writer.writerows(rows)
     (out / "front.md").write_text(front_markdown(rows))
+    if any(r["policy"] == "ann" for r in rows) and any(r["policy"] == "snn" for r in rows):
+        (out / "goal.md").write_text(goal_markdown(rows))
     (out / "protocol.json").write_text(json.dumps({
         "command": "python examples/energy_front.py " + " ".join(sys.argv[1:]),
         "models": sorted({p.label for p in points}), "condition": args.condition,
@@ -333,7 +393,10 @@ def main(argv: list[str] | None = None) -> int:
     rows = write_outputs(points, args.out, args)
     if not args.quiet:
         print(front_markdown(rows))
-        print(f"wrote {args.out}/points.csv, front.csv, front.md, front.png")
+        goal = args.out / "goal.md"
+        if goal.is_file():
+            print(goal.read_text())
+        print(f"wrote {args.out}/points.csv, front.csv, front.md, front.png{', goal.md' if goal.is_file() else ''}")
     return 0
 
 

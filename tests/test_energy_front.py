@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from spacearm_lab.energy_front import Point, main, summarize
+from spacearm_lab.energy_front import Point, goal_rows, main, summarize
 
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "results" / "microgravity" / "final_model.zip"
@@ -38,9 +38,21 @@ def test_delta_coding_at_threshold_zero_keeps_every_action_and_costs_less(tmp_pa
     assert (merged / "front.md").read_text() == (out / "front.md").read_text()
 
 
-def _point(group, lift, energy):
-    return Point(group, group + "/0", "ann", 1, "fp32", "dense", float("nan"), 10, lift, energy, energy, 0.0, energy,
+def _point(group, lift, energy, policy="ann", coding="dense", threshold=float("nan")):
+    return Point(group, group + "/0", policy, 1, "fp32", coding, threshold, 10, lift, energy, energy, 0.0, energy,
                  1.0, 0.5)
+
+
+def test_the_goal_is_judged_against_the_cheapest_ann_way_within_two_points_of_its_best():
+    rows = summarize([_point("ann", 0.90, 300.0), _point("ann", 0.89, 40.0, coding="delta", threshold=0.1),
+                      _point("ann", 0.70, 20.0, coding="delta", threshold=1.0),
+                      _point("snn", 0.88, 100.0, policy="snn", coding="delta", threshold=0.1),
+                      _point("snn", 0.95, 250.0, policy="snn")])
+    dense, every = goal_rows(rows)
+    assert dense["reference"] == "ann (dense)" and dense["way"] == "T=1, delta 0.1" and dense["nJ"] == 100.0
+    assert dense["saving"] == pytest.approx(1 - 100 / 300) and dense["met"]
+    assert every["reference"] == "ann (delta 0.1)" and every["saving"] == pytest.approx(1 - 100 / 40)
+    assert not every["met"]
 
 
 def test_the_front_keeps_only_rows_nothing_beats_on_both_axes():
