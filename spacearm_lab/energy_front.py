@@ -314,12 +314,16 @@ def write_outputs(points: list[Point], out: Path, args: argparse.Namespace) -> l
     (out / "front.md").write_text(front_markdown(rows))
     if any(r["policy"] == "ann" for r in rows) and any(r["policy"] == "snn" for r in rows):
         (out / "goal.md").write_text(goal_markdown(rows))
-    (out / "protocol.json").write_text(json.dumps({
-        "command": "python examples/energy_front.py " + " ".join(sys.argv[1:]),
-        "models": sorted({p.label for p in points}), "condition": args.condition,
-        "trials": args.trials, "n_envs": args.n_envs, "seed": args.seed, "thresholds": list(args.thresholds),
-        "precisions": list(args.precisions), "steps": list(args.steps),
-        "calibration_episodes": args.calibration_episodes, "calibration_seed": args.calibration_seed}, indent=2))
+    protocol = {"command": "python examples/energy_front.py " + " ".join(sys.argv[1:]),
+                "models": sorted({p.label for p in points})}
+    if args.models:
+        protocol.update({"condition": args.condition, "trials": args.trials, "n_envs": args.n_envs, "seed": args.seed,
+                         "thresholds": list(args.thresholds), "precisions": list(args.precisions),
+                         "steps": list(args.steps), "calibration_episodes": args.calibration_episodes,
+                         "calibration_seed": args.calibration_seed})
+    merged = {str(folder): folder / "protocol.json" for folder in args.merge}
+    protocol["merged"] = {name: json.loads(path.read_text()) if path.is_file() else None for name, path in merged.items()}
+    (out / "protocol.json").write_text(json.dumps(protocol, indent=2))
     plot_front(rows, out / "front.png")
     return rows
 
