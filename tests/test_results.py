@@ -210,3 +210,26 @@ def test_the_velcro_ablation_is_committed_for_every_multimodal_run_and_quoted():
         observed = sum(float(r["velcro/lifted_rate"]) for r in rows) / len(rows)
         quoted = f"| {model} | {len(rows)} | {observed:.1%} | {sum(held) / len(held):.1%} |"
         assert quoted in page, quoted
+
+
+ENERGY_FRONT = ROOT / "results" / "energy_front"
+
+
+def test_the_energy_front_is_its_committed_models_evaluations_and_the_pages_quote_it(tmp_path):
+    """front.md and goal.md are the summary of the committed per-model points, each model is committed
+    with its statistics, and the figures the pages quote are goal.md's."""
+    from spacearm_lab.energy_front import main as front_main
+
+    evals = sorted((ENERGY_FRONT / "eval").iterdir())
+    assert len(evals) == 9
+    for folder in evals:
+        model = ROOT / "results" / "microgravity" if folder.name == "snn_seed0" else ENERGY_FRONT / folder.name
+        assert (model / "final_model.zip").is_file() and (model / "final_vecnormalize.pkl").is_file()
+    assert front_main(["--merge", *map(str, evals), "--out", str(tmp_path), "--quiet"]) == 0
+    for name in ("front.md", "goal.md"):
+        assert (tmp_path / name).read_text() == (ENERGY_FRONT / name).read_text()
+    goal = (ENERGY_FRONT / "goal.md").read_text()
+    pages = (ROOT / "docs" / "energy.md").read_text() + (ROOT / "docs" / "results.md").read_text()
+    for quoted in ("98.7%", "24.3", "+91.9%", "+45.6%", "+84.9%", "+36.1%", "44.7", "299.1"):
+        assert quoted in goal
+        assert quoted.strip("+%") in pages
