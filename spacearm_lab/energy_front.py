@@ -263,7 +263,7 @@ def plot_front(rows: list[dict], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    fig, ax = plt.subplots(figsize=(9.0, 4.8))
     groups = sorted({r["group"] for r in rows})
     colors = dict(zip(groups, plt.rcParams["axes.prop_cycle"].by_key()["color"], strict=False))
     markers = {("fp32", "dense"): "o", ("fp32", "delta"): "^", ("int8", "dense"): "s", ("int8", "delta"): "v"}
@@ -285,7 +285,7 @@ def plot_front(rows: list[dict], path: Path) -> None:
     ax.set_xscale("log")
     ax.set_xlabel("executed energy per inference (nJ, log scale)")
     ax.set_ylabel("lift rate (%), mean over seeds (bars: min-max)")
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))   # outside: no point hidden
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
