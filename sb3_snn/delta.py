@@ -66,6 +66,7 @@ class DeltaEncoder:
         :param obs: observations ``(n_envs, N0)`` (or ``(N0,)`` for one env), finite
         :return: ``x_hat`` of the same shape: the values the network receives
         """
+        dtype = np.asarray(obs).dtype
         x = np.asarray(obs, dtype=np.float64)
         flat = x.reshape(1, -1) if x.ndim == 1 else x.reshape(x.shape[0], -1)
         if not np.isfinite(flat).all():
@@ -80,7 +81,7 @@ class DeltaEncoder:
             self.held[send] = flat[send]
         self.sent += int(send.sum())
         self.seen += send.size
-        return self.held.reshape(x.shape).astype(np.asarray(obs).dtype, copy=True)
+        return self.held.reshape(x.shape).astype(dtype, copy=True)
 
     def wrap(self, predict: Callable[[np.ndarray], np.ndarray]) -> Callable[[np.ndarray], np.ndarray]:
         """``predict`` fed with the delta-coded observation: ``lambda obs: predict(self(obs))``."""

@@ -43,8 +43,7 @@ from sb3_snn.delta import DeltaEncoder
 from sb3_snn.energy import PRECISIONS, EnergyCosts
 from sb3_snn.quantization import quantize_policy
 from spacearm_lab.evaluate import load_checked_model
-from spacearm_lab.evaluation import evaluate_success
-from spacearm_lab.quantize import calibration_observations, make_venv
+from spacearm_lab.quantize import calibration_observations, success
 
 #: Thresholds of the delta-coded runs, standard deviations of the normalised observation.
 DEFAULT_THRESHOLDS = (0.0, 0.1, 0.3)
@@ -107,25 +106,21 @@ def run_way(policy, obs_mode: str, stats: Path | None, way: Way, args: argparse.
     trained_steps = getattr(policy, "num_steps", None)
     if way.steps is not None:
         _set_steps(policy, way.steps)
-    sent = seen = 0
-    lifted = []
+    encoders: list[DeltaEncoder] = []
+
+    def delta_coded(predict):
+        encoders.append(DeltaEncoder(way.threshold))
+        return encoders[-1].wrap(predict)
+
     try:
         with ActivityRecorder().attach(policy) as recorder:
-            for k in range(args.trials):
-                venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, stats, args.condition)
-                predict = lambda obs: policy.predict(obs, deterministic=True)[0]  # noqa: E731
-                encoder = None if way.threshold is None else DeltaEncoder(way.threshold)
-                report = evaluate_success(predict if encoder is None else encoder.wrap(predict), venv, args.n_envs)
-                venv.close()
-                lifted.append(report.rate("lifted"))
-                if encoder is not None:
-                    sent, seen = sent + encoder.sent, seen + encoder.seen
-            costs = EnergyCosts(PRECISIONS[way.precision])
-            breakdown = policy.energy_breakdown(recorder, costs, None if way.threshold is None else sent / seen)
+            rates = success(policy, obs_mode, args, stats, None if way.threshold is None else delta_coded)
+            sent_rate = (sum(e.sent for e in encoders) / sum(e.seen for e in encoders)) if encoders else None
+            breakdown = policy.energy_breakdown(recorder, EnergyCosts(PRECISIONS[way.precision]), sent_rate)
     finally:
         if way.steps is not None:
             _set_steps(policy, trained_steps)
-    return {"episodes": args.trials * args.n_envs, "lifted_rate": float(np.mean(lifted))}, breakdown
+    return {"episodes": rates["episodes"], "lifted_rate": rates["lifted_rate"]}, breakdown
 
 
 def model_points(group: str, label: str, path: Path, args: argparse.Namespace) -> list[Point]:
@@ -328,8 +323,13 @@ def write_outputs(points: list[Point], out: Path, args: argparse.Namespace) -> l
     return rows
 
 
+def _items(text: str) -> list[str]:
+    """The comma-separated entries of ``text``, stripped, empty ones dropped."""
+    return [v.strip() for v in text.split(",") if v.strip()]
+
+
 def _floats(text: str) -> tuple[float, ...]:
-    values = tuple(float(v) for v in text.split(",") if v.strip()) if text.strip() else ()
+    values = tuple(float(v) for v in _items(text))
     if any(not (math.isfinite(v) and v >= 0) for v in values):
         raise argparse.ArgumentTypeError(f"thresholds must be finite numbers >= 0, got {text!r}")
     return values
@@ -337,7 +337,7 @@ def _floats(text: str) -> tuple[float, ...]:
 
 def _ints(text: str) -> tuple[int, ...]:
     try:
-        values = tuple(int(v) for v in text.split(",") if v.strip()) if text.strip() else ()
+        values = tuple(int(v) for v in _items(text))
     except ValueError:
         values = (0,)
     if any(v < 1 for v in values):
@@ -346,7 +346,7 @@ def _ints(text: str) -> tuple[int, ...]:
 
 
 def _precisions(text: str) -> tuple[str, ...]:
-    values = tuple(v.strip() for v in text.split(",") if v.strip())
+    values = tuple(_items(text))
     if not values or any(v not in PRECISIONS for v in values):
         raise argparse.ArgumentTypeError(f"precisions must be among {list(PRECISIONS)}, got {text!r}")
     return values

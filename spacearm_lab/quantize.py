@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +28,9 @@ from sb3_snn.quantization import quantize_policy
 from spacearm_lab.evaluate import load_checked_model
 from spacearm_lab.evaluate import make_venv as make_eval_venv
 from spacearm_lab.evaluation import evaluate_success
+
+#: A batch of observations ``(n_envs, N0)`` to actions ``(n_envs, act_dim)``.
+Predict = Callable[[np.ndarray], np.ndarray]
 
 
 def make_venv(obs_mode: str, n_envs: int, seed: int, stats: Path | None, condition: str):
@@ -49,12 +53,18 @@ def calibration_observations(model: PPO, obs_mode: str, episodes: int, seed: int
     return np.concatenate(seen)
 
 
-def success(policy, obs_mode: str, args: argparse.Namespace, stats: Path | None) -> dict:
-    """Approach, grasp and lift rates of ``policy`` over ``args.trials`` trials of ``args.n_envs`` envs."""
+def success(policy, obs_mode: str, args: argparse.Namespace, stats: Path | None,
+            wrap: Callable[[Predict], Predict] | None = None) -> dict:
+    """Approach, grasp and lift rates of ``policy`` over ``args.trials`` trials of ``args.n_envs`` envs.
+
+    :param wrap: called once per trial with the policy's deterministic ``predict(obs)``; the trial
+        runs the function it returns (e.g. :meth:`sb3_snn.delta.DeltaEncoder.wrap`)
+    """
     rows = []
     for k in range(args.trials):
         venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, stats, args.condition)
-        report = evaluate_success(lambda obs: policy.predict(obs, deterministic=True)[0], venv, args.n_envs)
+        predict: Predict = lambda obs: policy.predict(obs, deterministic=True)[0]  # noqa: E731
+        report = evaluate_success(predict if wrap is None else wrap(predict), venv, args.n_envs)
         venv.close()
         rows.append(report.as_dict())
     out = {"episodes": args.trials * args.n_envs}
