@@ -135,7 +135,8 @@ def model_points(group: str, label: str, path: Path, args: argparse.Namespace) -
         calibration = calibration_observations(model, obs_mode, args.calibration_episodes, args.calibration_seed,
                                                stats, args.condition)
         policies["int8"] = quantize_policy(model.policy, calibration, bits=8)[0]
-    ways = [Way(precision, threshold) for precision in args.precisions for threshold in (None, *args.thresholds)]
+    codings = (*(() if args.no_dense else (None,)), *args.thresholds)
+    ways = [Way(precision, threshold) for precision in args.precisions for threshold in codings]
     if kind == "snn":
         ways += [Way("fp32", None, steps) for steps in args.steps if steps != trained_steps]
     points = []
@@ -295,6 +296,36 @@ def read_points(folder: Path) -> list[Point]:
         return [Point(**{k: convert[types[k]](v) for k, v in row.items()}) for row in csv.DictReader(f)]
 
 
+def check_distinct(points: list[Point]) -> None:
+    """Refuse a model measured twice the same way (two merged folders, or a folder merged with a new
+    run): the group means would count it twice."""
+    seen: set[tuple] = set()
+    for p in points:
+        key = (p.group, p.label, *("" if isinstance(v, float) and math.isnan(v) else v
+                                   for v in (getattr(p, k) for k in _KEY[1:])))
+        if key in seen:
+            raise ValueError(f"model {p.label} is measured twice the same way ({p.precision} {p.coding}"
+                             f"{'' if math.isnan(p.threshold) else f' {p.threshold:g}'} T={p.T}); merge each way once "
+                             "(run further thresholds with --no-dense)")
+        seen.add(key)
+
+
+def already_measured(merged: list[Point], args: argparse.Namespace) -> str | None:
+    """Why the run asked for would measure a way a merged folder holds (at the trained T), or None.
+    Checked before any episode runs."""
+    held = {(p.group, p.label, p.precision, p.coding, "" if math.isnan(p.threshold) else p.threshold) for p in merged}
+    codings = (*(() if args.no_dense else (None,)), *args.thresholds)
+    for group, label, _ in args.parsed_models:
+        for precision in args.precisions:
+            for threshold in codings:
+                coding, value = ("dense", "") if threshold is None else ("delta", threshold)
+                if (group, label, precision, coding, value) in held:
+                    return (f"model {label} is measured {precision} {coding}"
+                            f"{'' if threshold is None else f' {threshold:g}'} in a merged folder already; "
+                            "merge each way once (run further thresholds with --no-dense)")
+    return None
+
+
 def write_outputs(points: list[Point], out: Path, args: argparse.Namespace) -> list[dict]:
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "points.csv", "w", newline="") as f:
@@ -369,12 +400,16 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="other T to run a spiking model at (float32, dense), comma-separated (default: none)")
     parser.add_argument("--calibration-episodes", type=int, default=4, help="episodes of int8 calibration observations")
     parser.add_argument("--calibration-seed", type=int, default=2_000_000, help="seed of the first calibration env")
+    parser.add_argument("--no-dense", action="store_true",
+                        help="skip the dense ways (e.g. a model's further thresholds, merged with its earlier run)")
     parser.add_argument("--merge", type=Path, nargs="+", default=[],
                         help="folders of earlier runs whose points.csv join the summary")
     parser.add_argument("--quiet", action="store_true", help="print nothing but errors")
     args = parser.parse_args(argv)
     if not args.models and not args.merge:
         parser.error("give models (group/label=path) or --merge folders")
+    if args.models and args.no_dense and not args.thresholds and not args.steps:
+        parser.error("--no-dense with no --thresholds and no --steps leaves no way to run")
     for folder in args.merge:
         if not (folder / "points.csv").is_file():
             parser.error(f"--merge {folder}: no points.csv there")
@@ -392,8 +427,18 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     th.set_num_threads(1)
     points = [p for folder in args.merge for p in read_points(folder)]
+    try:
+        check_distinct(points)
+    except ValueError as error:
+        print(f"energy_front.py: error: {error}", file=sys.stderr)
+        return 2
+    remeasured = already_measured(points, args)
+    if remeasured:
+        print(f"energy_front.py: error: {remeasured}", file=sys.stderr)
+        return 2
     for group, label, path in args.parsed_models:
         points += model_points(group, label, path, args)
+    check_distinct(points)
     rows = write_outputs(points, args.out, args)
     if not args.quiet:
         print(front_markdown(rows))

@@ -37,6 +37,21 @@ def test_delta_coding_at_threshold_zero_keeps_every_action_and_costs_less(tmp_pa
     assert main(["--merge", str(out), "--out", str(merged), "--quiet"]) == 0
     assert (merged / "front.md").read_text() == (out / "front.md").read_text()
 
+    more = tmp_path / "more"                             # a further threshold of the same model, merged
+    assert main([f"snn/0={MODEL}", "--out", str(more), "--trials", "1", "--n-envs", "2", "--thresholds", "1",
+                 "--precisions", "fp32", "--no-dense", "--merge", str(out), "--quiet"]) == 0
+    with open(more / "points.csv") as f:
+        assert sorted((r["coding"], r["threshold"]) for r in csv.DictReader(f)) == [
+            ("delta", "0.0"), ("delta", "0.5"), ("delta", "1.0"), ("dense", "nan")]
+    assert "| snn | 5 | fp32 | dense |  | 1 |" in (more / "front.md").read_text()     # counted once
+    capsys.readouterr()
+    assert main([f"snn/0={MODEL}", "--out", str(tmp_path / "again"), "--thresholds", "1", "--precisions", "fp32",
+                 "--merge", str(out)]) == 2                    # its dense way is in the merged folder
+    assert "model snn/0 is measured fp32 dense in a merged folder already" in capsys.readouterr().err
+    assert main(["--merge", str(out), str(merged), "--out", str(tmp_path / "twice")]) == 2
+    assert "model snn/0 is measured twice the same way (fp32 dense T=5)" in capsys.readouterr().err
+    assert not (tmp_path / "again").exists() and not (tmp_path / "twice").exists()
+
 
 def _point(group, lift, energy, policy="ann", coding="dense", threshold=float("nan")):
     return Point(group, group + "/0", policy, 1, "fp32", coding, threshold, 10, lift, energy, energy, 0.0, energy,
@@ -67,6 +82,7 @@ def test_the_front_keeps_only_rows_nothing_beats_on_both_axes():
     (["--out", "x"], "give models (group/label=path) or --merge folders"),
     (["--merge", "nowhere", "--out", "x"], "--merge nowhere: no points.csv there"),
     (["snn/0=missing.zip", "--out", "x"], "no file missing.zip"),
+    ([f"snn/0={MODEL}", "--out", "x", "--no-dense", "--thresholds", ""], "--no-dense with no --thresholds"),
     ([f"snn/0={MODEL}", "--out", "x", "--thresholds", "-1"], "thresholds must be finite numbers >= 0"),
     ([f"snn/0={MODEL}", "--out", "x", "--precisions", "fp16"], "precisions must be among"),
     ([f"snn/0={MODEL}", "--out", "x", "--steps", "0"], "steps must be integers >= 1"),
