@@ -19,7 +19,13 @@ snn:
   max_grad_norm: 0.5
   policy_kwargs:
     hidden_sizes: [256]  # N1 = 256 LIF neurons, as in the paper
-    num_steps: 5         # SNN time steps per inference
+    # SNN time steps per inference (the paper leaves T unset). T = 1 lifted 96-97 % at the end of
+    # training against 74-94 % at T = 5 (three seeds each), held up better off the training
+    # conditions, and costs a fifth of T = 5's neuron updates (docs/results.md, docs/energy.md).
+    num_steps: 1
+    # lambda of the spike-activity penalty (docs/policy.md): at 30 the hidden layer fires ~0.05 of
+    # its neurons per inference instead of ~0.25, the lift rate kept (docs/energy.md, the front).
+    spike_penalty: 30.0
     log_std_init: -0.5
 ann:
   learning_rate: 3.0e-4
