@@ -23,9 +23,6 @@ snn:
     # training against 74-94 % at T = 5 (three seeds each), held up better off the training
     # conditions, and costs a fifth of T = 5's neuron updates (docs/results.md, docs/energy.md).
     num_steps: 1
-    # lambda of the spike-activity penalty (docs/policy.md): at 30 the hidden layer fires ~0.05 of
-    # its neurons per inference instead of ~0.25, the lift rate kept (docs/energy.md, the front).
-    spike_penalty: 30.0
     log_std_init: -0.5
 ann:
   learning_rate: 3.0e-4
