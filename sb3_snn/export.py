@@ -40,7 +40,9 @@ Exactness. The policy's LIF with ``reset_mechanism="zero"`` is NIR's LIF with ``
 (the delayed reset of snnTorch's convention zeroes the membrane before the next step's
 integration, which is when NIR's reset takes effect). NIR 1.0 has no reset by subtraction, this
 package's default: such a policy is exported only with ``allow_subtract_reset=True``, which warns,
-and :func:`action_error` measures what the approximation costs. ``VecNormalize`` statistics are
+and :func:`action_error` measures what the approximation costs. At ``num_steps = 1`` no reset ever
+acts (the membrane starts from zero for each observation and the one step's spikes come before any
+reset), so a policy of either reset exports exactly, without the flag. ``VecNormalize`` statistics are
 folded into the first affine layer (``W' = W / sigma``, ``b' = b - W mu / sigma``). NIR has no
 clip node for ``VecNormalize``'s ``clip_obs``; clipping the normalised value is clamping the raw
 one to ``mu -/+ clip_obs sigma``, so the graph's metadata states that input domain
@@ -174,7 +176,8 @@ def check_exportable(policy: SNNPolicy, allow_subtract_reset: bool = False) -> N
     """Raise ``ValueError`` naming the first part of ``policy`` the export does not support.
 
     Supported: flattened Box observations (SB3's ``FlattenExtractor``), :class:`~sb3_snn.neurons.LIF`
-    neurons with ``reset_mechanism="zero"`` (``"subtract"`` only with ``allow_subtract_reset``),
+    neurons with ``reset_mechanism="zero"`` (``"subtract"`` only with ``allow_subtract_reset``, or at
+    ``num_steps = 1``, where no reset acts),
     any beta / threshold (scalar, per neuron, learned), :class:`~sb3_snn.neurons.NonSpikingLIF`
     readouts with any of :data:`~sb3_snn.neurons.READOUTS`.
     """
@@ -189,7 +192,7 @@ def check_exportable(policy: SNNPolicy, allow_subtract_reset: bool = False) -> N
         if type(layer.neuron) is not LIF:
             raise ValueError(f"unsupported neuron class {type(layer.neuron).__name__} in actor layer {i}: the "
                              "export supports sb3_snn.neurons.LIF")
-        if layer.neuron.reset_mechanism != "zero" and not allow_subtract_reset:
+        if layer.neuron.reset_mechanism != "zero" and not allow_subtract_reset and policy.num_steps > 1:
             raise ValueError(
                 f"actor layer {i} resets by {layer.neuron.reset_mechanism!r}; NIR 1.0's LIF resets to v_reset only. "
                 "Train with neuron_kwargs={'reset_mechanism': 'zero'} for an exact export, or pass "
@@ -293,7 +296,8 @@ def export_actor(model_or_policy: Any, vec_normalize: Any = None, dt: float = DE
     obs_dim = policy.observation_space.shape[0]
     layers = list(policy.mlp_extractor.actor.layers)
     resets = sorted({layer.neuron.reset_mechanism for layer in layers})
-    if "subtract" in resets:
+    exact = "subtract" not in resets or policy.num_steps == 1    # one step: no reset acts
+    if not exact:
         warnings.warn("exporting reset-by-subtraction LIF neurons as NIR's reset to v_reset = 0: the graph "
                       "approximates the policy; measure the difference with sb3_snn.export.action_error",
                       UserWarning, stacklevel=2)
@@ -336,7 +340,7 @@ def export_actor(model_or_policy: Any, vec_normalize: Any = None, dt: float = DE
         "output_is": ("the readout node's output" if readout_node == "li" else
                       "the readout node's membrane v (its threshold is unreachable: it never spikes)"),
         "reset_mechanism": ",".join(resets),
-        "exact": "subtract" not in resets,
+        "exact": exact,
         "convention": CONVENTION,
         "output_meaning": ("mean action of the Gaussian policy (clip to the action bounds)"
                            if isinstance(policy.action_dist, DiagGaussianDistribution) else "action logits"),

@@ -85,8 +85,9 @@ class TrainArgs:
                                                                      "weight halves"})
     reset_mechanism: str = field(default="", metadata={"help": "SNN only: the LIF reset, one of "
                                                                f"{list(RESET_MECHANISMS)} ('zero' exports to NIR "
-                                                               "exactly; default: the hyperparameters' choice, "
-                                                               "else 'subtract')"})
+                                                               "exactly at any T, 'subtract' at T = 1 only; "
+                                                               "default: the hyperparameters' choice, else "
+                                                               "'subtract')"})
     hyperparams: Path = field(default=HYPERPARAMS, metadata={"help": "YAML file of PPO hyperparameters"})
     progress: bool = field(default=True, metadata={
         "help": "progress of each phase as a bar on a terminal (--no-progress: plain lines every 30 s)"})

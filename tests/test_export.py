@@ -6,6 +6,7 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import gymnasium as gym
@@ -40,7 +41,8 @@ from nir_reference import simulate, simulate_states
 
 ROOT = Path(__file__).resolve().parents[1]
 NIR_MODEL = ROOT / "results" / "nir"                 # trained with reset_mechanism="zero"
-SUBTRACT_MODEL = ROOT / "results" / "microgravity"   # the main job's model (reset by subtraction)
+SUBTRACT_MODEL = ROOT / "results" / "energy_front" / "snn_seed0"   # reset by subtraction, T = 5
+MAIN_MODEL = ROOT / "results" / "microgravity"       # the main job's: reset by subtraction, T = 1
 
 
 def _load(folder: Path):
@@ -165,6 +167,22 @@ def test_a_subtract_reset_policy_exports_only_under_the_flag_with_a_warning():
     rng = np.random.default_rng(0)
     obs = stats.obs_rms.mean + rng.standard_normal((200, 58)) * np.sqrt(stats.obs_rms.var)
     assert action_error(model, graph, obs, stats) > 1e-3  # measurably not the policy
+
+
+def test_at_one_time_step_a_subtract_reset_policy_exports_exactly_without_the_flag():
+    """With T = 1 no reset acts, so the main job's model (reset by subtraction) is its graph exactly:
+    the independent reference fires its spikes and gives its actions on the task's observations."""
+    model, stats = _load(MAIN_MODEL)
+    assert model.policy.num_steps == 1 and model.policy.mlp_extractor.actor.layers[0].neuron.reset_mechanism == "subtract"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)    # no approximation warning
+        graph = export_actor(model, stats)
+    assert graph.metadata["exact"] and graph.metadata["reset_mechanism"] == "subtract"
+    obs = _task_observations(model, MAIN_MODEL, n_envs=2, steps=200)
+    outputs, ref_spikes = simulate(graph, obs, graph.metadata["dt"], graph.metadata["num_steps"])
+    x = ObservationNormalization.from_vec_normalize(stats)(obs)
+    assert np.array_equal(ref_spikes[sorted(ref_spikes)[0]], _policy_spikes(model.policy, x)[0])
+    assert np.abs(outputs[-1] - policy_actions(model, obs, stats)).max() < 1e-5
 
 
 def _small_policy(**policy_kwargs):
