@@ -221,7 +221,7 @@ def goal_rows(rows: list[dict]) -> list[dict]:
                 out.append({"precision": precision, "reference": f"{ann['group']} ({_way_text(ann)})",
                             "reference_input": reference_coding, "bar": bar, "reference_lift": ann["lifted_rate"],
                             "reference_nJ": ann["energy_nJ"], "group": group,
-                            "way": _way_text(best) if best else "none within the margin",
+                            "way": _way_text(best) if best else "none over the bar",
                             "lift": best["lifted_rate"] if best else float("nan"),
                             "nJ": best["energy_nJ"] if best else float("nan"), "saving": saving,
                             "met": bool(best) and saving >= GOAL_SAVING})
@@ -234,10 +234,12 @@ def goal_markdown(rows: list[dict]) -> str:
              f"| lift | nJ | saving | goal (>= {GOAL_SAVING:.0%}) |",
              "|---|---|---:|---|---:|---:|---|---|---:|---:|---:|---|"]
     for g in goal_rows(rows):
+        found = not math.isnan(g["nJ"])
         lines.append(f"| {g['precision']} | {'dense only' if g['reference_input'] == 'dense' else 'all'} | "
                      f"{g['bar']:.1%} | {g['reference']} | "
                      f"{g['reference_lift']:.1%} | {g['reference_nJ']:.1f} | {g['group']} | {g['way']} | "
-                     f"{g['lift']:.1%} | {g['nJ']:.1f} | {g['saving']:+.1%} | {'met' if g['met'] else 'not met'} |")
+                     + (f"{g['lift']:.1%} | {g['nJ']:.1f} | {g['saving']:+.1%}" if found else "- | - | -")
+                     + f" | {'met' if g['met'] else 'not met'} |")
     return "\n".join(lines) + "\n"
 
 

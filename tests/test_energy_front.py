@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from spacearm_lab.energy_front import Point, goal_rows, main, summarize
+from spacearm_lab.energy_front import Point, goal_markdown, goal_rows, main, summarize
 
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "results" / "microgravity" / "final_model.zip"
@@ -31,8 +31,8 @@ def test_delta_coding_at_threshold_zero_keeps_every_action_and_costs_less(tmp_pa
         float(dense["energy_nJ"]) - float(exact["energy_nJ"]), rel=0.05)   # the saving is the first layer's
     for name in ("front.csv", "front.md", "front.png", "protocol.json"):
         assert (out / name).is_file()
-    assert "| snn | 5 | fp32 | delta | 0.5 |" in (out / "front.md").read_text()
-    assert "snn/0: fp32 delta 0.5 T=5: lift" in capsys.readouterr().out
+    assert "| snn | 1 | fp32 | delta | 0.5 |" in (out / "front.md").read_text()
+    assert "snn/0: fp32 delta 0.5 T=1: lift" in capsys.readouterr().out
     merged = tmp_path / "merged"                         # a summary of earlier runs' points, read back
     assert main(["--merge", str(out), "--out", str(merged), "--quiet"]) == 0
     assert (merged / "front.md").read_text() == (out / "front.md").read_text()
@@ -43,13 +43,13 @@ def test_delta_coding_at_threshold_zero_keeps_every_action_and_costs_less(tmp_pa
     with open(more / "points.csv") as f:
         assert sorted((r["coding"], r["threshold"]) for r in csv.DictReader(f)) == [
             ("delta", "0.0"), ("delta", "0.5"), ("delta", "1.0"), ("dense", "nan")]
-    assert "| snn | 5 | fp32 | dense |  | 1 |" in (more / "front.md").read_text()     # counted once
+    assert "| snn | 1 | fp32 | dense |  | 1 |" in (more / "front.md").read_text()     # counted once
     capsys.readouterr()
     assert main([f"snn/0={MODEL}", "--out", str(tmp_path / "again"), "--thresholds", "1", "--precisions", "fp32",
                  "--merge", str(out)]) == 2                    # its dense way is in the merged folder
     assert "model snn/0 is measured fp32 dense in a merged folder already" in capsys.readouterr().err
     assert main(["--merge", str(out), str(merged), "--out", str(tmp_path / "twice")]) == 2
-    assert "model snn/0 is measured twice the same way (fp32 dense T=5)" in capsys.readouterr().err
+    assert "model snn/0 is measured twice the same way (fp32 dense T=1)" in capsys.readouterr().err
     assert not (tmp_path / "again").exists() and not (tmp_path / "twice").exists()
 
 
@@ -68,6 +68,8 @@ def test_the_goal_is_judged_against_the_cheapest_ann_way_within_two_points_of_it
     assert dense["saving"] == pytest.approx(1 - 100 / 300) and dense["met"]
     assert every["reference"] == "ann (delta 0.1)" and every["saving"] == pytest.approx(1 - 100 / 40)
     assert not every["met"]
+    weak = [_point("ann", 0.90, 300.0), _point("weak", 0.70, 10.0, policy="snn")]   # nothing over the bar
+    assert "| weak | none over the bar | - | - | - | not met |" in goal_markdown(summarize(weak))
 
 
 def test_the_front_keeps_only_rows_nothing_beats_on_both_axes():

@@ -14,7 +14,7 @@ from conftest import load_script
 
 from gym_spacearm.conditions import CONDITIONS
 from gym_spacearm.microgravity import DEFAULT_VARIANTS
-from spacearm_lab import study
+from spacearm_lab import recipe, study
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -70,7 +70,8 @@ def test_the_main_jobs_quoted_energy_is_the_committed_models_on_the_energy_bench
     readme = " ".join((ROOT / "README.md").read_text().split())
     assert (f"SNN {figures['energy/executed_nJ']:.1f} nJ per inference against the ANN's dense bound of "
             f"{figures['energy/ann_nJ_per_inference']:.1f} nJ") in readme
-    assert f"the SNN spends {-100 * figures['energy/saving']:.1f} % more" in readme
+    saving = figures["energy/saving"]
+    assert f"the SNN spends {100 * abs(saving):.1f} % {'less' if saving > 0 else 'more'}" in readme
     evaluated = json.loads((MICROGRAVITY / "eval" / "default" / "summary.json").read_text())
     assert evaluated["energy/executed_nJ"] == pytest.approx(figures["energy/executed_nJ"], rel=1e-9)
 
@@ -213,6 +214,9 @@ def test_the_velcro_ablation_is_committed_for_every_multimodal_run_and_quoted():
 
 
 ENERGY_FRONT = ROOT / "results" / "energy_front"
+#: The hyperparameter file of each group of the front (results/energy_front/README.md).
+FRONT_HYPERPARAMS = {"snn_T1": ENERGY_FRONT / "hyperparams_T1.yml", "snn_T1_pen30": ENERGY_FRONT / "hyperparams_T1_pen30.yml",
+                     "snn": ENERGY_FRONT / "hyperparams_T5.yml", "ann": ROOT / "spacearm_lab" / "hyperparams.yml"}
 
 
 def test_the_energy_front_is_its_committed_models_evaluations_and_the_pages_quote_it(tmp_path):
@@ -221,15 +225,26 @@ def test_the_energy_front_is_its_committed_models_evaluations_and_the_pages_quot
     from spacearm_lab.energy_front import main as front_main
 
     evals = sorted((ENERGY_FRONT / "eval").iterdir())
-    assert len(evals) == 9
-    for folder in evals:
-        model = ROOT / "results" / "microgravity" if folder.name == "snn_seed0" else ENERGY_FRONT / folder.name
-        assert (model / "final_model.zip").is_file() and (model / "final_vecnormalize.pkl").is_file()
+    models = set()
+    for folder in evals:                              # each command names a committed model by its path
+        command = json.loads((folder / "protocol.json").read_text())["command"].split()
+        assert command[:2] == ["python", "examples/energy_front.py"] and command[command.index("--out") + 1] == (
+            f"results/energy_front/eval/{folder.name}"), command
+        model = ROOT / command[2].partition("=")[2]
+        assert (model.parent / "final_vecnormalize.pkl").is_file() and (model.parent / "summary.json").is_file()
+        models.add(model.parent)
+        group = command[2].partition("/")[0]           # trained with the hyperparameters its README names
+        policy = "ann" if group == "ann" else "snn"
+        trained = json.loads((model.parent / "run.json").read_text())["identity"]["hyperparams"][policy]
+        assert trained == recipe.load_hyperparams(FRONT_HYPERPARAMS[group])[policy], folder.name
+    assert len(models) == 12 and all(m.parent == ENERGY_FRONT for m in models)
+    # the T = 1 group is the main job's SNN
+    assert recipe.load_hyperparams(FRONT_HYPERPARAMS["snn_T1"]) == recipe.load_hyperparams(recipe.HYPERPARAMS)
     assert front_main(["--merge", *map(str, evals), "--out", str(tmp_path), "--quiet"]) == 0
     for name in ("front.md", "goal.md"):
         assert (tmp_path / name).read_text() == (ENERGY_FRONT / name).read_text()
     goal = (ENERGY_FRONT / "goal.md").read_text()
     pages = (ROOT / "docs" / "energy.md").read_text() + (ROOT / "docs" / "results.md").read_text()
-    for quoted in ("98.7%", "24.3", "+91.9%", "+45.6%", "+84.9%", "+36.1%", "44.7", "299.1"):
+    for quoted in ("90.0%", "21.2", "+52.7%", "+92.9%", "+40.4%", "44.7", "299.1"):
         assert quoted in goal
         assert quoted.strip("+%") in pages
