@@ -238,6 +238,7 @@ def test_resume_refuses_other_arguments_and_other_runs_checkpoints(tmp_path):
     assert result.returncode == 2 and "belongs to run" in result.stderr
 
 
+@pytest.mark.slow  # two short trainings, ~35 s; test_train_then_resume keeps a resume in the default run
 def test_resume_skips_a_partial_checkpoint(tmp_path):
     """A kill during a save leaves files without a manifest (or a temporary file): resume takes
     the newest complete checkpoint."""
@@ -384,6 +385,7 @@ def test_a_second_training_into_a_folder_in_use_is_refused_naming_the_holder(tmp
     assert _tiny_run(tmp_path, out).returncode == 0     # the dead holder's lock is taken over
 
 
+@pytest.mark.slow  # two short trainings, ~35 s; test_train_then_resume keeps a resume in the default run
 def test_a_resume_before_the_first_checkpoint_starts_the_run_again(tmp_path):
     out = tmp_path / "run"
     assert _tiny_run(tmp_path, out).returncode == 0
