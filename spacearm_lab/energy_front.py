@@ -123,6 +123,11 @@ def run_way(policy, obs_mode: str, stats: Path | None, way: Way, args: argparse.
     return {"episodes": rates["episodes"], "lifted_rate": rates["lifted_rate"]}, breakdown
 
 
+def _codings(args: argparse.Namespace) -> tuple[float | None, ...]:
+    """The input codings a run measures: ``None`` (dense) unless ``--no-dense``, then each threshold."""
+    return (*(() if args.no_dense else (None,)), *args.thresholds)
+
+
 def model_points(group: str, label: str, path: Path, args: argparse.Namespace) -> list[Point]:
     """Every way of ``args`` for one model."""
     stats = path.parent / "final_vecnormalize.pkl"
@@ -135,8 +140,7 @@ def model_points(group: str, label: str, path: Path, args: argparse.Namespace) -
         calibration = calibration_observations(model, obs_mode, args.calibration_episodes, args.calibration_seed,
                                                stats, args.condition)
         policies["int8"] = quantize_policy(model.policy, calibration, bits=8)[0]
-    codings = (*(() if args.no_dense else (None,)), *args.thresholds)
-    ways = [Way(precision, threshold) for precision in args.precisions for threshold in codings]
+    ways = [Way(precision, threshold) for precision in args.precisions for threshold in _codings(args)]
     if kind == "snn":
         ways += [Way("fp32", None, steps) for steps in args.steps if steps != trained_steps]
     points = []
@@ -161,12 +165,17 @@ def model_points(group: str, label: str, path: Path, args: argparse.Namespace) -
 _KEY = ("group", "policy", "T", "precision", "coding", "threshold")
 
 
+def _way_key(p: Point) -> tuple:
+    """``p``'s values of :data:`_KEY` (a dense point's NaN threshold as ``""``, so that keys compare equal)."""
+    return tuple("" if isinstance(v, float) and math.isnan(v) else v for v in (getattr(p, k) for k in _KEY))
+
+
 def summarize(points: list[Point]) -> list[dict]:
     """The mean (and spread) over a group's models of each way, with ``pareto`` marking the rows no
     other row beats on both lift rate (higher) and energy (lower)."""
     rows: dict[tuple, list[Point]] = defaultdict(list)
     for p in points:
-        rows[tuple("" if isinstance(v, float) and math.isnan(v) else v for v in (getattr(p, k) for k in _KEY))].append(p)
+        rows[_way_key(p)].append(p)
     out = []
     for key, members in rows.items():
         lifts = [m.lifted_rate for m in members]
@@ -303,8 +312,7 @@ def check_distinct(points: list[Point]) -> None:
     run): the group means would count it twice."""
     seen: set[tuple] = set()
     for p in points:
-        key = (p.group, p.label, *("" if isinstance(v, float) and math.isnan(v) else v
-                                   for v in (getattr(p, k) for k in _KEY[1:])))
+        key = (p.label, *_way_key(p))
         if key in seen:
             raise ValueError(f"model {p.label} is measured twice the same way ({p.precision} {p.coding}"
                              f"{'' if math.isnan(p.threshold) else f' {p.threshold:g}'} T={p.T}); merge each way once "
@@ -316,10 +324,9 @@ def already_measured(merged: list[Point], args: argparse.Namespace) -> str | Non
     """Why the run asked for would measure a way a merged folder holds (at the trained T), or None.
     Checked before any episode runs."""
     held = {(p.group, p.label, p.precision, p.coding, "" if math.isnan(p.threshold) else p.threshold) for p in merged}
-    codings = (*(() if args.no_dense else (None,)), *args.thresholds)
     for group, label, _ in args.parsed_models:
         for precision in args.precisions:
-            for threshold in codings:
+            for threshold in _codings(args):
                 coding, value = ("dense", "") if threshold is None else ("delta", threshold)
                 if (group, label, precision, coding, value) in held:
                     return (f"model {label} is measured {precision} {coding}"
