@@ -23,6 +23,7 @@ from gym_spacearm.layout import FEATURE_NAMES, TACTILE, modality_space
 from gym_spacearm.microgravity import Conditions
 from gym_spacearm.objects import OBJECT_KINDS
 from gym_spacearm.tactile import TACTILE_FEATURE_NAMES
+from gym_spacearm.vecmath import clip
 
 #: The scene, shipped inside the package.
 MODEL_PATH = Path(__file__).parent / "assets" / "spacearm_grasp.xml"
@@ -319,7 +320,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
             raise RuntimeError("step() before reset(): call reset() first")
         self._check_model_timestep()
         result = self.engine.step(self._check_action(action)[None])
-        info: dict[str, Any] = {key: column[0].item() for key, column in result.info_columns().items()}
+        info: dict[str, Any] = {key: column.item() for key, column in result.info_columns().items()}  # (1,) each
         if result.errors:
             info["physics_error"] = result.errors[0]
         if self.render_mode == "human":
@@ -339,7 +340,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
                 f"{self.control_mode!r}, got shape {action.shape}")
         if not np.isfinite(action).all():
             raise ValueError(f"action contains NaN or inf: {action.tolist()}")
-        return np.clip(action, -1.0, 1.0)
+        return clip(action, -1.0, 1.0)
 
     def _observation(self) -> dict[str, np.ndarray]:
         """The three modalities of the current frame (copies)."""

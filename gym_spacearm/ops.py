@@ -34,17 +34,25 @@ class NumpyOps:
     isfinite = staticmethod(np.isfinite)
     where = staticmethod(np.where)
     concatenate = staticmethod(np.concatenate)
-    stack = staticmethod(np.stack)
     expand_dims = staticmethod(np.expand_dims)
     swapaxes = staticmethod(np.swapaxes)
     cumsum = staticmethod(np.cumsum)
     solve = staticmethod(np.linalg.solve)
     copy = staticmethod(np.copy)
     zeros_like = staticmethod(np.zeros_like)
-    amax = staticmethod(np.amax)
-    amin = staticmethod(np.amin)
+    # ``np.amax`` / ``np.amin`` are these reductions behind a Python wrapper (the same values)
+    amax = staticmethod(np.maximum.reduce)
+    amin = staticmethod(np.minimum.reduce)
     ascontiguousarray = staticmethod(np.ascontiguousarray)
     errstate = staticmethod(np.errstate)
+
+    @staticmethod
+    def stack(arrays: Any, axis: int = 0) -> np.ndarray:
+        """``np.stack`` (the same array) as one ``concatenate`` of the arrays with a new axis."""
+        if axis < 0:
+            axis += np.ndim(arrays[0]) + 1
+        index = (slice(None),) * axis + (None,)
+        return np.concatenate([np.asarray(a)[index] for a in arrays], axis=axis)
 
     @staticmethod
     def to_numpy(x: Any) -> np.ndarray:
@@ -56,9 +64,16 @@ class NumpyOps:
         """Booleans (or numbers) as float64."""
         return np.asarray(x, dtype=float)
 
-    @staticmethod
-    def eye(n: int, like: Any) -> np.ndarray:
-        return np.eye(n)
+    _eyes: dict[int, np.ndarray] = {}
+
+    @classmethod
+    def eye(cls, n: int, like: Any) -> np.ndarray:
+        """The ``(n, n)`` identity (one read-only array per ``n``, made once)."""
+        eye = cls._eyes.get(n)
+        if eye is None:
+            eye = cls._eyes[n] = np.eye(n)
+            eye.flags.writeable = False
+        return eye
 
     @staticmethod
     def asarray(x: Any, like: Any) -> np.ndarray:
@@ -168,11 +183,19 @@ def is_tensor(x: Any) -> bool:
     return type(x).__module__.startswith("torch")
 
 
+#: Types that are never tensors: the engine's numpy arrays and scalars take the fast exit of
+#: :func:`namespace` (it runs dozens of times per step, where a call's overhead counts).
+_NUMPY_TYPES = (np.ndarray, np.float64, np.float32, np.bool_, float, int, bool)
+
+
 def namespace(*arrays: Any) -> NumpyOps | TorchOps:
     """:class:`TorchOps` if any of ``arrays`` is a torch tensor, else :data:`NUMPY`."""
     global _TORCH
-    if any(is_tensor(a) for a in arrays):
-        if _TORCH is None:
-            _TORCH = TorchOps()
-        return _TORCH
+    for a in arrays:
+        if type(a) in _NUMPY_TYPES:
+            continue
+        if is_tensor(a):
+            if _TORCH is None:
+                _TORCH = TorchOps()
+            return _TORCH
     return NUMPY

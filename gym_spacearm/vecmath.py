@@ -17,11 +17,16 @@ def norm(vector: np.ndarray) -> np.ndarray:
 
 
 _NEXT, _AFTER = [1, 2, 0], [2, 0, 1]
+_NEXT_INDEX, _AFTER_INDEX = np.array(_NEXT), np.array(_AFTER)
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``a x b`` over the last axis (3), broadcasting: ``np.cross``'s arithmetic (each component
-    ``a_j b_k - a_k b_j``, so the same bits) at a fraction of its per-call cost on small batches."""
+    ``a_j b_k - a_k b_j``, so the same bits) at a fraction of its per-call cost on small batches
+    (numpy's ``take`` along the last axis is the cheapest gather of the rotated components)."""
+    if type(a) is np.ndarray and type(b) is np.ndarray:
+        return (a.take(_NEXT_INDEX, -1) * b.take(_AFTER_INDEX, -1)
+                - a.take(_AFTER_INDEX, -1) * b.take(_NEXT_INDEX, -1))
     return a[..., _NEXT] * b[..., _AFTER] - a[..., _AFTER] * b[..., _NEXT]
 
 

@@ -150,8 +150,11 @@ class NLIFReadout(ProbedModule):
             out = self.integrator.forward_sequence(current)[0]
         else:
             time_weights, total = weights
-            trace = (time_weights @ spikes.reshape(num_steps, -1)).reshape(spikes.shape[1:])
-            out = nn.functional.linear(trace, self.fc.weight, self.fc.bias * total)
+            if num_steps == 1 and not total.requires_grad:  # one weight, beta^0 = 1: the product is the identity
+                out = self.fc(spikes[0])
+            else:
+                trace = (time_weights @ spikes.reshape(num_steps, -1)).reshape(spikes.shape[1:])
+                out = nn.functional.linear(trace, self.fc.weight, self.fc.bias * total)
         if self.activity_probes:
             # with the synaptic currents I(t) = W spikes(t) + b when they were computed
             self._emit(input=spikes, current=current, output=out)

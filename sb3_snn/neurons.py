@@ -230,6 +230,8 @@ def _output_grad(ctx, d_spk: th.Tensor | None, d_v: th.Tensor | None, v: th.Tens
 def _constant_current_grad(g: th.Tensor, beta: th.Tensor) -> th.Tensor:
     """``dL/dcur`` of a constant current with the subtract reset: ``sum_t g[t] (1 + beta + ... + beta^t)``."""
     num_steps = g.shape[0]
+    if num_steps == 1:
+        return g[0]  # the one weight is beta^0 = 1: (g * 1).sum(0) is g[0], bit for bit
     powers = th.arange(num_steps, dtype=g.dtype, device=g.device).reshape(num_steps, *([1] * beta.dim()))
     weights = (beta**powers).cumsum(0)  # weights[t] = sum_{j <= t} beta^j
     weights = weights.reshape(num_steps, *([1] * (g.dim() - 1 - beta.dim())), *beta.shape)

@@ -111,9 +111,13 @@ class VectorEnvAdapter(VecEnv):
             mask = infos.get("_" + key)
             (full if mask is None or mask.all() else partial).append(key)
         columns = [infos[k].tolist() if isinstance(infos[k], np.ndarray) else list(infos[k]) for k in full]
-        out: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
-        for i in wanted:
-            out[i] = dict(zip(full, (column[i] for column in columns), strict=True))
+        if rows is None:   # every env: one row of the columns per env, transposed by zip
+            out: list[dict[str, Any]] = [dict(zip(full, row, strict=True))
+                                         for row in zip(*columns, strict=True)] if full else [{} for _ in wanted]
+        else:
+            out = [{} for _ in range(self.num_envs)]
+            for i in wanted:
+                out[i] = dict(zip(full, (column[i] for column in columns), strict=True))
         chosen = set(wanted)
         for key in partial:
             values, mask = infos[key], infos["_" + key]
