@@ -126,9 +126,10 @@ def _lif_loop(
     v_seq = cur.new_empty((num_steps, *state_shape)) if keep_v else None
     s = s_seq.unbind(0)
     v_out = v_seq.unbind(0) if keep_v else (None,) * num_steps
-    # constant drive per step in v-coordinates
-    drive = cur - thr if zero_reset else th.addcmul(cur, thr, beta - 1.0)  # cur - thr * (1 - beta)
-    drives = (drive,) * num_steps if constant else drive.unbind(0)
+    # constant drive per step in v-coordinates (not needed by a single step from rest)
+    if num_steps > 1 or mem0 is not None:
+        drive = cur - thr if zero_reset else th.addcmul(cur, thr, beta - 1.0)  # cur - thr * (1 - beta)
+        drives = (drive,) * num_steps if constant else drive.unbind(0)
     if mem0 is None:
         v = th.sub(cur if constant else cur[0], thr, out=v_out[0])
     else:
