@@ -99,7 +99,8 @@ def peak_training_rss_mib(vec_env: str, n_envs: int, timesteps: int) -> float:
     """Peak RSS (MiB) of the process tree of a short ``examples/train.py`` run."""
     with tempfile.TemporaryDirectory() as out:
         cmd = [sys.executable, str(ROOT / "examples" / "train.py"), "--vec-env", vec_env, "--n-envs", str(n_envs),
-               "--total-timesteps", str(timesteps), "--eval-episodes", "1", "--no-progress", "--out", out]
+               "--total-timesteps", str(timesteps), "--eval-episodes", "1", "--demo-episodes", "0",
+               "--no-progress", "--out", out]   # PPO alone: the memory of the envs and the policy
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         peak = 0
         while proc.poll() is None:

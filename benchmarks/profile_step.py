@@ -25,7 +25,7 @@ PHASES: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("autoreset (draws, writes, forward)", ("_write_start", "reset (gym_spacearm/engine.py")),
     ("control: IK and joint targets", ("apply_controls",)),
     ("read-out and frame (measure)", ("_measure",)),
-    ("reward terms", ("raw_reward_terms",)),
+    ("reward terms", ("_term_column",)),
     ("observations and episode state", ("_commit_frame", "_observations")),
     ("divergence check", ("_divergence",)),
     ("infos", ("_infos",)),
