@@ -26,8 +26,11 @@ from typing import TextIO
 MODES = ("auto", "bar", "lines", "off")
 #: Seconds between two plain progress lines.
 LINE_EVERY_S = 30.0
-#: Seconds of recent progress the rate (and so the ETA) is measured over.
-RATE_WINDOW_S = 60.0
+#: Seconds of recent progress the rate (and so the ETA) is measured over. Replayed through
+#: ``benchmarks/eta_replay.py``, two minutes kept the ETA of three 1M-step trainings on a quiet
+#: machine within 22 % after their first minute, where one minute let it stray 24-25 %
+#: (docs/getting-started.md).
+RATE_WINDOW_S = 120.0
 
 
 def mode_of(progress: bool, quiet: bool) -> str:

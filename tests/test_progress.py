@@ -34,12 +34,12 @@ def test_the_eta_follows_the_recent_pace_not_the_start():
     for second in range(1, 301):            # 1,000 steps/s for 5 min, then 2,000 steps/s
         clock.now = float(second)
         progress(second * 1000)
-    for second in range(301, 421):
+    for second in range(301, 481):
         clock.now = float(second)
         progress(300_000 + (second - 300) * 2000)
     assert progress.rate() == pytest.approx(2000)   # the last RATE_WINDOW_S seconds only
-    assert RATE_WINDOW_S < 120
-    assert progress.eta_s() == pytest.approx((1_000_000 - 540_000) / 2000)
+    assert RATE_WINDOW_S < 180
+    assert progress.eta_s() == pytest.approx((1_000_000 - 660_000) / 2000)
 
 
 def test_a_resumed_phase_counts_its_earlier_work_but_not_in_its_rate():
