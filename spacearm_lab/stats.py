@@ -23,6 +23,14 @@ On top of rliable's estimators, for the paper's claims (:data:`CLAIMS`):
   record (an ``energy/<convention>_nJ`` column; :func:`sb3_snn.energy.inference_figures` names
   them), with a stratified bootstrap interval.
 
+**The correction for multiple claims.** The study judges a family of ``m`` claims at once (the
+rows of :func:`judge_claims` that were run and those of :func:`energy_claims`). Each verdict is
+read from its interval at coverage ``1 - FAMILY_ERROR / m`` (Bonferroni): the chance that *any*
+verdict of the family is wrong is then at most :data:`FAMILY_ERROR` (5 %), whatever the
+dependence between the claims, where ``m`` intervals at 95 % each would let about ``m / 20`` of
+them be wrong by chance. The 95 % interval of each claim is reported beside it, with the verdict it
+alone would give.
+
 Learning curves: each run's training-time success (``outcome/<flag>``, the rolling rate over the
 last 100 finished training episodes, stochastic policy) on a common grid of env steps, the IQM
 across runs with a 95 % bootstrap band per grid point; the time to 80 % is the first logged env
@@ -49,8 +57,11 @@ import numpy as np
 #: Bootstrap replications of every interval (rliable's default is 50,000; 20,000 keeps the
 #: percentile bounds stable to about 0.005 for these sample sizes and the analysis under a minute).
 BOOTSTRAP_REPS = 20_000
-#: Coverage of every interval.
+#: Coverage of every interval of a single estimate (a model's mean or IQM, one claim taken alone).
 CONFIDENCE = 0.95
+#: The family-wise error rate of the claims' verdicts: the chance that any verdict of the family is
+#: wrong is at most this (Bonferroni: each claim of ``m`` judged at coverage ``1 - FAMILY_ERROR / m``).
+FAMILY_ERROR = 0.05
 #: Seed of the bootstrap's random state (the figures are reproducible).
 BOOTSTRAP_SEED = 0
 #: Training-time success rate whose first crossing is the "time to" figure.
@@ -89,9 +100,21 @@ def _seeded_global_numpy(seed: int):
         np.random.set_state(state)
 
 
-def _bootstrap(data: Mapping[str, object], func: Callable[..., np.ndarray], reps: int):
+def family_confidence(claims: int) -> float:
+    """The coverage of each claim's interval in a family of ``claims`` (Bonferroni: ``1 - FAMILY_ERROR / m``).
+
+    :raises ValueError: for fewer than one claim
     """
-    rliable's stratified-bootstrap ``(point, interval)`` estimates with this module's coverage and seed.
+    if claims < 1:
+        raise ValueError(f"claims must be >= 1, got {claims}")
+    return 1.0 - FAMILY_ERROR / claims
+
+
+def _bootstrap(data: Mapping[str, object], func: Callable[..., np.ndarray], reps: int,
+               confidence: float = CONFIDENCE):
+    """
+    rliable's stratified-bootstrap ``(point, interval)`` estimates with this module's seed, at
+    ``confidence`` (:data:`CONFIDENCE` unless given).
 
     rliable 1.2's ``StratifiedBootstrap.update_indices`` draws its resamples with ``np.random.choice``,
     numpy's global state, whatever ``random_state`` it is given: the global state is seeded with
@@ -102,7 +125,7 @@ def _bootstrap(data: Mapping[str, object], func: Callable[..., np.ndarray], reps
     with warnings.catch_warnings(), _seeded_global_numpy(BOOTSTRAP_SEED):
         # arch, under rliable, deprecates the RandomState rliable passes it
         warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
-        return library.get_interval_estimates(data, func, reps=reps, confidence_interval_size=CONFIDENCE,
+        return library.get_interval_estimates(data, func, reps=reps, confidence_interval_size=confidence,
                                               random_state=np.random.RandomState(BOOTSTRAP_SEED))
 
 
@@ -150,17 +173,25 @@ def interval_estimates(scores: Mapping[str, Sequence[float]], reps: int = BOOTST
                    "iqm": float(points[name][1]), "iqm_ci": intervals[name][:, 1].tolist()} for name in data}
 
 
-def probability_of_improvement(x: Sequence[float], y: Sequence[float], reps: int = BOOTSTRAP_REPS) -> dict:
-    """``P(X > Y)`` over pairs of runs (ties count half) with its 95 % bootstrap interval."""
-    point, interval = _bootstrap({"x,y": (_as_runs(x, "x"), _as_runs(y, "y"))}, pairwise_improvement, reps)
-    return {"p": float(point["x,y"]), "ci": np.asarray(interval["x,y"]).ravel().tolist()}
+def probability_of_improvement(x: Sequence[float], y: Sequence[float], reps: int = BOOTSTRAP_REPS,
+                               confidence: float | None = None) -> dict:
+    """``P(X > Y)`` over pairs of runs (ties count half) with its 95 % bootstrap interval ``ci`` and,
+    with a ``confidence`` (a claim's coverage in its family, :func:`family_confidence`), its interval
+    at that coverage ``ci_family`` from the same replications."""
+    data = {"x,y": (_as_runs(x, "x"), _as_runs(y, "y"))}
+    point, interval = _bootstrap(data, pairwise_improvement, reps)
+    out = {"p": float(point["x,y"]), "ci": np.asarray(interval["x,y"]).ravel().tolist()}
+    if confidence is not None:
+        out["ci_family"] = np.asarray(_bootstrap(data, pairwise_improvement, reps, confidence)[1]["x,y"]).ravel().tolist()
+    return out
 
 
 def stratified_bootstrap(groups: Sequence[Sequence[float]], statistic: Callable[..., float],
-                         reps: int = BOOTSTRAP_REPS) -> dict:
+                         reps: int = BOOTSTRAP_REPS, confidence: float | None = None) -> dict:
     """
-    A statistic of several groups of runs and its 95 % percentile interval, each group resampled
-    with replacement on its own (rliable's stratified bootstrap, for statistics it has no function for).
+    A statistic of several groups of runs and its 95 % percentile interval ``ci``, each group
+    resampled with replacement on its own (rliable's stratified bootstrap, for statistics it has no
+    function for); with a ``confidence``, the interval at that coverage ``ci_family`` as well.
     """
     arrays = [_as_runs(g, f"group {k}").ravel() for k, g in enumerate(groups)]
     rng = np.random.default_rng(BOOTSTRAP_SEED)
@@ -168,7 +199,10 @@ def stratified_bootstrap(groups: Sequence[Sequence[float]], statistic: Callable[
     for r in range(reps):
         draws[r] = statistic(*(a[rng.integers(0, len(a), len(a))] for a in arrays))
     low, high = np.percentile(draws, [50 * (1 - CONFIDENCE), 50 * (1 + CONFIDENCE)])
-    return {"value": float(statistic(*arrays)), "ci": [float(low), float(high)]}
+    out = {"value": float(statistic(*arrays)), "ci": [float(low), float(high)]}
+    if confidence is not None:
+        out["ci_family"] = np.percentile(draws, [50 * (1 - confidence), 50 * (1 + confidence)]).tolist()
+    return out
 
 
 def verdict(ci: Sequence[float], null: float) -> str:
@@ -177,15 +211,18 @@ def verdict(ci: Sequence[float], null: float) -> str:
     return "reproduced" if low > null else "refuted" if high < null else "cannot tell"
 
 
-def advantage_growth(snn_uni, ann_uni, snn_multi, ann_multi, reps: int = BOOTSTRAP_REPS) -> dict:
-    """``(mean SNN - mean ANN)_unimodal - (mean SNN - mean ANN)_multimodal`` with its interval."""
+def advantage_growth(snn_uni, ann_uni, snn_multi, ann_multi, reps: int = BOOTSTRAP_REPS,
+                     confidence: float | None = None) -> dict:
+    """``(mean SNN - mean ANN)_unimodal - (mean SNN - mean ANN)_multimodal`` with its interval
+    (:func:`stratified_bootstrap`)."""
     return stratified_bootstrap((snn_uni, ann_uni, snn_multi, ann_multi),
-                                lambda a, b, c, d: (a.mean() - b.mean()) - (c.mean() - d.mean()), reps)
+                                lambda a, b, c, d: (a.mean() - b.mean()) - (c.mean() - d.mean()), reps, confidence)
 
 
-def energy_saving_interval(snn: Sequence[float], ann: Sequence[float], reps: int = BOOTSTRAP_REPS) -> dict:
-    """``1 - mean(E_SNN) / mean(E_ANN)`` over the trained models, with its interval."""
-    return stratified_bootstrap((snn, ann), lambda s, a: 1.0 - s.mean() / a.mean(), reps)
+def energy_saving_interval(snn: Sequence[float], ann: Sequence[float], reps: int = BOOTSTRAP_REPS,
+                           confidence: float | None = None) -> dict:
+    """``1 - mean(E_SNN) / mean(E_ANN)`` over the trained models, with its interval (:func:`stratified_bootstrap`)."""
+    return stratified_bootstrap((snn, ann), lambda s, a: 1.0 - s.mean() / a.mean(), reps, confidence)
 
 
 def time_to_threshold(steps: np.ndarray, values: np.ndarray, threshold: float = TIME_TO_THRESHOLD,
@@ -226,41 +263,82 @@ def scores_by_model(rows: Sequence[Mapping[str, object]], key: str) -> dict[str,
     return out
 
 
-def judge_claims(rows: Sequence[Mapping[str, object]], variant: str, reps: int = BOOTSTRAP_REPS) -> list[dict]:
-    """Each of :data:`CLAIMS` on ``variant``'s grasp and lift rates: the estimate, its interval and the verdict."""
-    judged = []
+def _claims_run(rows: Sequence[Mapping[str, object]], variant: str) -> list[tuple[str, str, str, tuple[str, ...]]]:
+    """The rows of :data:`CLAIMS` x (grasp, lift) with >= 2 runs of each model involved, as
+    ``(claim, kind, metric, models)``."""
+    run = []
     for name, kind, models in CLAIMS:
         for metric in ("grasped_rate", "lifted_rate"):
             scores = scores_by_model(rows, f"{variant}/{metric}")
-            if not all(len(scores.get(m, [])) >= 2 for m in models):
-                judged.append({"claim": name, "metric": metric, "verdict": "not run", "models": list(models)})
-                continue
-            if kind == "improves":
-                result = probability_of_improvement(scores[models[0]], scores[models[1]], reps)
-                judged.append({"claim": name, "metric": metric, "statistic": "P(X > Y)", "value": result["p"],
-                               "ci": result["ci"], "verdict": verdict(result["ci"], 0.5), "models": list(models)})
-            else:
-                result = advantage_growth(*(scores[m] for m in models), reps=reps)
-                judged.append({"claim": name, "metric": metric, "statistic": "difference of SNN - ANN mean gaps",
-                               "value": result["value"], "ci": result["ci"], "verdict": verdict(result["ci"], 0.0),
-                               "models": list(models)})
-    return judged
+            if all(len(scores.get(m, [])) >= 2 for m in models):
+                run.append((name, kind, metric, models))
+    return run
 
 
-def energy_claims(rows: Sequence[Mapping[str, object]], conventions: Sequence[str], reps: int = BOOTSTRAP_REPS
-                  ) -> list[dict]:
-    """The saving of each SNN model against its ANN twin (same input), per convention."""
-    out = []
+def _energy_pairs(rows: Sequence[Mapping[str, object]], conventions: Sequence[str]) -> list[tuple[str, str]]:
+    """The ``(obs_mode, convention)`` pairs with >= 2 runs of the SNN and of its ANN twin."""
+    pairs = []
     for mode in ("multimodal", "unimodal"):
         for convention in conventions:
             energies = scores_by_model(rows, f"energy/{convention}_nJ")
-            snn, ann = energies.get(f"snn_{mode}", []), energies.get(f"ann_{mode}", [])
-            if len(snn) < 2 or len(ann) < 2:
+            if len(energies.get(f"snn_{mode}", [])) >= 2 and len(energies.get(f"ann_{mode}", [])) >= 2:
+                pairs.append((mode, convention))
+    return pairs
+
+
+def family_size(rows: Sequence[Mapping[str, object]], variant: str, conventions: Sequence[str]) -> int:
+    """``m``, the claims the study judges at once: the claim rows run on ``variant`` and the energy rows."""
+    return len(_claims_run(rows, variant)) + len(_energy_pairs(rows, conventions))
+
+
+def judge_claims(rows: Sequence[Mapping[str, object]], variant: str, reps: int = BOOTSTRAP_REPS,
+                 family: int | None = None) -> list[dict]:
+    """
+    Each of :data:`CLAIMS` on ``variant``'s grasp and lift rates: the estimate, its 95 % interval
+    ``ci`` with the verdict it alone gives (``verdict_95``), and the interval at the family's
+    coverage ``ci_family`` (:func:`family_confidence`) with the ``verdict``.
+
+    :param family: ``m``, the claims judged together (:func:`family_size`); ``None``: these rows alone
+    """
+    run = _claims_run(rows, variant)
+    confidence = family_confidence(family if family is not None else max(len(run), 1))
+    judged = []
+    for name, kind, models in CLAIMS:
+        for metric in ("grasped_rate", "lifted_rate"):
+            if (name, kind, metric, models) not in run:
+                judged.append({"claim": name, "metric": metric, "verdict": "not run", "models": list(models)})
                 continue
-            result = energy_saving_interval(snn, ann, reps)
-            out.append({"obs_mode": mode, "convention": convention, "snn_nJ": float(np.mean(snn)),
-                        "ann_nJ": float(np.mean(ann)), "saving": result["value"], "ci": result["ci"],
-                        "vs_paper": verdict([result["ci"][0] - PAPER_SAVING, result["ci"][1] - PAPER_SAVING], 0.0)})
+            scores = scores_by_model(rows, f"{variant}/{metric}")
+            if kind == "improves":
+                result = probability_of_improvement(scores[models[0]], scores[models[1]], reps, confidence)
+                row, null = {"statistic": "P(X > Y)", "value": result["p"]}, 0.5
+            else:
+                result = advantage_growth(*(scores[m] for m in models), reps=reps, confidence=confidence)
+                row, null = {"statistic": "difference of SNN - ANN mean gaps", "value": result["value"]}, 0.0
+            judged.append({"claim": name, "metric": metric, **row, "ci": result["ci"],
+                           "verdict_95": verdict(result["ci"], null), "ci_family": result["ci_family"],
+                           "confidence_family": confidence, "verdict": verdict(result["ci_family"], null),
+                           "models": list(models)})
+    return judged
+
+
+def energy_claims(rows: Sequence[Mapping[str, object]], conventions: Sequence[str], reps: int = BOOTSTRAP_REPS,
+                  family: int | None = None) -> list[dict]:
+    """The saving of each SNN model against its ANN twin (same input), per convention: its 95 %
+    interval ``ci`` and its interval at the family's coverage ``ci_family``, whose place against
+    the paper's saving is ``vs_paper`` (``family``: as for :func:`judge_claims`)."""
+    pairs = _energy_pairs(rows, conventions)
+    confidence = family_confidence(family if family is not None else max(len(pairs), 1))
+    out = []
+    for mode, convention in pairs:
+        energies = scores_by_model(rows, f"energy/{convention}_nJ")
+        snn, ann = energies[f"snn_{mode}"], energies[f"ann_{mode}"]
+        result = energy_saving_interval(snn, ann, reps, confidence)
+        low, high = result["ci_family"]
+        out.append({"obs_mode": mode, "convention": convention, "snn_nJ": float(np.mean(snn)),
+                    "ann_nJ": float(np.mean(ann)), "saving": result["value"], "ci": result["ci"],
+                    "ci_family": result["ci_family"], "confidence_family": confidence,
+                    "vs_paper": verdict([low - PAPER_SAVING, high - PAPER_SAVING], 0.0)})
     return out
 
 
@@ -328,22 +406,30 @@ def to_markdown(stats: Mapping[str, object]) -> str:
                          f"{_fmt_ci(g['iqm_ci'])} | {li['mean']:.1%} {_fmt_ci(li['mean_ci'])} | {li['iqm']:.1%} "
                          f"{_fmt_ci(li['iqm_ci'])} |")
         lines += [_section("end", f"success-{variant}"), ""]
+    family = stats.get("family", 0)
+    coverage = f"{family_confidence(family):.2%}" if family else "-"
     lines += [f"## The paper's claims (on `{stats['claims_variant']}`)", "", _section("start", "claims"),
-              "| claim | metric | statistic | value [95 % CI] | verdict |", "|---|---|---|---|---|"]
+              f"The family: {family} claims judged at once (these rows and the energy rows). Each verdict is "
+              f"read from the claim's interval at {coverage} (Bonferroni: at most a {FAMILY_ERROR:.0%} chance that "
+              "any verdict of the family is wrong); the 95 % interval and the verdict it alone would give stand beside it.",
+              "",
+              f"| claim | metric | statistic | value [95 % CI] | [{coverage} CI] | verdict | alone at 95 % |",
+              "|---|---|---|---|---|---|---|"]
     for c in stats["claims"]:
         if c["verdict"] == "not run":
-            lines.append(f"| {c['claim']} | {c['metric']} | | | not run |")
+            lines.append(f"| {c['claim']} | {c['metric']} | | | | not run | |")
         else:
             lines.append(f"| {c['claim']} | {c['metric']} | {c['statistic']} | {c['value']:.2f} "
-                         f"{_fmt_ci(c['ci'], percent=False)} | {c['verdict']} |")
+                         f"{_fmt_ci(c['ci'], percent=False)} | {_fmt_ci(c['ci_family'], percent=False)} | "
+                         f"{c['verdict']} | {c['verdict_95']} |")
     lines += [_section("end", "claims"), "", "## Energy per inference (mean over trained models) and the saving", "",
               _section("start", "energy"),
-              "| input | convention | SNN nJ | ANN nJ | saving [95 % CI] | vs the paper's 65.69 % |",
-              "|---|---|---|---|---|---|"]
+              f"| input | convention | SNN nJ | ANN nJ | saving [95 % CI] | [{coverage} CI] | vs the paper's 65.69 % |",
+              "|---|---|---|---|---|---|---|"]
     for e in stats["energy"]:
         versus = {"reproduced": "above", "refuted": "below"}.get(e["vs_paper"], "consistent")
         lines.append(f"| {e['obs_mode']} | {e['convention']} | {e['snn_nJ']:.1f} | {e['ann_nJ']:.1f} | "
-                     f"{e['saving']:.1%} {_fmt_ci(e['ci'])} | {versus} |")
+                     f"{e['saving']:.1%} {_fmt_ci(e['ci'])} | {_fmt_ci(e['ci_family'])} | {versus} |")
     lines += [_section("end", "energy"), "", "## Energy per inference per model (means over its runs)", "",
               _section("start", "energy-by-model"),
               "| model | runs | convention | nJ | MACs | ACs | rates |", "|---|---|---|---|---|---|---|"]
@@ -379,11 +465,13 @@ def analyze(rows: Sequence[Mapping[str, object]], variants: Sequence[str], claim
     episodes = sorted({int(r["episodes"]) for r in rows if r.get("episodes") not in ("", None)})
     made_with = {key: dict(sorted(Counter(str(r.get(key) or "not recorded") for r in rows).items()))
                  for key in ("mujoco", "cpu")}
+    family = family_size(rows, claims_variant, conventions)
     return {
         "reps": reps, "episodes": episodes[0] if len(episodes) == 1 else episodes,
         **made_with, "success": success,
-        "claims_variant": claims_variant, "claims": judge_claims(rows, claims_variant, reps),
-        "energy": energy_claims(rows, conventions, reps),
+        "claims_variant": claims_variant, "family": family, "family_error": FAMILY_ERROR,
+        "claims": judge_claims(rows, claims_variant, reps, family or None),
+        "energy": energy_claims(rows, conventions, reps, family or None),
         "energy_by_model": energy_by_model(rows, conventions),
         "time_to_threshold": {m: [float(r["time_to_80"]) for r in rows if r["model"] == m]
                               for m in dict.fromkeys(r["model"] for r in rows)},

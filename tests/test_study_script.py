@@ -14,11 +14,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+import yaml
 
 from gym_spacearm.conditions import CONDITIONS
 from sb3_snn import checkpoints
 from sb3_snn.provenance import machine
 from spacearm_lab import study
+from spacearm_lab.recipe import HYPERPARAMS
 
 from test_train_script import _tiny_hyperparams
 
@@ -54,7 +56,8 @@ def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
         assert evaluated["condition"] == condition and evaluated["episodes"] == 1
     # one inference's energy both ways on each model's own evaluation states
     snn, ann = rows[0], rows[1]
-    assert float(snn["energy/T"]) == 5 and float(ann["energy/T"]) == 1
+    recipe_t = yaml.safe_load(HYPERPARAMS.read_text())["snn"]["policy_kwargs"]["num_steps"]
+    assert float(snn["energy/T"]) == recipe_t and float(ann["energy/T"]) == 1
     assert 0 < float(snn["energy/paper_nJ"]) < float(snn["energy/executed_nJ"])
     assert 0 < float(ann["energy/paper_nJ"]) < float(ann["energy/executed_nJ"])
     for name in ("success.png", "reward_curves.png", "reward_terms.png", "learning_curves.png"):

@@ -149,3 +149,32 @@ def test_energy_per_model_averages_joules_counts_and_rates_of_its_runs_both_ways
     markdown = stats.to_markdown({"reps": 1, "episodes": 100, "success": {}, "claims_variant": "drifting",
                                   "claims": [], "energy": [], "energy_by_model": table, "time_to_threshold": {}})
     assert "| snn_multimodal | 2 | executed | 75.0 | 100 | 2,500 | T 5, r 0.15, r_mem 1 |" in markdown
+
+
+def test_the_verdicts_hold_for_the_family_of_claims_not_each_claim_alone():
+    """Bonferroni over the claims judged together: a gap that one 95 % interval calls reproduced is
+    'cannot tell' among ten claims, and the family counts the claim rows run and the energy rows."""
+    assert stats.family_confidence(10) == pytest.approx(0.995) and stats.family_confidence(1) == 0.95
+    with pytest.raises(ValueError, match="claims must be >= 1"):
+        stats.family_confidence(0)
+    rows = []
+    for k in range(-5, 5):
+        rows.append({"model": "snn_multimodal", "episodes": 100, "drifting/grasped_rate": 0.635 + k / 100,
+                     "drifting/lifted_rate": 0.635 + k / 100, "energy/paper_nJ": 40 + k,
+                     "energy/paper_macs": 1, "energy/paper_acs": 1, "time_to_80": "nan"})
+        rows.append({"model": "ann_multimodal", "episodes": 100, "drifting/grasped_rate": 0.605 + k / 100,
+                     "drifting/lifted_rate": 0.605 + k / 100, "energy/paper_nJ": 100 + k,
+                     "energy/paper_macs": 1, "energy/paper_acs": 1, "time_to_80": "nan"})
+    assert stats.family_size(rows, "drifting", ["paper"]) == 3      # grasp, lift and the energy saving
+    (alone,) = [c for c in stats.judge_claims(rows, "drifting", reps=REPS, family=1)
+                if c["metric"] == "lifted_rate" and c["verdict"] != "not run"]
+    (among_ten,) = [c for c in stats.judge_claims(rows, "drifting", reps=REPS, family=10)
+                    if c["metric"] == "lifted_rate" and c["verdict"] != "not run"]
+    assert alone["verdict"] == alone["verdict_95"] == "reproduced" and alone["ci_family"] == pytest.approx(alone["ci"])
+    assert among_ten["verdict_95"] == "reproduced" and among_ten["verdict"] == "cannot tell"
+    low, high = among_ten["ci_family"]
+    assert low < among_ten["ci"][0] < 0.5 + 0.1 and high >= among_ten["ci"][1]
+    analyzed = stats.analyze(rows, ["drifting"], "drifting", reps=REPS)
+    assert analyzed["family"] == 3 and analyzed["energy"][0]["confidence_family"] == pytest.approx(1 - 0.05 / 3)
+    markdown = stats.to_markdown(analyzed)
+    assert "The family: 3 claims judged at once" in markdown and "[98.33% CI]" in markdown
