@@ -342,16 +342,24 @@ def plot_learning_curve(history: list[tuple[int, dict[str, float]]], path: Path)
 
 def _demonstrations(args: TrainArgs, model: PPO, venv: VecNormalize, stage: int, resumed: bool):
     """The run's demonstrations: collected and the policy warm-started from them in a fresh run (and
-    kept in the run folder), read back from there in a resumed one; ``None`` without any."""
+    kept in the run folder), read back from there in a resumed one; ``None`` without any.
+
+    A resumed run whose folder lost its copy (a run folder kept without it, as ``results/tuning``
+    keeps its trials) collects the same episodes again (the expert and its seeds are deterministic)
+    for the regularizer, without a second warm start."""
     if not args.demo_episodes:
         return None
     kept = args.out / run_folder.DEMONSTRATIONS
-    if resumed:
-        return demonstrations.Demonstrations.load(kept) if args.demo_weight and kept.is_file() else None
+    if resumed and (not args.demo_weight or kept.is_file()):
+        return demonstrations.Demonstrations.load(kept) if args.demo_weight else None
     mode = progress.mode_of(args.progress, args.quiet)
+    if resumed:
+        print(f"{kept} is missing: collecting the run's demonstrations again (the same episodes)")
     demos = recipe.collect_demonstrations(run_env_kwargs(args, stage), args.n_envs, args.demo_episodes,
                                           model.gamma, args.seed, batched=args.vec_env == "batched", progress=mode)
     demos.save(kept)
+    if resumed:
+        return demonstrations.Demonstrations.load(kept)
     venv.obs_rms, venv.ret_rms = demos.stats.obs_rms.copy(), demos.stats.ret_rms.copy()
     recipe.warm_start(model.policy, demos, args.demo_epochs, args.demo_log_std, args.seed, progress=mode)
     return demos

@@ -412,6 +412,17 @@ def test_the_demonstrations_are_kept_with_the_run_and_not_collected_again(tmp_pa
                      "--hyperparams", str(_tiny_hyperparams(tmp_path)), "--out", str(out), "--resume", *common)
     assert resumed.returncode == 0, resumed.stderr
     assert "demonstrations:" not in resumed.stdout and "resuming from model_128_steps.zip" in resumed.stdout
+    # A run folder kept without its copy (as results/tuning keeps its trials): the same episodes again
+    kept = (out / "demonstrations.npz").read_bytes()
+    (out / "demonstrations.npz").unlink()
+    again = _train("--total-timesteps", "384", "--n-envs", "2", "--checkpoint-every", "64", "--eval-episodes", "1",
+                   "--hyperparams", str(_tiny_hyperparams(tmp_path)), "--out", str(out), "--resume", *common)
+    assert again.returncode == 0, again.stderr
+    assert "demonstrations.npz is missing: collecting the run's demonstrations again" in again.stdout
+    assert "warm start" not in again.stdout and "resuming from model_256_steps.zip" in again.stdout
+    with np.load(io.BytesIO(kept)) as before, np.load(out / "demonstrations.npz") as after:
+        for key in ("raw_obs", "actions", "returns"):
+            np.testing.assert_array_equal(after[key], before[key])
 
 
 def test_the_learning_curve_figure_is_drawn_from_the_outcome_history(tmp_path):
