@@ -102,6 +102,9 @@ class SweepArgs:
     max_retries: int = field(default=3, metadata={"help": "times a trial whose worker or node died is run again "
                                                           "(from its checkpoint)"})
     max_failures: int = field(default=3, metadata={"help": "trials whose training raised, in all, before the sweep stops"})
+    timeout: int = field(default=0, metadata={"help": "seconds after which this run of the sweep starts no more trials; "
+                                                      "the trials in flight finish, and the same command continues "
+                                                      "the sweep (Optuna's timeout; 0: none)"})
 
 
 def parse_args(argv: list[str] | None = None) -> SweepArgs:
@@ -129,7 +132,7 @@ def argument_problems(args: SweepArgs) -> list[str]:
         problems.append(f"--models must be distinct names among {list(MODEL_NAMES)}, got {list(args.models)}")
     for name, floor in (("trials", 0), ("budget", 0), ("eval_episodes", 0), ("workers", 0), ("max_retries", 0),
                         ("max_failures", 0), ("n_envs", 1), ("cpus_per_trial", 1), ("checkpoint_every", 1),
-                        ("demo_episodes", 0)):
+                        ("demo_episodes", 0), ("timeout", 0)):
         value = getattr(args, name)
         if not isinstance(value, int) or isinstance(value, bool) or value < floor:
             problems.append(f"--{name.replace('_', '-')} must be an integer >= {floor}, got {value!r}")
@@ -385,9 +388,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def sweep(args: SweepArgs) -> int:
-    """Run (or continue) the sweep of ``args`` until every model has its trials; the exit code
-    (0; 2 when ``--out`` is in use or holds another protocol; 1 after ``--max-failures`` failed trials;
-    130 when interrupted, the trials in flight left to continue from their checkpoints)."""
+    """Run (or continue) the sweep of ``args`` until every model has its trials, or until
+    ``args.timeout`` has passed and the trials in flight have finished; the exit code (0; 2 when
+    ``--out`` is in use or holds another protocol; 1 after ``--max-failures`` failed trials; 130
+    when interrupted, the trials in flight left to continue from their checkpoints)."""
     problems = argument_problems(args)
     if problems:
         print("; ".join(problems), file=sys.stderr)
@@ -432,18 +436,26 @@ def _drive(args: SweepArgs, space: SearchSpace, protocol: Protocol) -> int:
             return 1
     driver.report()
     print(f"wrote {args.out / 'trials.csv'}, {args.out / 'tuned.yml'}, {args.out / 'compute.json'}")
+    left = {m: protocol.trials - driver.finished[m] for m in protocol.models if driver.finished[m] < protocol.trials}
+    if left:
+        print(f"--timeout {args.timeout} s passed: no more trials started in this run; still to run: "
+              + ", ".join(f"{m} {n}" for m, n in left.items())
+              + f"; continue with the same command:\n  python examples/tune.py {' '.join(sys.argv[1:])}".rstrip())
     return 0
 
 
 class _Driver:
     """The sweep's loop state: the broker, the trials in flight, the finished counts per model."""
 
+    #: The driver's clock (seconds): its wall time and ``--timeout`` (a test gives its own).
+    clock = staticmethod(time.perf_counter)
+
     def __init__(self, args: SweepArgs, space: SearchSpace, protocol: Protocol) -> None:
         self.args, self.protocol = args, protocol
         self.train_fields = sorted({t.split(".", 1)[1] for p in space.parameters for t in p.targets
                                     if t.startswith("train.")})
         self.ray = ray = ray_engine.connect(args.address, num_cpus=None)
-        self.start = time.perf_counter()
+        self.start = self.clock()
         compute = args.out / "compute.json"
         self.earlier_wall = float(checkpoints.load_json(compute)["sweep_wall_s"]) if compute.is_file() else 0.0
         self.broker = ray.remote(StudyBroker).options(
@@ -469,8 +481,11 @@ class _Driver:
 
     def fill(self) -> None:
         """Start trials until ``workers`` are in flight or every model has its trials (the model with
-        the fewest finished and running trials first; trials left running by a dead driver before new ones)."""
+        the fewest finished and running trials first; trials left running by a dead driver before new ones),
+        none once ``--timeout`` has passed."""
         protocol = self.protocol
+        if self.args.timeout and self.clock() - self.start >= self.args.timeout:
+            return
         while len(self.pending) < self.workers:
             wanting = [m for m in protocol.models
                        if self.finished[m] + self._in_flight(m) < protocol.trials or self.orphans[m]]
@@ -515,7 +530,7 @@ class _Driver:
 
     def report(self) -> None:
         write_report(self.args.out, self.ray, self.broker, self.protocol.top,
-                     self.earlier_wall + time.perf_counter() - self.start, self.args.cpus_per_trial, self.train_fields)
+                     self.earlier_wall + self.clock() - self.start, self.args.cpus_per_trial, self.train_fields)
 
 
 # --- the report ----------------------------------------------------------------------------------

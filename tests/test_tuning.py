@@ -126,7 +126,8 @@ def _trials(out: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
-def test_a_sweep_tunes_every_model_with_the_same_trials_and_continues_without_retraining(tmp_path, local_ray, capsys):
+def test_a_sweep_tunes_every_model_with_the_same_trials_and_continues_without_retraining(tmp_path, local_ray, capsys,
+                                                                                           monkeypatch):
     out = tmp_path / "sweep"
     space = tiny_space(tmp_path)
     argv = ["--space", str(space), "--models", "snn_multimodal", "ann_multimodal", "--out", str(out), *TINY]
@@ -174,6 +175,20 @@ def test_a_sweep_tunes_every_model_with_the_same_trials_and_continues_without_re
     # Another protocol in the same folder is refused, naming what differs.
     assert tuning.main([*argv, "--budget", "2048"]) == 2
     assert "budget differ" in capsys.readouterr().err
+
+    # A third trial each, with a timeout that has passed when the driver would start them (Optuna's
+    # meaning: no trial starts after it, those in flight finish); the same command without it goes on.
+    late = iter([0.0, *[100.0] * 1000])
+    monkeypatch.setattr(tuning._Driver, "clock", staticmethod(lambda: next(late)))
+    assert tuning.main([*argv, "--trials", "3", "--timeout", "1"]) == 0
+    stopped = capsys.readouterr().out
+    assert len(_trials(out)) == 4
+    assert ("--timeout 1 s passed: no more trials started in this run; still to run: snn_multimodal 1, "
+            "ann_multimodal 1; continue with the same command") in stopped
+    monkeypatch.undo()
+    assert tuning.main([*argv, "--trials", "3"]) == 0
+    assert sorted(int(r["trial"]) for r in _trials(out) if r["model"] == "snn_multimodal") == [0, 1, 2]
+    assert {p: p.stat().st_mtime_ns for p in before} == before      # the first trials were not trained again
 
 
 def test_a_pruned_trial_stops_early_and_counts_as_finished(tmp_path, local_ray):
