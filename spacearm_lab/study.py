@@ -45,7 +45,7 @@ a committed study holds. An export is itself a study folder: copied to ``--out``
 trains the ones it lacks, so a study may be spread over machines or sessions that keep only what
 was committed.
 
-    python examples/study.py                                       # docs/results.md: 10 + 10 + 5 + 5 runs of 1M steps
+    python examples/study.py                                       # 4 models x 10 seeds, runs of 1M steps
     python examples/study.py --seeds 0 1 --unimodal-seeds 0 1 --total-timesteps 20000 --trials 2 --n-envs 4  # a quick look
     python examples/study.py --tuned runs/tuning/tuned.yml --address local   # tuned models, runs as Ray tasks
     python -m spacearm_lab.study --help                            # the same command line
@@ -57,6 +57,7 @@ import argparse
 import contextlib
 import csv
 import sys
+import time
 from pathlib import Path
 
 import matplotlib
@@ -97,8 +98,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=list(range(10)),
                         help="training seeds of the multimodal models (default: 0-9)")
-    parser.add_argument("--unimodal-seeds", type=int, nargs="+", default=list(range(5)),
-                        help="training seeds of the unimodal models (default: 0-4)")
+    parser.add_argument("--unimodal-seeds", type=int, nargs="+", default=list(range(10)),
+                        help="training seeds of the unimodal models (default: 0-9)")
     parser.add_argument("--total-timesteps", type=int, default=1_000_000,
                         help="env steps per run (default: %(default)s, the main job's budget)")
     parser.add_argument("--n-envs", type=int, default=train.TrainArgs.n_envs, help="training envs per run "
@@ -135,6 +136,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--cpus-per-run", type=int, default=1, help="with --address: CPUs Ray gives each run")
     parser.add_argument("--max-retries", type=int, default=3,
                         help="with --address: times a run whose worker or node died is run again (from its checkpoint)")
+    parser.add_argument("--timeout", type=int, default=0,
+                        help="seconds after which this process starts no more runs; the runs in flight finish and "
+                             "the same command continues the study (0: none)")
     parser.add_argument("--models", nargs="+", default=[f"{p}_{o}" for p, o in MODELS],
                         help="which of snn_multimodal, ann_multimodal, snn_unimodal, ann_unimodal")
     args = parser.parse_args(argv)
@@ -150,8 +154,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         if len(set(seeds)) != len(seeds) or min(seeds) < 0 or max(seeds) >= tuning_seeds:
             parser.error(f"--{name.replace('_', '-')} must be distinct seeds in [0, {tuning_seeds}) (from "
                          f"{tuning_seeds} on, the tuner's), got {seeds}")
-    if args.workers < 0 or args.cpus_per_run < 1 or args.max_retries < 0:
-        parser.error("--workers and --max-retries must be >= 0, --cpus-per-run >= 1")
+    if args.workers < 0 or args.cpus_per_run < 1 or args.max_retries < 0 or args.timeout < 0:
+        parser.error("--workers, --max-retries and --timeout must be >= 0, --cpus-per-run >= 1")
     problem = _tuned_problem(args)
     if problem:
         parser.error(problem)
@@ -513,10 +517,28 @@ def study_progress(runs: int) -> progress.PhaseProgress:
     return progress.PhaseProgress("study", runs, "runs", mode="off")
 
 
+#: The study's clock (seconds) for ``--timeout`` (a test gives its own).
+_clock = time.perf_counter
+
+
+def _timed_out(args: argparse.Namespace, start: float) -> bool:
+    """Whether ``--timeout`` has passed since ``start`` (no run starts after it)."""
+    return bool(args.timeout) and _clock() - start >= args.timeout
+
+
+def _say_timed_out(args: argparse.Namespace, left: int) -> None:
+    print(f"--timeout {args.timeout} s passed: no more runs started in this process; {left} still to run; "
+          f"the same command continues the study", flush=True)
+
+
 def train_here(args: argparse.Namespace, runs: list[tuple[str, str, int]]) -> int:
-    """Train and evaluate ``runs`` one by one in this process; how many another process holds."""
-    skipped, overall = 0, study_progress(len(runs))
+    """Train and evaluate ``runs`` one by one in this process (none started after ``--timeout``);
+    how many another process holds."""
+    skipped, overall, start = 0, study_progress(len(runs)), _clock()
     for done, run in enumerate(runs, 1):
+        if _timed_out(args, start):
+            _say_timed_out(args, len(runs) - done + 1)
+            break
         row = run_held(args, *run)
         _report_run(*run, row)
         skipped += row is None
@@ -528,7 +550,9 @@ def train_here(args: argparse.Namespace, runs: list[tuple[str, str, int]]) -> in
 def train_on_ray(args: argparse.Namespace, runs: list[tuple[str, str, int]]) -> int:
     """Train and evaluate ``runs`` as Ray tasks, ``--workers`` at once, in their order (seed by seed);
     a run whose worker or node died is run again by Ray from its newest checkpoint. How many another
-    process holds. A run that raises stops the study, as in this process."""
+    process holds. A run that raises stops the study, as in this process. No run starts after
+    ``--timeout``; those in flight finish."""
+    start = _clock()
     ray = ray_engine.connect(args.address)
     remote = ray.remote(run_held).options(num_cpus=args.cpus_per_run, max_retries=args.max_retries,
                                           retry_exceptions=False)
@@ -536,9 +560,14 @@ def train_on_ray(args: argparse.Namespace, runs: list[tuple[str, str, int]]) -> 
     print(f"{len(runs)} runs on Ray ({args.address}), {workers} at once; each run's output in its train.log", flush=True)
     queue, pending, skipped, overall = list(runs), {}, 0, study_progress(len(runs))
     while queue or pending:
+        if queue and _timed_out(args, start):
+            _say_timed_out(args, len(queue))
+            queue = []
         while queue and len(pending) < workers:
             run = queue.pop(0)
             pending[remote.remote(args, *run, log=True)] = run
+        if not pending:
+            break
         (done,), _ = ray.wait(list(pending), num_returns=1)
         run = pending.pop(done)
         row = ray.get(done)

@@ -547,10 +547,12 @@ def write_report(out: Path, ray: Any, broker: Any, top: int, wall_s: float, cpus
     :param wall_s: the sweep's wall time over all its sessions
     """
     models = every_model(out)
-    rows = [row for m in models for row in ray.get(broker.table.remote(m))]
+    # each trial's folder relative to the sweep's (the folder is the sweep's to move: a commit, a copy)
+    rows = [{**row, "run_dir": trial_dir(Path(), row["model"], row["trial"]).as_posix()}
+            for m in models for row in ray.get(broker.table.remote(m))]
     write_trials(rows, out / "trials.csv")
     plot_trials(rows, out / "trials.png")
-    tuned = choose(rows, top, train_fields)
+    tuned = choose(rows, top, train_fields, out)
     checkpoints.atomic_write(out / "tuned.yml", lambda tmp: Path(tmp).write_text(yaml.safe_dump(tuned, sort_keys=False)))
     trial_s = sum(float(r.get("trial_wall_s") or 0.0) for r in rows)
     checkpoints.save_json({"sweep_wall_s": round(wall_s, 1),
@@ -639,28 +641,30 @@ def tuned_configuration(tuned: Mapping[str, Any], model: str, rank: int = 1) -> 
     return chosen
 
 
-def choose(rows: list[dict[str, Any]], top: int, train_fields: Sequence[str]) -> dict[str, Any]:
+def choose(rows: list[dict[str, Any]], top: int, train_fields: Sequence[str], out: Path) -> dict[str, Any]:
     """Per model, the selection rule applied to its completed trials: the highest objective, ties to
     the earlier trial. Each model's entry is its chosen trial (:func:`_configuration`) with ``top``, the
     ``top`` best in order (the chosen first), each a configuration of the same form.
 
     :param train_fields: the ``TrainArgs`` fields the search space sets (its ``train.`` targets)
+    :param out: the sweep folder the rows' ``run_dir`` are relative to
     """
     tuned: dict[str, Any] = {}
     for model in dict.fromkeys(r["model"] for r in rows):
         completed = sorted((r for r in rows if r["model"] == model and r["state"] == "complete"),
                            key=lambda r: (-r["objective"], r["trial"]))
         if completed:
-            ranked = [_configuration(model, r, train_fields) for r in completed[:top]]
+            ranked = [_configuration(model, r, train_fields, out) for r in completed[:top]]
             tuned[model] = {**ranked[0], "top": ranked}
     return tuned
 
 
-def _configuration(model: str, row: Mapping[str, Any], train_fields: Sequence[str]) -> dict[str, Any]:
+def _configuration(model: str, row: Mapping[str, Any], train_fields: Sequence[str], out: Path) -> dict[str, Any]:
     """One trial as a configuration: trial, objective, values, its hyperparameters block, the
-    ``TrainArgs`` fields it set and the ``train.py`` command that trains it again."""
+    ``TrainArgs`` fields it set and the ``train.py`` command that trains it again (from where the
+    sweep was started)."""
     policy, obs_mode = model.split("_")
-    folder = Path(row["run_dir"])
+    folder = Path(out) / row["run_dir"]
     trained = checkpoints.load_json(folder / "args.json")
     fields = {k: trained[k] for k in train_fields}
     flags = [f"--policy {policy}", f"--obs-mode {obs_mode}", f"--hyperparams {folder / 'hyperparams.yml'}",

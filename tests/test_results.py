@@ -162,7 +162,7 @@ def test_the_microgravity_study_commits_every_reported_run_with_its_evidence():
     """runs.csv names runs of the study's plan, in its order, each with the files a continued study
     reads (``study.EXPORTED_RUN_FILES``), its arguments and a 100-episode evaluation per variant that
     is the row's figure; the README says how many of the plan's runs are in."""
-    planned = study.planned_runs(study.parse_args([]))
+    planned = study.planned_runs(study.parse_args(["--unimodal-seeds", *map(str, range(5))]))   # that study's plan
     rows = _study_rows()
     keys = [(r["model"].split("_")[0], r["model"].split("_")[1], int(r["seed"])) for r in rows]
     assert keys == [run for run in planned if run in keys], "rows out of the plan's order or not in it"

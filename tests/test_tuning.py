@@ -137,8 +137,8 @@ def test_a_sweep_tunes_every_model_with_the_same_trials_and_continues_without_re
         ("ann_multimodal", "0", "complete"), ("ann_multimodal", "1", "complete"),
         ("snn_multimodal", "0", "complete"), ("snn_multimodal", "1", "complete")]
     for r in rows:   # the trial's run: its seed, its values in its hyperparameters and arguments, its objective
-        folder = Path(r["run_dir"])
-        assert folder == tuning.trial_dir(out, r["model"], int(r["trial"]))
+        folder = out / r["run_dir"]               # relative to the sweep's folder, which may move
+        assert folder == tuning.trial_dir(out, r["model"], int(r["trial"])) and not Path(r["run_dir"]).is_absolute()
         trained = checkpoints.load_json(folder / "args.json")
         summary = checkpoints.load_json(folder / "summary.json")
         block = recipe.load_hyperparams(folder / "hyperparams.yml")[r["model"].split("_")[0]]
@@ -154,11 +154,11 @@ def test_a_sweep_tunes_every_model_with_the_same_trials_and_continues_without_re
         mine = [r for r in rows if r["model"] == model]
         best = max(mine, key=lambda r: (float(r["objective"]), -int(r["trial"])))
         assert chosen["trial"] == int(best["trial"]) and len(chosen["top"]) == 2
-        assert chosen["hyperparams"] == recipe.load_hyperparams(Path(best["run_dir"]) / "hyperparams.yml")[model[:3]]
+        assert chosen["hyperparams"] == recipe.load_hyperparams(out / best["run_dir"] / "hyperparams.yml")[model[:3]]
         second = tuning.tuned_configuration(tuned, model, 2)     # the runner-up, for the verdicts' sensitivity
         other = next(r for r in mine if int(r["trial"]) == second["trial"])
         assert second["trial"] != chosen["trial"] and second == chosen["top"][1]
-        assert second["hyperparams"] == recipe.load_hyperparams(Path(other["run_dir"]) / "hyperparams.yml")[model[:3]]
+        assert second["hyperparams"] == recipe.load_hyperparams(out / other["run_dir"] / "hyperparams.yml")[model[:3]]
         assert second["train"]["demo_weight"] == float(other["param/demo_weight"])
     assert (out / "trials.png").stat().st_size > 5_000
     compute = json.loads((out / "compute.json").read_text())
@@ -198,7 +198,7 @@ def test_a_pruned_trial_stops_early_and_counts_as_finished(tmp_path, local_ray):
                        budget=4096)
     assert tuning.main(["--space", str(space), "--models", "ann_unimodal", "--out", str(out), *TINY]) == 0
     (row,) = _trials(out)
-    folder = Path(row["run_dir"])
+    folder = out / row["run_dir"]
     assert row["state"] == "pruned" and row["objective"] == ""
     assert not (folder / "summary.json").exists()
     stopped = checkpoints.load_json(folder / tuning.PRUNED_MARK)["pruned_at_step"]
@@ -239,7 +239,7 @@ def test_a_trial_whose_worker_dies_is_run_again_from_its_checkpoint(tmp_path, lo
     assert tuning.main(["--space", str(space), "--models", "snn_unimodal", "--out", str(out), *TINY]) == 0
     killer.join(5)
     (row,) = _trials(out)
-    assert row["state"] == "complete" and Path(row["run_dir"]) == killed["folder"]
+    assert row["state"] == "complete" and out / row["run_dir"] == killed["folder"]
     log = (killed["folder"] / "train.log").read_text()
     assert "resuming from model_" in log
     assert checkpoints.load_json(killed["folder"] / "summary.json")["env_steps"] == 6144
@@ -271,7 +271,7 @@ def test_a_sweep_whose_driver_dies_continues_its_trials_and_counts_each_once(tmp
     rows = _trials(out)
     assert sorted((r["trial"], r["state"]) for r in rows) == [("0", "complete"), ("1", "complete")]
     assert "resuming from model_" in (orphan / "train.log").read_text()
-    assert all(checkpoints.load_json(Path(r["run_dir"]) / "summary.json")["env_steps"] == 6144 for r in rows)
+    assert all(checkpoints.load_json(out / r["run_dir"] / "summary.json")["env_steps"] == 6144 for r in rows)
 
 
 # --- the study on the tuned configurations, its runs as Ray tasks --------------------------------
@@ -331,3 +331,25 @@ def test_the_study_trains_the_tuned_configuration_as_ray_tasks(tmp_path, local_r
 
     with open(out / "runs.csv") as f:
         assert [r["seed"] for r in csv.DictReader(f)] == ["0", "1"]
+
+
+@pytest.mark.parametrize("on_ray", [False, True])
+def test_the_study_starts_no_run_after_its_timeout(tmp_path, request, monkeypatch, capsys, on_ray):
+    """A study in a session of limited length: no run starts once ``--timeout`` has passed (here at
+    the first run), it says how many are left, and the same command continues."""
+    from spacearm_lab import study
+
+    late = iter([0.0, *[100.0] * 100])
+    monkeypatch.setattr(study, "_clock", lambda: next(late))
+    if on_ray:
+        request.getfixturevalue("local_ray")
+    out = tmp_path / "study"
+    argv = ["--models", "ann_multimodal", "--seeds", "0", "1", "--timeout", "1", "--out", str(out),
+            *(["--address", "local"] if on_ray else [])]
+    assert study.main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "--timeout 1 s passed: no more runs started in this process; 2 still to run" in printed
+    assert "no finished run" in printed and not list(out.glob("*_seed*"))
+    with pytest.raises(SystemExit):
+        study.parse_args(["--timeout", "-1"])
+    assert "--timeout must be >= 0" in capsys.readouterr().err
