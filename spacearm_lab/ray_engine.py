@@ -57,3 +57,19 @@ def cluster_cpus() -> int:
     """The CPUs of the Ray this process is connected to (all nodes)."""
     ray = require_ray()
     return int(ray.cluster_resources().get("CPU", 0))
+
+
+#: Seconds one wait for a finished task blocks before it returns to Python, where a Ctrl-C is handled.
+WAIT_POLL_S = 1.0
+
+
+def wait_one(refs: list[Any]) -> Any:
+    """The first of ``refs`` to finish (``ray.wait`` for one), waited for in :data:`WAIT_POLL_S`
+    slices: a single ``ray.wait`` without a timeout blocks inside Ray's C++ core, where the
+    driver's Ctrl-C may go unheard until a task finishes."""
+    import ray
+
+    while True:
+        done, _ = ray.wait(refs, num_returns=1, timeout=WAIT_POLL_S)
+        if done:
+            return done[0]

@@ -568,7 +568,7 @@ def train_on_ray(args: argparse.Namespace, runs: list[tuple[str, str, int]]) -> 
             pending[remote.remote(args, *run, log=True)] = run
         if not pending:
             break
-        (done,), _ = ray.wait(list(pending), num_returns=1)
+        done = ray_engine.wait_one(list(pending))
         run = pending.pop(done)
         row = ray.get(done)
         _report_run(*run, row)

@@ -31,7 +31,9 @@ Nothing is lost and nothing counted twice:
 Written to ``--out``: ``optuna.journal`` (the studies), ``sweep.json`` (the protocol, fixed when the
 sweep starts), ``<model>/trial_<k>/`` (each trial's run folder, with its ``hyperparams.yml`` and
 ``train.log``), ``trials.csv`` (every trial of every model: state, objective, values, env steps,
-wall time), ``trials.png`` (each model's objectives by trial), ``tuned.yml`` (per model the chosen
+wall time), ``trials.png`` (each model's objectives by trial), ``parameters.png`` (each objective
+against each value), ``tuned.md`` (the trials and the chosen values per model, as tables),
+``tuned.yml`` (per model the chosen
 configuration by the selection rule, its hyperparameters block, train.py's fields and command, and
 the ``top`` best) and ``compute.json`` (the trials' wall time and core-hours, every attempt's
 demonstrations, training and evaluation included, and the sweep's wall time).
@@ -39,6 +41,7 @@ demonstrations, training and evaluation included, and the sweep's wall time).
     python examples/tune.py                                   # the sweep of docs/tuning.md, on this machine
     python examples/tune.py --address auto                    # the same on the Ray cluster of this node
     python examples/tune.py --models snn_multimodal --trials 4 --budget 20000 --out runs/tune_look  # a quick look
+    python examples/tune.py --out runs/tuning --report-only   # the report of a sweep so far, nothing trained
 """
 
 from __future__ import annotations
@@ -56,6 +59,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from sb3_snn import checkpoints
@@ -105,6 +109,9 @@ class SweepArgs:
     timeout: int = field(default=0, metadata={"help": "seconds after which this run of the sweep starts no more trials; "
                                                       "the trials in flight finish, and the same command continues "
                                                       "the sweep (Optuna's timeout; 0: none)"})
+    report_only: bool = field(default=False, metadata={"help": "write the report of the sweep in --out (its table, "
+                                                               "tuned.yml, figures) from its journal and train "
+                                                               "nothing; no Ray needed, a running sweep may go on"})
 
 
 def parse_args(argv: list[str] | None = None) -> SweepArgs:
@@ -113,6 +120,9 @@ def parse_args(argv: list[str] | None = None) -> SweepArgs:
         flag = "--" + f.name.replace("_", "-")
         if f.name == "models":
             parser.add_argument(flag, nargs="+", default=list(f.default), help=f.metadata["help"])
+            continue
+        if str(f.type) == "bool":
+            parser.add_argument(flag, action="store_true", help=f.metadata["help"])
             continue
         kind = {"int": int, "Path": Path, "str": str}[str(f.type)]
         parser.add_argument(flag, type=kind, default=f.default, help=f.metadata["help"] + " (default: %(default)s)")
@@ -225,8 +235,10 @@ class StudyBroker:
                 "failed": [t.number for t in trials if t.state == TrialState.FAIL]}
 
     def ask(self, model: str) -> tuple[int, dict[str, Any]]:
-        """A new trial of ``model``: its number and values."""
-        trial = self.studies[model].ask()
+        """A new trial of ``model``: its number and values (drawn by the sampler of that number, :func:`_sampler`)."""
+        study = self.studies[model]
+        study.sampler = _sampler(self.space, len(study.get_trials(deepcopy=False)))
+        trial = study.ask()
         return trial.number, self.space.suggest(trial, model.split("_")[0])
 
     def values(self, model: str, number: int) -> dict[str, Any]:
@@ -271,12 +283,22 @@ class StudyBroker:
         return rows
 
 
-def _sampler(space: SearchSpace) -> Any:
-    """The space's Optuna sampler; a ``ValueError`` names the file and the setting Optuna refused."""
+def _sampler(space: SearchSpace, trial: int = 0) -> Any:
+    """The space's Optuna sampler for trial number ``trial``: its ``seed`` (if any) plus ``trial``.
+
+    A sampler's draws depend on its random state, which a restarted driver would otherwise start
+    again from the seed, proposing the configurations the first driver already proposed. Seeded
+    per trial number, trial ``k``'s draw depends only on the seed, ``k`` and the trials before it,
+    however many drivers the sweep took (and trial ``k`` of two models draws their shared values
+    alike while the sampler is random). A ``ValueError`` names the file and the setting Optuna refused.
+    """
     import optuna
 
     kinds = {"tpe": optuna.samplers.TPESampler, "random": optuna.samplers.RandomSampler}
-    return _built(space, "sampler", kinds[space.sampler["type"]], space.sampler)
+    settings = dict(space.sampler)
+    if settings.get("seed") is not None:
+        settings["seed"] = int(settings["seed"]) + trial
+    return _built(space, "sampler", kinds[space.sampler["type"]], settings)
 
 
 def _pruner(space: SearchSpace) -> Any:
@@ -396,6 +418,8 @@ def sweep(args: SweepArgs) -> int:
     if problems:
         print("; ".join(problems), file=sys.stderr)
         return 2
+    if args.report_only:
+        return report_only(args)
     ray_engine.require_ray()
     try:
         import optuna  # noqa: F401
@@ -426,6 +450,32 @@ def sweep(args: SweepArgs) -> int:
             return 130
 
 
+def report_only(args: SweepArgs) -> int:
+    """The report of the sweep in ``args.out`` from its journal, in this process (no Ray, nothing
+    trained; the sweep's wall time is the one its drivers recorded); the exit code (2: no sweep there)."""
+    try:
+        import optuna  # noqa: F401
+    except ImportError:
+        raise SystemExit(f"the report needs Optuna, in the 'ray' optional extra: {ray_engine.INSTALL_HINT}") from None
+    if not (args.out / "sweep.json").is_file() or not (args.out / JOURNAL).is_file():
+        print(f"--report-only: no sweep in {args.out} (no sweep.json and {JOURNAL})", file=sys.stderr)
+        return 2
+    space = load_search_space(args.space)
+    broker = StudyBroker(str(args.out / JOURNAL), str(args.space), every_model(args.out))
+    compute = args.out / "compute.json"
+    wall = float(checkpoints.load_json(compute)["sweep_wall_s"]) if compute.is_file() else 0.0
+    write_report(args.out, broker.table, checkpoints.load_json(args.out / "sweep.json")["top"], wall,
+                 args.cpus_per_trial, _train_fields(space))
+    print(f"wrote {args.out / 'trials.csv'}, {args.out / 'tuned.yml'}, {args.out / 'tuned.md'}, "
+          f"{args.out / 'compute.json'} and the figures")
+    return 0
+
+
+def _train_fields(space: SearchSpace) -> list[str]:
+    """The ``TrainArgs`` fields the search space sets (its ``train.`` targets)."""
+    return sorted({t.split(".", 1)[1] for p in space.parameters for t in p.targets if t.startswith("train.")})
+
+
 def _drive(args: SweepArgs, space: SearchSpace, protocol: Protocol) -> int:
     driver = _Driver(args, space, protocol)
     while True:
@@ -452,8 +502,7 @@ class _Driver:
 
     def __init__(self, args: SweepArgs, space: SearchSpace, protocol: Protocol) -> None:
         self.args, self.protocol = args, protocol
-        self.train_fields = sorted({t.split(".", 1)[1] for p in space.parameters for t in p.targets
-                                    if t.startswith("train.")})
+        self.train_fields = _train_fields(space)
         self.ray = ray = ray_engine.connect(args.address, num_cpus=None)
         self.start = self.clock()
         compute = args.out / "compute.json"
@@ -504,7 +553,7 @@ class _Driver:
 
     def collect_one(self) -> bool:
         """Wait for a trial, tell the study, write the report; ``False`` once ``--max-failures`` is passed."""
-        (done,), _ = self.ray.wait(list(self.pending), num_returns=1)
+        done = ray_engine.wait_one(list(self.pending))
         model, number = self.pending.pop(done)
         try:
             result = self.ray.get(done)
@@ -529,7 +578,7 @@ class _Driver:
         return True
 
     def report(self) -> None:
-        write_report(self.args.out, self.ray, self.broker, self.protocol.top,
+        write_report(self.args.out, lambda model: self.ray.get(self.broker.table.remote(model)), self.protocol.top,
                      self.earlier_wall + self.clock() - self.start, self.args.cpus_per_trial, self.train_fields)
 
 
@@ -540,20 +589,24 @@ def every_model(out: Path) -> list[str]:
     return list(checkpoints.load_json(Path(out) / "sweep.json")["models"])
 
 
-def write_report(out: Path, ray: Any, broker: Any, top: int, wall_s: float, cpus_per_trial: int,
+def write_report(out: Path, table: Any, top: int, wall_s: float, cpus_per_trial: int,
                  train_fields: Sequence[str]) -> None:
-    """``trials.csv``, ``tuned.yml`` and ``compute.json`` of every model the sweep folder holds.
+    """``trials.csv``, ``tuned.yml``, ``tuned.md``, ``compute.json`` and the figures of every model
+    the sweep folder holds.
 
+    :param table: ``table(model)``, the model's trials (:meth:`StudyBroker.table`)
     :param wall_s: the sweep's wall time over all its sessions
     """
     models = every_model(out)
     # each trial's folder relative to the sweep's (the folder is the sweep's to move: a commit, a copy)
     rows = [{**row, "run_dir": trial_dir(Path(), row["model"], row["trial"]).as_posix()}
-            for m in models for row in ray.get(broker.table.remote(m))]
+            for m in models for row in table(m)]
     write_trials(rows, out / "trials.csv")
     plot_trials(rows, out / "trials.png")
+    plot_parameters(rows, out / "parameters.png")
     tuned = choose(rows, top, train_fields, out)
     checkpoints.atomic_write(out / "tuned.yml", lambda tmp: Path(tmp).write_text(yaml.safe_dump(tuned, sort_keys=False)))
+    checkpoints.atomic_write(out / "tuned.md", lambda tmp: Path(tmp).write_text(tuned_markdown(rows, tuned)))
     trial_s = sum(float(r.get("trial_wall_s") or 0.0) for r in rows)
     checkpoints.save_json({"sweep_wall_s": round(wall_s, 1),
                            "trials_wall_s": round(trial_s, 1),
@@ -602,6 +655,92 @@ def plot_trials(rows: list[dict[str, Any]], path: Path) -> None:
     fig.tight_layout()
     checkpoints.atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=80, format="png"))
     plt.close(fig)
+
+
+def plot_parameters(rows: list[dict[str, Any]], path: Path) -> None:
+    """``parameters.png``: for each parameter, every completed trial's objective against its value,
+    one colour per model (a pruned trial as a cross at its last reported rate); where the search
+    found its good configurations, and how flat the objective is around them."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(dict.fromkeys(k[len("param/"):] for r in rows for k in r if k.startswith("param/")))
+    models = list(dict.fromkeys(r["model"] for r in rows))
+    if not names:
+        return
+    columns = 4
+    fig, axes = plt.subplots(-(-len(names) // columns), columns, figsize=(3.0 * columns, 2.5 * -(-len(names) // columns)),
+                             sharey=True, squeeze=False)
+    for ax, name in zip(axes.ravel()[:len(names)], names, strict=True):
+        key = f"param/{name}"
+        drawn = [r for r in rows if key in r and r["state"] in ("complete", "pruned")]
+        values = [r[key] for r in drawn]
+        # a categorical with an "off" choice (None) on a categorical axis, every value as its label
+        as_text = any(v is None or isinstance(v, str) for v in values)
+        order = sorted({v for v in values if v is not None}, key=str) + ([None] if None in values else [])
+        for value in order if as_text else []:   # the categories in a fixed order, whoever drew them first
+            ax.plot([_fmt_value(value)], [np.nan])
+        for k, model in enumerate(models):
+            done = [r for r in drawn if r["model"] == model and r["state"] == "complete"]
+            pruned = [r for r in drawn if r["model"] == model and r["state"] == "pruned"]
+            ax.plot([_fmt_value(r[key]) if as_text else r[key] for r in done], [r["objective"] for r in done], "o",
+                    ms=4, color=f"C{k}", alpha=0.8, label=model)
+            ax.plot([_fmt_value(r[key]) if as_text else r[key] for r in pruned],
+                    [r["last_report"] or 0.0 for r in pruned], "x", ms=4, color=f"C{k}", alpha=0.6)
+        numbers = [v for v in values if not as_text]
+        if numbers and min(numbers) > 0 and max(numbers) / min(numbers) > 50:
+            ax.set_xscale("log")
+        ax.set(title=name, ylim=(-0.05, 1.05))
+        ax.tick_params(labelsize=7)
+    for ax in axes.ravel()[len(names):]:
+        ax.axis("off")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("lift rate")
+    axes[0][0].legend(fontsize=6, loc="lower left")
+    fig.suptitle("objective by value (dots: completed trials; crosses: pruned, at their last rate)", fontsize=9)
+    fig.tight_layout()
+    checkpoints.atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=80, format="png"))
+    plt.close(fig)
+
+
+def tuned_markdown(rows: list[dict[str, Any]], tuned: Mapping[str, Any]) -> str:
+    """``tuned.md``: per model its trials (finished, complete, pruned, failed; the best and median
+    objective) and the chosen configuration's values side by side, as snippet sections
+    (``trials``, ``chosen``) a docs page includes."""
+    models = list(dict.fromkeys(r["model"] for r in rows))
+    lines = ["# The sweep's trials and the chosen configurations", "",
+             "<!-- --8<-- [start:trials] -->",
+             "| model | finished | complete | pruned | failed | best objective (trial) | median objective | top objectives |",
+             "|---|---|---|---|---|---|---|---|"]
+    for model in models:
+        mine = [r for r in rows if r["model"] == model]
+        states = {state: sum(r["state"] == state for r in mine) for state in ("complete", "pruned", "fail")}
+        objectives = [r["objective"] for r in mine if r["state"] == "complete"]
+        chosen = tuned.get(model)
+        best = f"{chosen['objective']:.2f} ({chosen['trial']})" if chosen else "-"
+        top = ", ".join(f"{c['objective']:.2f}" for c in chosen["top"]) if chosen else "-"
+        median = f"{float(np.median(objectives)):.2f}" if objectives else "-"
+        lines.append(f"| {model} | {states['complete'] + states['pruned']} | {states['complete']} | {states['pruned']} | "
+                     f"{states['fail']} | {best} | {median} | {top} |")
+    lines += ["<!-- --8<-- [end:trials] -->", "", "<!-- --8<-- [start:chosen] -->",
+              "| value | " + " | ".join(m for m in models if m in tuned) + " |",
+              "|---|" + "---|" * sum(m in tuned for m in models)]
+    names = list(dict.fromkeys(k for m in models if m in tuned for k in tuned[m]["values"]))
+    for name in names:
+        cells = [_fmt_value(tuned[m]["values"].get(name, "-")) for m in models if m in tuned]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    lines.append("<!-- --8<-- [end:chosen] -->")
+    return "\n".join(lines) + "\n"
+
+
+def _fmt_value(value: Any) -> str:
+    if value is None:
+        return "off"
+    if isinstance(value, float):
+        return f"{value:.3g}"
+    return str(value)
 
 
 def load_tuned(path: str | Path) -> dict[str, dict[str, Any]]:

@@ -248,3 +248,42 @@ def test_the_energy_front_is_its_committed_models_evaluations_and_the_pages_quot
     for quoted in ("90.0%", "21.2", "+52.7%", "+92.9%", "+40.4%", "44.7", "299.1"):
         assert quoted in goal
         assert quoted.strip("+%") in pages
+
+
+TUNING = ROOT / "results" / "tuning"
+
+
+def test_the_committed_sweep_continues_with_the_shipped_protocol_and_each_trial_is_its_folder():
+    """results/tuning is a sweep in progress that the next session continues (``--out results/tuning``):
+    its protocol is the shipped search space and recipe (an edit to either would be refused by the
+    continued sweep), every finished trial's row is its folder's files, and the README's count is the table's."""
+    import hashlib
+
+    from spacearm_lab import tuning
+    from spacearm_lab.search_space import SEARCH_SPACE
+
+    protocol = json.loads((TUNING / "sweep.json").read_text())
+    assert protocol["space_sha256"] == hashlib.sha256(SEARCH_SPACE.read_bytes()).hexdigest(), "search_space.yml changed"
+    assert protocol["hyperparams_sha256"] == hashlib.sha256(recipe.HYPERPARAMS.read_bytes()).hexdigest(), \
+        "hyperparams.yml changed"
+    with open(TUNING / "trials.csv") as f:
+        rows = list(csv.DictReader(f))
+    finished = [r for r in rows if r["state"] in ("complete", "pruned")]
+    for row in finished:
+        folder = TUNING / row["run_dir"]
+        assert folder == tuning.trial_dir(TUNING, row["model"], int(row["trial"]))
+        args = json.loads((folder / "args.json").read_text())
+        assert args["seed"] == int(row["seed"]) == protocol["seed_base"] + int(row["trial"])
+        assert (args["policy"], args["obs_mode"]) == tuple(row["model"].split("_"))
+        assert (folder / "hyperparams.yml").is_file() and (folder / "train.log").is_file()
+        if row["state"] == "complete":
+            summary = json.loads((folder / "summary.json").read_text())
+            assert summary["lifted_rate"] == pytest.approx(float(row["objective"]))
+            assert summary["env_steps"] >= protocol["budget"]
+        else:
+            assert json.loads((folder / tuning.PRUNED_MARK).read_text())["pruned_at_step"] == int(row["last_report_step"])
+    counts = json.loads((TUNING / "compute.json").read_text())["trials"]
+    assert counts == {m: sum(r["model"] == m for r in finished) for m in protocol["models"]}
+    assert max(counts.values()) - min(counts.values()) <= 1          # the models take turns
+    total = protocol["trials"] * len(protocol["models"])
+    assert f"{len(finished)} of the {total} planned trials" in (TUNING / "README.md").read_text()

@@ -32,7 +32,7 @@ def tiny_space(tmp_path: Path, pruner: dict | None = None, trials: int = 2, budg
     space["sampler"] = {"type": "tpe", "n_startup_trials": 2, "seed": 0}
     space["sweep"] = {"trials": trials, "budget": budget, "eval_episodes": 1, "seed_base": 1000, "top": 2}
     path = tmp_path / name
-    path.write_text(yaml.safe_dump(space))
+    path.write_text(yaml.safe_dump(space, sort_keys=False))   # the shipped order: shared values first
     return path
 
 
@@ -97,7 +97,7 @@ def test_a_bad_search_space_is_refused_naming_the_entry(tmp_path, change, messag
     space = yaml.safe_load(SEARCH_SPACE.read_text())
     space.update(change)
     path = tmp_path / "space.yml"
-    path.write_text(yaml.safe_dump(space))
+    path.write_text(yaml.safe_dump(space, sort_keys=False))   # the shipped order: shared values first
     with pytest.raises(ValueError, match=message) as error:
         load_search_space(path)
     assert str(path) in str(error.value)
@@ -115,6 +115,24 @@ def test_a_bad_sweep_command_line_exits_2_before_any_work(tmp_path, capsys):
     args = tuning.parse_args(["--space", str(space), "--out", str(tmp_path / "sweep")])
     assert tuning.sweep(args) == 2 and "n_startup_trails" in capsys.readouterr().err
     assert not (tmp_path / "sweep").exists()
+
+
+def test_a_restarted_driver_proposes_what_one_driver_would_have_not_the_first_trials_again(tmp_path):
+    """Each trial's sampler is seeded by its number: the configurations of a sweep do not depend on
+    how many drivers it took, and a restarted driver does not replay the first driver's draws."""
+    space = tiny_space(tmp_path)
+    space.write_text(space.read_text().replace("n_startup_trials: 2", "n_startup_trials: 10"))
+    one = tuning.StudyBroker(str(tmp_path / "one.journal"), str(space), ["snn_multimodal", "ann_multimodal"])
+    straight = [one.ask("snn_multimodal")[1] for _ in range(3)]
+    first = tuning.StudyBroker(str(tmp_path / "two.journal"), str(space), ["snn_multimodal", "ann_multimodal"])
+    drawn = [first.ask("snn_multimodal")[1] for _ in range(2)]
+    restarted = tuning.StudyBroker(str(tmp_path / "two.journal"), str(space), ["snn_multimodal", "ann_multimodal"])
+    number, third = restarted.ask("snn_multimodal")
+    assert number == 2 and [*drawn, third] == straight
+    assert straight[0] != straight[1] != straight[2] != straight[0]
+    # trial k of the ANN draws the values it shares with the SNN alike (the random phase)
+    ann = one.ask("ann_multimodal")[1]
+    assert ann == {k: v for k, v in straight[0].items() if k in ann} and "num_steps" not in ann
 
 
 # --- sweeps on a local Ray -----------------------------------------------------------------------
@@ -160,7 +178,17 @@ def test_a_sweep_tunes_every_model_with_the_same_trials_and_continues_without_re
         assert second["trial"] != chosen["trial"] and second == chosen["top"][1]
         assert second["hyperparams"] == recipe.load_hyperparams(out / other["run_dir"] / "hyperparams.yml")[model[:3]]
         assert second["train"]["demo_weight"] == float(other["param/demo_weight"])
-    assert (out / "trials.png").stat().st_size > 5_000
+    assert (out / "trials.png").stat().st_size > 5_000 and (out / "parameters.png").stat().st_size > 5_000
+    summary = (out / "tuned.md").read_text()
+    assert "| snn_multimodal | 2 | 2 | 0 | 0 |" in summary and "| value | snn_multimodal | ann_multimodal |" in summary
+    assert "<!-- --8<-- [start:trials] -->" in summary and "<!-- --8<-- [end:chosen] -->" in summary
+    # The report again from the journal alone, without Ray or training: the same table and choice
+    table, chosen_file = (out / "trials.csv").read_text(), (out / "tuned.yml").read_text()
+    (out / "trials.csv").unlink()
+    assert tuning.main(["--out", str(out), "--space", str(space), "--report-only"]) == 0
+    assert (out / "trials.csv").read_text() == table and (out / "tuned.yml").read_text() == chosen_file
+    assert tuning.main(["--out", str(tmp_path / "none"), "--report-only"]) == 2
+    assert "--report-only: no sweep in" in capsys.readouterr().err
     compute = json.loads((out / "compute.json").read_text())
     assert compute["trials"] == {"snn_multimodal": 2, "ann_multimodal": 2}
     assert compute["trials_wall_s"] > compute["ppo_wall_s"] > 0 and compute["trials_core_hours"] > 0
@@ -353,3 +381,15 @@ def test_the_study_starts_no_run_after_its_timeout(tmp_path, request, monkeypatc
     with pytest.raises(SystemExit):
         study.parse_args(["--timeout", "-1"])
     assert "--timeout must be >= 0" in capsys.readouterr().err
+
+
+def test_the_parameter_figure_draws_an_off_choice_and_log_ranges(tmp_path):
+    rows = [{"model": m, "trial": k, "state": state, "objective": 0.1 * k if state == "complete" else None,
+             "last_report": 0.2, "param/target_kl": kl, "param/learning_rate": lr}
+            for m in ("snn_multimodal", "ann_multimodal")
+            for k, (state, kl, lr) in enumerate([("complete", None, 1e-5), ("complete", 0.05, 3e-4),
+                                                 ("pruned", 0.01, 1e-3), ("running", 0.2, 1e-4)])]
+    tuning.plot_parameters(rows, tmp_path / "parameters.png")
+    assert (tmp_path / "parameters.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "| target_kl | off |" in tuning.tuned_markdown(rows, {"snn_multimodal": {
+        "trial": 0, "objective": 0.0, "values": {"target_kl": None, "learning_rate": 1e-5}, "top": []}})
