@@ -10,7 +10,8 @@ One definition of each step of the main job, so that ``spacearm_lab.train`` (SB3
 * the warm start: :func:`collect_demonstrations` (the scripted expert's episodes, from one batched
   engine) and :func:`warm_start` (behaviour cloning, then the exploration noise);
 * the seeds: training envs at ``seed``, evaluation envs at ``seed + EVAL_SEED_OFFSET``, the
-  expert's episodes at ``seed + DEMO_SEED_OFFSET``, so the three never share an episode.
+  expert's episodes at ``seed + DEMO_SEED_OFFSET``, the evaluations during training at
+  ``seed + PERIODIC_EVAL_SEED_OFFSET``, so no two share an episode.
 """
 
 from __future__ import annotations
@@ -50,6 +51,9 @@ VEC_ENVS = ("batched", "dummy", "subproc")
 EVAL_SEED_OFFSET = 10_000
 #: The scripted expert's demonstration episodes are seeded from the run's seed plus this.
 DEMO_SEED_OFFSET = 20_000
+#: The evaluations during training (``train.py --periodic-eval-every``) are seeded from the run's
+#: seed plus this: the same episodes at every evaluation, none of them training's or the final evaluation's.
+PERIODIC_EVAL_SEED_OFFSET = 30_000
 #: The stage every run is evaluated in (the full task), and the one a run without curriculum trains in.
 FULL_TASK_STAGE = 3
 #: The info flag the warm start counts as the expert's success.

@@ -37,7 +37,8 @@ TARGET_KINDS = ("ppo", "policy_kwargs", "train")
 SAMPLERS = ("tpe", "random")
 PRUNERS = ("median", "threshold", "none")
 #: The protocol's keys (the ``sweep`` block), each an integer >= its floor.
-SWEEP_KEYS = {"trials": 1, "budget": 1, "eval_episodes": 1, "seed_base": 0, "top": 1}
+SWEEP_KEYS = {"trials": 1, "budget": 1, "eval_episodes": 1, "seed_base": 0, "top": 1, "prune_eval_every": 1,
+              "prune_eval_episodes": 1}
 
 
 @dataclass(frozen=True)

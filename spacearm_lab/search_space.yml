@@ -32,12 +32,16 @@ parameters:
 # The sampler: TPE (Bergstra et al. 2011) after `n_startup_trials` random trials, seeded.
 sampler: {type: tpe, n_startup_trials: 10, seed: 0}
 
-# Pruning on the training-time success curve: at each rollout end a trial reports its rolling lift
-# rate (the last 100 finished episodes, stochastic policy: outcome/lifted in TensorBoard) and stops
-# when it is below the median of the earlier trials at the same step (Optuna's MedianPruner, the
-# rule RL Baselines3 Zoo tunes with), once `n_startup_trials` trials have finished and after
-# `n_warmup_steps` env steps (a full window of episodes at 8 envs is 41,600 steps). Other types:
-# `threshold` (Optuna's ThresholdPruner: stop a trial below `lower`) and `none`.
+# Pruning on the success curve of evaluations during training: every `prune_eval_every` env steps
+# (sweep block) a trial evaluates its current policy as the objective does (deterministic actions,
+# the full task) on `prune_eval_episodes` episodes, the same unseen ones each time, and reports the
+# lift rate; it stops when that rate is below the median of the earlier trials at the same step
+# (Optuna's MedianPruner; RL Baselines3 Zoo's tuner also prunes on deterministic evaluations),
+# once `n_startup_trials` trials have finished and after `n_warmup_steps` env steps. Not the
+# training-time rate: with the exploration noise a trial draws, the training episodes can miss
+# what the deterministic policy does (a trial whose final evaluation lifted 90 % lifted about 1 %
+# of its training episodes at log-std -0.55). Other types: `threshold` (Optuna's ThresholdPruner:
+# stop a trial below `lower`) and `none`.
 pruner: {type: median, n_startup_trials: 5, n_warmup_steps: 100000, interval_steps: 1}
 
 # The protocol, fixed before the runs.
@@ -48,6 +52,10 @@ sweep:
   # Training seeds of trial k: seed_base + k (the study's seeds lie below seed_base, so tuning never
   # trains on, or evaluates on, a study run's seed; their evaluation seeds differ as well).
   seed_base: 1000
+  # The evaluations during training the pruner reads: every 100k env steps (5 in a trial, the last
+  # at its end), 24 episodes each (3 per env of 8; about 5 % of a trial's time).
+  prune_eval_every: 100000
+  prune_eval_episodes: 24
   # The objective a trial is ranked by: its final deterministic evaluation's lift rate over
   # `eval_episodes` episodes of the training distribution (train.py's final evaluation, on seeds
   # training never saw). The selection rule: the finished trial with the highest objective, ties to

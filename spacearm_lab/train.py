@@ -17,6 +17,7 @@ Checkpoints (model, VecNormalize statistics, curriculum stage) land in ``<out>/c
 from __future__ import annotations
 
 import argparse
+import copy
 import dataclasses
 import sys
 import time
@@ -46,7 +47,7 @@ from spacearm_lab.recipe import HYPERPARAMS, POLICIES, VEC_ENVS
 SCRIPT = "examples/train.py"
 #: Arguments that do not change what is trained, so a resume may change them.
 NOT_IDENTITY = ("total_timesteps", "out", "checkpoint_every", "resume", "overwrite", "eval_episodes",
-                "hyperparams", "progress", "quiet", "torch_threads")
+                "periodic_eval_every", "periodic_eval_episodes", "hyperparams", "progress", "quiet", "torch_threads")
 
 
 @dataclass
@@ -72,6 +73,11 @@ class TrainArgs:
                                                           "checkpoint (the same arguments, except the budget)"})
     overwrite: bool = field(default=False, metadata={"help": "replace the run already in --out"})
     eval_episodes: int = field(default=100, metadata={"help": "episodes of the final evaluation"})
+    periodic_eval_every: int = field(default=0, metadata={"help": "env steps between evaluations during training "
+                                                                  "(deterministic, full task, the same unseen "
+                                                                  "episodes each time; eval/<flag> in TensorBoard; "
+                                                                  "0: none); they change nothing that is trained"})
+    periodic_eval_episodes: int = field(default=24, metadata={"help": "episodes of each evaluation during training"})
     demo_episodes: int = field(default=200, metadata={"help": "scripted-expert episodes to warm-start the policy "
                                                             "from (behaviour cloning; 0: none)"})
     demo_epochs: int = field(default=40, metadata={"help": "epochs of the warm start over the demonstrations"})
@@ -130,11 +136,11 @@ def argument_problems(args: TrainArgs) -> list[str]:
     if args.vec_env not in VEC_ENVS:
         problems.append(f"--vec-env must be one of {list(VEC_ENVS)}, got {args.vec_env!r}")
     problems += [f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}"
-                 for name in ("seed", "demo_episodes", "demo_epochs", "demo_weight")
+                 for name in ("seed", "demo_episodes", "demo_epochs", "demo_weight", "periodic_eval_every")
                  if not getattr(args, name) >= 0]  # (also refuses nan)
     problems += [f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}"
                  for name in ("total_timesteps", "n_envs", "checkpoint_every", "eval_episodes", "torch_threads",
-                              "demo_half_life")
+                              "demo_half_life", "periodic_eval_episodes")
                  if getattr(args, name) < 1]
     if not args.hyperparams.is_file():
         problems.append(f"--hyperparams: no such file {args.hyperparams}")
@@ -156,12 +162,14 @@ def main(argv: list[str] | None = None) -> int:
     return train(parse_args(argv), argv)
 
 
-#: What :func:`train` calls at each rollout end: ``(env_steps, {flag: rolling rate})``, the
-#: training-time outcome rates of :class:`sb3_snn.callbacks.EpisodeOutcomeCallback`.
+#: What :func:`train` calls with outcome rates: ``(env_steps, {flag: rate})``, at each rollout end
+#: the training-time rolling rates of :class:`sb3_snn.callbacks.EpisodeOutcomeCallback`
+#: (``on_outcomes``), or after each evaluation during training its rates (``on_evaluation``).
 OutcomeHook = Callable[[int, dict[str, float]], None]
 
 
-def train(args: TrainArgs, argv: list[str] | None = None, on_outcomes: OutcomeHook | None = None) -> int:
+def train(args: TrainArgs, argv: list[str] | None = None, on_outcomes: OutcomeHook | None = None,
+          on_evaluation: OutcomeHook | None = None) -> int:
     """Train, evaluate and summarise one run in ``args.out``; the exit code (0, 2 for refused
     arguments or a folder in use by another training, 130 when interrupted).
 
@@ -172,6 +180,8 @@ def train(args: TrainArgs, argv: list[str] | None = None, on_outcomes: OutcomeHo
     :param on_outcomes: called at each rollout end (once an episode has finished) with the env
         steps and the rolling outcome rates; an exception it raises stops the training there and
         propagates (the checkpoints written so far stay: a tuner's pruning)
+    :param on_evaluation: called after each evaluation during training (``args.periodic_eval_every``)
+        with the env steps and its success rates; an exception it raises acts as ``on_outcomes``'
     """
     problems = argument_problems(args)
     if problems:
@@ -185,7 +195,7 @@ def train(args: TrainArgs, argv: list[str] | None = None, on_outcomes: OutcomeHo
         for folder in (args.out, args.out / run_folder.CHECKPOINTS):   # what a killed write left
             checkpoints.remove_temporary_files(folder)
         try:
-            return _train_in_held_folder(args, argv, on_outcomes)
+            return _train_in_held_folder(args, argv, on_outcomes, on_evaluation)
         except KeyboardInterrupt:   # before training started (demonstrations, warm start) or in the evaluation
             kept = [p.name for p in (args.out / "final_model.zip", args.out / run_folder.DEMONSTRATIONS) if p.is_file()]
             print(f"interrupted; kept in {args.out}: {', '.join(kept) or 'nothing yet'}; continue with:\n  "
@@ -193,7 +203,8 @@ def train(args: TrainArgs, argv: list[str] | None = None, on_outcomes: OutcomeHo
             return 130
 
 
-def continue_or_start(args: TrainArgs, on_outcomes: OutcomeHook | None = None) -> int:
+def continue_or_start(args: TrainArgs, on_outcomes: OutcomeHook | None = None,
+                      on_evaluation: OutcomeHook | None = None) -> int:
     """:func:`train` into ``args.out`` whatever it holds: a run cut short continues from its newest
     complete checkpoint; a folder with a run but no complete checkpoint (cut short before its first)
     starts over; an empty folder starts. What the study and the tuner run each of their runs with.
@@ -202,7 +213,8 @@ def continue_or_start(args: TrainArgs, on_outcomes: OutcomeHook | None = None) -
     """
     resume = bool(checkpoints.complete(args.out / run_folder.CHECKPOINTS))
     overwrite = not resume and (args.out / run_folder.RUN_FILE).is_file()
-    return train(dataclasses.replace(args, resume=resume, overwrite=overwrite), on_outcomes=on_outcomes)
+    return train(dataclasses.replace(args, resume=resume, overwrite=overwrite), on_outcomes=on_outcomes,
+                 on_evaluation=on_evaluation)
 
 
 class _OutcomeHookCallback(BaseCallback):
@@ -221,7 +233,55 @@ class _OutcomeHookCallback(BaseCallback):
         self.seen = len(self.outcomes.history)
 
 
-def _train_in_held_folder(args: TrainArgs, argv: list[str] | None, on_outcomes: OutcomeHook | None = None) -> int:
+class _PeriodicEvaluationCallback(BaseCallback):
+    """Every ``args.periodic_eval_every`` env steps (at the first rollout end past each multiple), the
+    current policy's deterministic success over ``args.periodic_eval_episodes`` episodes of the full
+    task, always the same ones (seeded ``seed + PERIODIC_EVAL_SEED_OFFSET``), normalised with a copy
+    of the training statistics; logged as ``eval/<flag>`` and handed to ``hook``. It touches neither
+    the training envs, nor their statistics, nor any random state training draws from."""
+
+    def __init__(self, args: TrainArgs, venv: VecNormalize, hook: OutcomeHook | None) -> None:
+        super().__init__()
+        self.args, self.train_venv, self.hook = args, venv, hook
+        self.next_due = 0
+
+    def _on_training_start(self) -> None:
+        every = self.args.periodic_eval_every
+        self.next_due = (self.num_timesteps // every + 1) * every
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        if self.num_timesteps < self.next_due:
+            return
+        every = self.args.periodic_eval_every
+        self.next_due = (self.num_timesteps // every + 1) * every
+        rates = evaluate_during_training(self.model, self.train_venv, self.args)
+        for flag, rate in rates.items():
+            self.logger.record(f"eval/{flag}", rate)
+        if self.hook is not None:
+            self.hook(self.num_timesteps, rates)
+
+
+def evaluate_during_training(model: PPO, train_venv: VecNormalize, args: TrainArgs) -> dict[str, float]:
+    """``{flag: rate}`` of ``args.periodic_eval_episodes`` deterministic full-task episodes of
+    ``model`` on seeds from ``args.seed + PERIODIC_EVAL_SEED_OFFSET``, observations normalised with a
+    frozen copy of ``train_venv``'s statistics (:class:`_PeriodicEvaluationCallback`)."""
+    eval_venv = VecNormalize(make_venv(args, stage=recipe.FULL_TASK_STAGE, seed=args.seed + recipe.PERIODIC_EVAL_SEED_OFFSET),
+                             training=False, norm_obs=True, norm_reward=False, clip_obs=train_venv.clip_obs,
+                             epsilon=train_venv.epsilon)
+    eval_venv.obs_rms = copy.deepcopy(train_venv.obs_rms)
+    try:
+        report = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], eval_venv,
+                                  args.periodic_eval_episodes)
+    finally:
+        eval_venv.close()
+    return {flag: report.rate(flag) for flag in SUCCESS_FLAGS}
+
+
+def _train_in_held_folder(args: TrainArgs, argv: list[str] | None, on_outcomes: OutcomeHook | None = None,
+                          on_evaluation: OutcomeHook | None = None) -> int:
     th.set_num_threads(args.torch_threads)
     config = recipe.load_hyperparams(args.hyperparams)
     ppo_kwargs = recipe.ppo_kwargs(config, args.policy, args.reset_mechanism)
@@ -269,6 +329,7 @@ def _train_in_held_folder(args: TrainArgs, argv: list[str] | None, on_outcomes: 
                                                    seed=args.seed)] if args.demo_weight and demos is not None else []),
         outcomes,
         *([_OutcomeHookCallback(outcomes, on_outcomes)] if on_outcomes else []),
+        *([_PeriodicEvaluationCallback(args, venv, on_evaluation)] if args.periodic_eval_every else []),
         energy,
         progress.sb3_progress_callback(args.total_timesteps, progress.mode_of(args.progress, args.quiet)),
     ]

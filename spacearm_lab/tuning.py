@@ -1,8 +1,8 @@
 """Tune every model with the same budget: one Optuna study per model, its trials run as Ray tasks.
 
 For each model of ``--models`` (the paper's four by default) an Optuna study (TPE, median pruning
-on the training-time lift rate; :mod:`spacearm_lab.search_space` reads both and the search space
-from ``search_space.yml``) proposes configurations; each trial is one training run of
+on the lift rate of deterministic evaluations during training; :mod:`spacearm_lab.search_space`
+reads both and the search space from ``search_space.yml``) proposes configurations; each trial is one training run of
 :func:`spacearm_lab.train.train` (the main recipe with the trial's values, seed ``seed_base +
 trial number``, the protocol's budget) and its objective is that run's final deterministic
 evaluation's lift rate. Trials run as Ray tasks (:mod:`spacearm_lab.ray_engine`): on a local Ray by
@@ -19,7 +19,7 @@ Nothing is lost and nothing counted twice:
 
 * a trial's run checkpoints as every training run does; a trial whose worker or node dies is run
   again by Ray (``--max-retries``) and continues from its newest complete checkpoint; the
-  training-time rates it reports again for steps already reported are ignored (Optuna keeps the
+  evaluation rates it reports again for steps already reported are ignored (Optuna keeps the
   first value of a step);
 * one process owns the studies (an actor on the driver's node), so two trials never write the
   storage at once from different machines;
@@ -71,7 +71,8 @@ from spacearm_lab.search_space import SEARCH_SPACE, SearchSpace, load_search_spa
 MODEL_NAMES = tuple(f"{policy}_{obs_mode}" for policy, obs_mode in recipe.MODELS)
 #: The sweep's Optuna storage, one file of every model's study (Optuna's journal format).
 JOURNAL = "optuna.journal"
-#: The training-time rate a trial reports for pruning (``outcome/lifted`` in TensorBoard).
+#: The rate a trial reports for pruning: its deterministic lift rate in the evaluations during
+#: training (``eval/lifted`` in TensorBoard), the objective's measure on fewer episodes.
 PRUNING_FLAG = "lifted"
 #: The final evaluation's rate a trial is ranked by (``summary.json``).
 OBJECTIVE = "lifted_rate"
@@ -79,7 +80,7 @@ OBJECTIVE = "lifted_rate"
 PRUNED_MARK = "pruned.json"
 #: The protocol keys a continued sweep must keep (``trials`` may grow).
 FIXED_PROTOCOL = ("space_sha256", "hyperparams_sha256", "budget", "eval_episodes", "seed_base", "n_envs",
-                  "demo_episodes", "checkpoint_every")
+                  "demo_episodes", "checkpoint_every", "prune_eval_every", "prune_eval_episodes")
 
 
 @dataclass
@@ -165,6 +166,8 @@ class Protocol:
     n_envs: int
     demo_episodes: int
     checkpoint_every: int
+    prune_eval_every: int
+    prune_eval_episodes: int
     space_sha256: str
     hyperparams_sha256: str
 
@@ -174,7 +177,8 @@ class Protocol:
         return cls(models=tuple(args.models), trials=args.trials or sweep["trials"], budget=args.budget or sweep["budget"],
                    eval_episodes=args.eval_episodes or sweep["eval_episodes"], seed_base=sweep["seed_base"],
                    top=sweep["top"], n_envs=args.n_envs, demo_episodes=args.demo_episodes,
-                   checkpoint_every=args.checkpoint_every, space_sha256=_sha256(args.space),
+                   checkpoint_every=args.checkpoint_every, prune_eval_every=sweep["prune_eval_every"],
+                   prune_eval_episodes=sweep["prune_eval_episodes"], space_sha256=_sha256(args.space),
                    hyperparams_sha256=_sha256(args.hyperparams))
 
 
@@ -246,7 +250,7 @@ class StudyBroker:
         return dict(self._trial(model, number).params)
 
     def report(self, model: str, number: int, step: int, value: float) -> bool:
-        """Record trial ``number``'s training-time rate at ``step`` env steps; whether to prune it.
+        """Record trial ``number``'s evaluation rate at ``step`` env steps; whether to prune it.
         A step reported before (a trial run again from a checkpoint) keeps its first value."""
         import warnings
 
@@ -334,7 +338,7 @@ def run_trial(spec: Mapping[str, Any], broker: Any) -> dict[str, Any]:
 
     :param spec: ``out``, ``model``, ``number``, ``values`` (the trial's), ``protocol`` (a
         :class:`Protocol` as a dict), ``space`` and ``hyperparams`` (paths), ``cpus``
-    :param broker: the :class:`StudyBroker` actor the training-time rates are reported to
+    :param broker: the :class:`StudyBroker` actor the evaluation rates are reported to
     :return: ``state`` (complete | pruned), ``value`` (the objective, complete only) and attributes
     """
     folder = trial_dir(Path(spec["out"]), spec["model"], int(spec["number"]))
@@ -375,6 +379,8 @@ def _run_trial(spec: Mapping[str, Any], broker: Any, folder: Path) -> dict[str, 
                            total_timesteps=protocol["budget"], n_envs=protocol["n_envs"],
                            eval_episodes=protocol["eval_episodes"], demo_episodes=protocol["demo_episodes"],
                            checkpoint_every=protocol["checkpoint_every"], hyperparams=hyperparams,
+                           periodic_eval_every=protocol["prune_eval_every"],
+                           periodic_eval_episodes=protocol["prune_eval_episodes"],
                            progress=False, quiet=True, torch_threads=int(spec.get("cpus", 1)), **train_fields)
     last: dict[str, int] = {}
 
@@ -386,7 +392,7 @@ def _run_trial(spec: Mapping[str, Any], broker: Any, folder: Path) -> dict[str, 
 
     with open(folder / "train.log", "a", buffering=1) as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
         try:
-            code = train.continue_or_start(args, on_outcomes=report)
+            code = train.continue_or_start(args, on_evaluation=report)
         except _Pruned:
             mark = {"pruned_at_step": last["step"]}
             checkpoints.save_json(mark, folder / PRUNED_MARK)

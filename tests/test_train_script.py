@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import itertools
 import json
@@ -434,3 +435,28 @@ def test_the_learning_curve_figure_is_drawn_from_the_outcome_history(tmp_path):
     plot_learning_curve(history, tmp_path / "learning_curve.png")
     assert (tmp_path / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (tmp_path / "learning_curve.png").stat().st_size > 10_000
+
+
+def test_evaluations_during_training_report_deterministic_rates_and_change_nothing_trained(tmp_path):
+    """--periodic-eval-every: the same unseen episodes at each multiple of the interval, their rates
+    logged and handed to the hook (the tuner prunes on them), and the trained model bit for bit the
+    one trained without them."""
+    from stable_baselines3 import PPO
+
+    from spacearm_lab import train
+
+    common = dict(n_envs=2, total_timesteps=384, checkpoint_every=128, eval_episodes=1, demo_episodes=2,
+                  demo_epochs=1, hyperparams=_tiny_hyperparams(tmp_path), progress=False, quiet=True)
+    reports = []
+    watched = train.TrainArgs(out=tmp_path / "watched", periodic_eval_every=128, periodic_eval_episodes=2, **common)
+    assert train.continue_or_start(watched, on_evaluation=lambda steps, rates: reports.append((steps, rates))) == 0
+    assert [steps for steps, _ in reports] == [128, 256, 384]
+    assert all(set(rates) == {"approached", "grasped", "lifted"} and all(0 <= v <= 1 for v in rates.values())
+               for _, rates in reports)
+    plain = train.TrainArgs(out=tmp_path / "plain", **common)
+    assert train.continue_or_start(plain) == 0
+    a = PPO.load(tmp_path / "watched" / "final_model.zip", device="cpu").policy.state_dict()
+    b = PPO.load(tmp_path / "plain" / "final_model.zip", device="cpu").policy.state_dict()
+    assert a.keys() == b.keys() and all(th.equal(a[k], b[k]) for k in a)
+    assert train.argument_problems(dataclasses.replace(plain, periodic_eval_episodes=0)) == [
+        "--periodic-eval-episodes must be >= 1, got 0"]

@@ -30,7 +30,8 @@ def tiny_space(tmp_path: Path, pruner: dict | None = None, trials: int = 2, budg
     space = yaml.safe_load(SEARCH_SPACE.read_text())
     space["pruner"] = pruner or {"type": "none"}
     space["sampler"] = {"type": "tpe", "n_startup_trials": 2, "seed": 0}
-    space["sweep"] = {"trials": trials, "budget": budget, "eval_episodes": 1, "seed_base": 1000, "top": 2}
+    space["sweep"] = {"trials": trials, "budget": budget, "eval_episodes": 1, "seed_base": 1000, "top": 2,
+                      "prune_eval_every": 512, "prune_eval_episodes": 1}
     path = tmp_path / name
     path.write_text(yaml.safe_dump(space, sort_keys=False))   # the shipped order: shared values first
     return path
@@ -88,7 +89,8 @@ def test_a_trials_values_land_where_the_space_says():
      "choices must be a non-empty list of numbers"),
     ({"parameters": {"T": {"type": "int", "low": 1, "high": 5, "targets": ["policy_kwargs.num_steps"],
                            "policies": ["lstm"]}}}, r"policies must be a non-empty list among \['snn', 'ann'\]"),
-    ({"sweep": {"trials": 0, "budget": 1, "eval_episodes": 1, "seed_base": 0, "top": 1}},
+    ({"sweep": {"trials": 0, "budget": 1, "eval_episodes": 1, "seed_base": 0, "top": 1, "prune_eval_every": 1,
+                "prune_eval_episodes": 1}},
      "sweep.trials must be an integer >= 1"),
     ({"sweep": {"trials": 1}}, "sweep must set exactly"),
     ({"pruner": {"type": "hyperband"}}, r"pruner.type must be one of \['median', 'threshold', 'none'\]"),
@@ -97,7 +99,7 @@ def test_a_bad_search_space_is_refused_naming_the_entry(tmp_path, change, messag
     space = yaml.safe_load(SEARCH_SPACE.read_text())
     space.update(change)
     path = tmp_path / "space.yml"
-    path.write_text(yaml.safe_dump(space, sort_keys=False))   # the shipped order: shared values first
+    path.write_text(yaml.safe_dump(space))
     with pytest.raises(ValueError, match=message) as error:
         load_search_space(path)
     assert str(path) in str(error.value)
