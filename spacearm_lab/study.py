@@ -503,11 +503,17 @@ def run_held(args: argparse.Namespace, policy: str, obs_mode: str, seed: int, lo
             return run_one(args, policy, obs_mode, seed)
 
 
-def _report_run(policy: str, obs_mode: str, seed: int, row: dict | None) -> None:
+#: One run to train: the arguments it runs with (its study's or its ablation cell's), the run
+#: ``(policy, obs_mode, seed)``, and the label its line starts with ("" in a study).
+Job = tuple[argparse.Namespace, tuple[str, str, int], str]
+
+
+def _report_run(job: Job, row: dict | None) -> None:
+    _, (policy, obs_mode, seed), label = job
     if row is None:
-        print(f"{policy}_{obs_mode} seed {seed}: being trained by another process, skipped", flush=True)
+        print(f"{label}{policy}_{obs_mode} seed {seed}: being trained by another process, skipped", flush=True)
     else:
-        print(f"{policy}_{obs_mode} seed {seed}: grasp {row[f'{TRAIN_CONDITION}/grasped_rate']:.0%}, "
+        print(f"{label}{policy}_{obs_mode} seed {seed}: grasp {row[f'{TRAIN_CONDITION}/grasped_rate']:.0%}, "
               f"lift {row[f'{TRAIN_CONDITION}/lifted_rate']:.0%} on {TRAIN_CONDITION}", flush=True)
 
 
@@ -531,24 +537,24 @@ def _say_timed_out(args: argparse.Namespace, left: int) -> None:
           f"the same command continues the study", flush=True)
 
 
-def train_here(args: argparse.Namespace, runs: list[tuple[str, str, int]]) -> int:
-    """Train and evaluate ``runs`` one by one in this process (none started after ``--timeout``);
+def train_here(args: argparse.Namespace, jobs: list[Job]) -> int:
+    """Train and evaluate ``jobs`` one by one in this process (none started after ``args.timeout``);
     how many another process holds."""
-    skipped, overall, start = 0, study_progress(len(runs)), _clock()
-    for done, run in enumerate(runs, 1):
+    skipped, overall, start = 0, study_progress(len(jobs)), _clock()
+    for done, job in enumerate(jobs, 1):
         if _timed_out(args, start):
-            _say_timed_out(args, len(runs) - done + 1)
+            _say_timed_out(args, len(jobs) - done + 1)
             break
-        row = run_held(args, *run)
-        _report_run(*run, row)
+        row = run_held(job[0], *job[1])
+        _report_run(job, row)
         skipped += row is None
         overall(done)
         print(overall.line(), flush=True)
     return skipped
 
 
-def train_on_ray(args: argparse.Namespace, runs: list[tuple[str, str, int]]) -> int:
-    """Train and evaluate ``runs`` as Ray tasks, ``--workers`` at once, in their order (seed by seed);
+def train_on_ray(args: argparse.Namespace, jobs: list[Job]) -> int:
+    """Train and evaluate ``jobs`` as Ray tasks, ``args.workers`` at once, in their order (seed by seed);
     a run whose worker or node died is run again by Ray from its newest checkpoint. How many another
     process holds. A run that raises stops the study, as in this process. No run starts after
     ``--timeout``; those in flight finish."""
@@ -557,23 +563,23 @@ def train_on_ray(args: argparse.Namespace, runs: list[tuple[str, str, int]]) -> 
     remote = ray.remote(run_held).options(num_cpus=args.cpus_per_run, max_retries=args.max_retries,
                                           retry_exceptions=False)
     workers = args.workers or max(1, ray_engine.cluster_cpus() // args.cpus_per_run)
-    print(f"{len(runs)} runs on Ray ({args.address}), {workers} at once; each run's output in its train.log", flush=True)
-    queue, pending, skipped, overall = list(runs), {}, 0, study_progress(len(runs))
+    print(f"{len(jobs)} runs on Ray ({args.address}), {workers} at once; each run's output in its train.log", flush=True)
+    queue, pending, skipped, overall = list(jobs), {}, 0, study_progress(len(jobs))
     while queue or pending:
         if queue and _timed_out(args, start):
             _say_timed_out(args, len(queue))
             queue = []
         while queue and len(pending) < workers:
-            run = queue.pop(0)
-            pending[remote.remote(args, *run, log=True)] = run
+            job = queue.pop(0)
+            pending[remote.remote(job[0], *job[1], log=True)] = job
         if not pending:
             break
         done = ray_engine.wait_one(list(pending))
-        run = pending.pop(done)
+        job = pending.pop(done)
         row = ray.get(done)
-        _report_run(*run, row)
+        _report_run(job, row)
         skipped += row is None
-        overall(len(runs) - len(queue) - len(pending))
+        overall(len(jobs) - len(queue) - len(pending))
         print(overall.line(), flush=True)
     return skipped
 
@@ -587,7 +593,7 @@ def main(argv: list[str] | None = None) -> int:
     planned = planned_runs(args)
     to_run = [run for run in planned if not finished(args.out / f"{run[0]}_{run[1]}_seed{run[2]}")] \
         if not args.report_only else []
-    held_elsewhere = (train_on_ray if args.address else train_here)(args, to_run)
+    held_elsewhere = (train_on_ray if args.address else train_here)(args, [(args, run, "") for run in to_run])
     # The report: every finished run, whichever process trained it.
     try:
         rows = [run_one(args, *run) for run in planned if finished(args.out / f"{run[0]}_{run[1]}_seed{run[2]}")]
