@@ -201,6 +201,7 @@ nav:
           - energy_report: api/spacearm_lab.energy_report.md
           - energy_front: api/spacearm_lab.energy_front.md
           - study: api/spacearm_lab.study.md
+          - ablation: api/spacearm_lab.ablation.md
           - stats: api/spacearm_lab.stats.md
           - search_space: api/spacearm_lab.search_space.md
           - tuning: api/spacearm_lab.tuning.md
