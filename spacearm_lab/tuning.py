@@ -63,7 +63,7 @@ import numpy as np
 import yaml
 
 from sb3_snn import checkpoints
-from spacearm_lab import ray_engine, recipe, train
+from spacearm_lab import progress, ray_engine, recipe, train
 from spacearm_lab.recipe import HYPERPARAMS
 from spacearm_lab.search_space import SEARCH_SPACE, SearchSpace, load_search_space
 
@@ -525,6 +525,10 @@ class _Driver:
         self.finished = {m: len(counts[m]["finished"]) for m in protocol.models}
         self.pending: dict[Any, tuple[str, int]] = {}
         self.failures = 0
+        # the sweep's own progress over every model's trials (its ETA from the pace of the recent ones)
+        self.overall = progress.PhaseProgress("sweep", protocol.trials * len(protocol.models), "trials", mode="off",
+                                              initial=sum(min(n, protocol.trials) for n in self.finished.values()),
+                                              clock=self.clock)
         left = sum(map(len, self.orphans.values()))
         print(f"tuning {', '.join(protocol.models)}: {protocol.trials} trials each of {protocol.budget} env steps, "
               f"{self.workers} at once on Ray ({args.address}); finished so far: "
@@ -580,6 +584,8 @@ class _Driver:
         outcome = (f"objective {result['value']:.2f}" if result["state"] == "complete"
                    else f"pruned at {result['pruned_at_step']} steps")
         print(f"{model} trial {number}: {outcome} ({self.finished[model]}/{self.protocol.trials})", flush=True)
+        self.overall(sum(min(n, self.protocol.trials) for n in self.finished.values()))
+        print(self.overall.line(), flush=True)
         self.report()   # after every finished trial, so a driver killed later loses no figure
         return True
 

@@ -152,6 +152,8 @@ def test_a_sweep_tunes_every_model_with_the_same_trials_and_continues_without_re
     space = tiny_space(tmp_path)
     argv = ["--space", str(space), "--models", "snn_multimodal", "ann_multimodal", "--out", str(out), *TINY]
     assert tuning.main(argv) == 0
+    printed = capsys.readouterr().out       # the sweep's own progress after each trial
+    assert "sweep: 1/4 trials (25%)" in printed and "sweep: 4/4 trials (100%)" in printed
     rows = _trials(out)
     assert sorted((r["model"], r["trial"], r["state"]) for r in rows) == [
         ("ann_multimodal", "0", "complete"), ("ann_multimodal", "1", "complete"),
