@@ -19,8 +19,8 @@ Written to ``--out`` (``runs/ablation``): one study folder per cell (``<cell>/<m
 ``runs.csv``), and ``ablation.json`` / ``ablation.md`` (per cell the lift rate's mean and IQM with
 95 % intervals, deterministic and sampled actions, the curriculum stage reached and the time to
 80 %; and ``P(recipe > cell)`` for each other cell, judged as one family of claims at coverage
-``1 - 0.05 / 3``, :mod:`spacearm_lab.stats`) and ``learning_curves.png`` (the training-time lift
-rate per cell).
+``1 - 0.05 / 3``, :mod:`spacearm_lab.stats`), ``learning_curves.png`` (the training-time lift
+rate per cell) and ``eval_curves.png`` (the lift rate of the deterministic evaluations during training).
 
     python examples/ablation.py                                        # snn_multimodal, seeds 0-2, 3M steps
     python examples/ablation.py --tuned results/tuning/tuned.yml --address local   # the tuned recipe, on Ray
@@ -134,6 +134,12 @@ def main(argv: list[str] | None = None) -> int:
     curves = {cell: [study.scalars(Path(r["run_dir"]), study.CURVE_TAG) for r in cell_rows]
               for cell, cell_rows in rows.items() if cell_rows}
     study_stats.plot_learning_curves(curves, args.out / "learning_curves.png")
+    evaluated = {cell: runs for cell, cell_rows in rows.items()
+                 if (runs := [study.scalars(Path(r["run_dir"]), study.EVAL_CURVE_TAG) for r in cell_rows])
+                 and any(len(steps) for steps, _ in runs)}
+    if evaluated:
+        study_stats.plot_learning_curves(evaluated, args.out / "eval_curves.png",
+                                         ylabel="lift rate, deterministic evaluations during training")
     print((args.out / "ablation.md").read_text())
     return 0
 

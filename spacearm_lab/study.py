@@ -16,6 +16,8 @@ then writes, in ``--out``:
   intervals, the probability of improvement for each of the paper's claims and the verdict, the
   energy saving both ways with its interval, the time to 80 % training-time lift success;
 * ``learning_curves.png``: training-time lift rate per model, IQM across runs with 95 % bands;
+* ``eval_curves.png``: the same of the deterministic evaluations during training (every
+  ``--periodic-eval-every`` env steps, the same unseen episodes each time; the primary protocol's curve);
 * ``success.png``: grasp and lift success per model in the training condition (mean, 95 % interval, runs);
 * ``reward_curves.png``: the mean episode return during training, per run;
 * ``reward_terms.png``: each reward term's per-episode mean across the three curriculum stages
@@ -90,8 +92,10 @@ STOCHASTIC_EVALUATION = f"{TRAIN_CONDITION}_stochastic"
 EVAL_CONDITIONS = (*CONDITIONS, STOCHASTIC_EVALUATION)
 #: The training-time outcome of the learning curves (``EpisodeOutcomeCallback`` in :mod:`spacearm_lab.train`).
 CURVE_TAG = "outcome/lifted"
-#: The training-time curves ``curves.csv`` keeps of every run.
-CURVES_TAGS = ("outcome/approached", "outcome/grasped", "outcome/lifted", "rollout/ep_rew_mean")
+#: The deterministic lift rate of the evaluations during training (``train.py --periodic-eval-every``).
+EVAL_CURVE_TAG = "eval/lifted"
+#: The training-time curves ``curves.csv`` keeps of every run, and the evaluations' curve beside them.
+CURVES_TAGS = ("outcome/approached", "outcome/grasped", "outcome/lifted", "rollout/ep_rew_mean", EVAL_CURVE_TAG)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -110,6 +114,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="scripted-expert episodes each run starts from (default: %(default)s, train.py's; "
                              "0: PPO and the curriculum alone)")
     parser.add_argument("--hyperparams", type=Path, default=recipe.HYPERPARAMS, help="PPO hyperparameters YAML")
+    parser.add_argument("--periodic-eval-every", type=int, default=100_000,
+                        help="env steps between each run's deterministic evaluations during training (their "
+                             "curve: eval_curves.png; 0: none; default: %(default)s)")
+    parser.add_argument("--periodic-eval-episodes", type=int, default=24,
+                        help="episodes of each of those evaluations (default: %(default)s)")
     parser.add_argument("--checkpoint-every", type=int, default=train.TrainArgs.checkpoint_every,
                         help="env steps between each run's checkpoints (a run cut short continues from its last)")
     parser.add_argument("--reps", type=int, default=study_stats.BOOTSTRAP_REPS, help="bootstrap replications")
@@ -146,8 +155,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     unknown = [m for m in args.models if m not in known]
     if unknown:
         parser.error(f"--models must be among {sorted(known)}, got {unknown}")
-    if args.total_timesteps < 1 or args.trials < 1 or args.eval_envs < 1 or args.n_envs < 1:
-        parser.error("--total-timesteps, --n-envs, --trials and --eval-envs must be >= 1")
+    if args.total_timesteps < 1 or args.trials < 1 or args.eval_envs < 1 or args.n_envs < 1 \
+            or args.periodic_eval_episodes < 1:
+        parser.error("--total-timesteps, --n-envs, --trials, --eval-envs and --periodic-eval-episodes must be >= 1")
+    if args.periodic_eval_every < 0:
+        parser.error("--periodic-eval-every must be >= 0")
     tuning_seeds = load_search_space().sweep["seed_base"]
     for name in ("seeds", "unimodal_seeds"):
         seeds = getattr(args, name)
@@ -296,7 +308,8 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
             policy=policy, obs_mode=obs_mode, seed=seed, total_timesteps=args.total_timesteps,
             n_envs=args.n_envs, checkpoint_every=args.checkpoint_every, out=run_dir, hyperparams=hyperparams,
             demo_episodes=args.demo_episodes, eval_episodes=1, progress=False,
-            curriculum=args.curriculum,
+            curriculum=args.curriculum, periodic_eval_every=args.periodic_eval_every,
+            periodic_eval_episodes=args.periodic_eval_episodes,
             torch_threads=args.cpus_per_run if args.address else 1, **fields))
         if code != 0:
             raise SystemExit(code)
@@ -343,12 +356,18 @@ def lift_curves(rows: list[dict]) -> dict[str, list[tuple[np.ndarray, np.ndarray
     return curves
 
 
+def curve_column(tag: str) -> str:
+    """The column of ``tag`` in ``curves.csv``: its last part (``lifted``), ``eval_lifted`` for an evaluation's."""
+    return f"eval_{tag.split('/')[-1]}" if tag.startswith("eval/") else tag.split("/")[-1]
+
+
 def write_curves(rows: list[dict], path: Path) -> None:
     """Every run's training-time curves (``CURVES_TAGS``, as logged at each rollout end) as one CSV:
-    ``model, seed, env_steps`` and a column per tag, so a committed study needs no TensorBoard files."""
+    ``model, seed, env_steps`` and a column per tag (:func:`curve_column`), so a committed study needs
+    no TensorBoard files."""
     with open(path, "w", newline="") as f:
         writer = csv.writer(f)
-        writer.writerow(["model", "seed", "env_steps", *(tag.split("/")[-1] for tag in CURVES_TAGS)])
+        writer.writerow(["model", "seed", "env_steps", *(curve_column(tag) for tag in CURVES_TAGS)])
         for r in rows:
             by_step: dict[int, dict[str, float]] = {}
             curves = run_curves(Path(r["run_dir"]))
@@ -360,13 +379,14 @@ def write_curves(rows: list[dict], path: Path) -> None:
                                                                  for t in CURVES_TAGS)])
 
 
-def read_lift_curves(path: Path) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
-    """:func:`lift_curves` from the CSV :func:`write_curves` wrote (runs in the file's order)."""
+def read_lift_curves(path: Path, tag: str = CURVE_TAG) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
+    """:func:`lift_curves` from the CSV :func:`write_curves` wrote (runs in the file's order); with
+    ``tag`` :data:`EVAL_CURVE_TAG`, the evaluations' curves (none from a file without that column)."""
     runs: dict[tuple[str, str], list[tuple[int, float]]] = {}
-    column = CURVE_TAG.split("/")[-1]
+    column = curve_column(tag)
     with open(path) as f:
         for row in csv.DictReader(f):
-            if row[column] != "":
+            if row.get(column, "") not in ("", None):
                 runs.setdefault((row["model"], row["seed"]), []).append((int(row["env_steps"]), float(row[column])))
     curves: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
     for (model, _), points in runs.items():
@@ -448,7 +468,7 @@ def write_energy_table(rows: list[dict], out: Path) -> None:
 
 #: What ``--export`` copies as it is of the study's folder (``runs.csv`` is rewritten to name the
 #: copies) and of each run's.
-STUDY_FILES = ("curves.csv", "stats.json", "stats.md", "learning_curves.png", "success.png",
+STUDY_FILES = ("curves.csv", "stats.json", "stats.md", "learning_curves.png", "eval_curves.png", "success.png",
                "reward_curves.png", "reward_terms.png", "energy_multimodal.md", "energy_multimodal.csv",
                "energy_unimodal.md", "energy_unimodal.csv")
 EXPORTED_RUN_FILES = ("args.json", "run.json", "summary.json", "final_model.zip", "final_vecnormalize.pkl",
@@ -616,6 +636,10 @@ def main(argv: list[str] | None = None) -> int:
     stats = study_stats.write(args.out, rows, read_lift_curves(args.out / "curves.csv"), EVAL_CONDITIONS,
                               TRAIN_CONDITION, args.reps)
     plot_success(rows, stats, args.out / "success.png")
+    evaluated = read_lift_curves(args.out / "curves.csv", EVAL_CURVE_TAG)
+    if evaluated:
+        study_stats.plot_learning_curves(evaluated, args.out / "eval_curves.png",
+                                         ylabel="lift rate, deterministic evaluations during training")
     plot_reward_curves(rows, args.out / "reward_curves.png")
     terms_run = next((r for r in rows if r["model"] == "snn_multimodal"), rows[0])
     plot_reward_terms(Path(terms_run["run_dir"]), args.out / "reward_terms.png")

@@ -34,7 +34,7 @@ def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
                "--seeds", "0", "1", "--reps", "200", "--total-timesteps", "128", "--n-envs", "1", "--trials", "1",
                "--eval-envs", "1",
                "--demo-episodes", "1", "--checkpoint-every", "64", "--hyperparams", str(_tiny_hyperparams(tmp_path)),
-               "--out", str(out)]
+               "--periodic-eval-every", "64", "--periodic-eval-episodes", "1", "--out", str(out)]
     result = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert result.returncode == 0, result.stderr
     with open(out / "runs.csv") as f:
@@ -60,7 +60,7 @@ def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
     assert float(snn["energy/T"]) == recipe_t and float(ann["energy/T"]) == 1
     assert 0 < float(snn["energy/paper_nJ"]) < float(snn["energy/executed_nJ"])
     assert 0 < float(ann["energy/paper_nJ"]) < float(ann["energy/executed_nJ"])
-    for name in ("success.png", "reward_curves.png", "reward_terms.png", "learning_curves.png"):
+    for name in ("success.png", "reward_curves.png", "reward_terms.png", "learning_curves.png", "eval_curves.png"):
         assert (out / name).stat().st_size > 5_000, name
     stats = json.loads((out / "stats.json").read_text())
     assert stats["mujoco"] == {mujoco.__version__: 4} and f"MuJoCo: {mujoco.__version__} (4 runs)." in (
@@ -80,7 +80,12 @@ def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
         curve_rows = list(csv.DictReader(f))
     assert {(r["model"], r["seed"]) for r in curve_rows} <= {(r["model"], r["seed"]) for r in rows}
     # (128 steps finish no 400-step episode, so these runs have no points yet: test_curves_csv_... has some)
-    assert (out / "curves.csv").read_text().startswith("model,seed,env_steps,approached,grasped,lifted,ep_rew_mean")
+    assert (out / "curves.csv").read_text().startswith("model,seed,env_steps,approached,grasped,lifted,ep_rew_mean,"
+                                                       "eval_lifted")
+    # the deterministic evaluations during training, every 64 steps: their curve of every run
+    evaluated = study.read_lift_curves(out / "curves.csv", study.EVAL_CURVE_TAG)
+    assert {m: [list(steps) for steps, _ in runs] for m, runs in evaluated.items()} == {
+        m: [[64, 128], [64, 128]] for m in ("snn_multimodal", "ann_multimodal")}
     alone = tmp_path / "committed"
     alone.mkdir()
     (alone / "curves.csv").write_text((out / "curves.csv").read_text())
