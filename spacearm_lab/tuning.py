@@ -646,6 +646,7 @@ def plot_trials(rows: list[dict[str, Any]], path: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     models = list(dict.fromkeys(r["model"] for r in rows))
     if not models:
@@ -662,6 +663,7 @@ def plot_trials(rows: list[dict[str, Any]], path: Path) -> None:
             best = max(done, key=lambda r: (r["objective"], -r["trial"]))
             ax.plot([best["trial"]], [best["objective"]], "o", mfc="none", mec="tab:red", ms=12, label="chosen")
         ax.set(title=model, xlabel="trial", ylim=(-0.05, 1.05))
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))   # trials are numbered
     axes[0][0].set_ylabel("lift rate (objective)")
     axes[0][0].legend(fontsize=7, loc="lower right")
     fig.tight_layout()
