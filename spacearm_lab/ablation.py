@@ -129,18 +129,21 @@ def main(argv: list[str] | None = None) -> int:
         if cell_rows:
             _write_rows(cell_rows, args.out / cell / "runs.csv")
     report = analyze(rows, args.reps)
+    markdown = to_markdown(report, args)
     (args.out / "ablation.json").write_text(json.dumps(report, indent=2))
-    (args.out / "ablation.md").write_text(to_markdown(report, args))
-    curves = {cell: [study.scalars(Path(r["run_dir"]), study.CURVE_TAG) for r in cell_rows]
-              for cell, cell_rows in rows.items() if cell_rows}
-    study_stats.plot_learning_curves(curves, args.out / "learning_curves.png")
-    evaluated = {cell: runs for cell, cell_rows in rows.items()
-                 if (runs := [study.scalars(Path(r["run_dir"]), study.EVAL_CURVE_TAG) for r in cell_rows])
-                 and any(len(steps) for steps, _ in runs)}
+    (args.out / "ablation.md").write_text(markdown)
+    # every run's curves read once: the training-time lift rate and the evaluations' beside it
+    run_curves = {cell: [study.run_curves(Path(r["run_dir"])) for r in cell_rows] for cell, cell_rows in rows.items()
+                  if cell_rows}
+    empty = (np.zeros(0, dtype=np.int64), np.zeros(0))
+    study_stats.plot_learning_curves({cell: [c.get(study.CURVE_TAG, empty) for c in runs]
+                                      for cell, runs in run_curves.items()}, args.out / "learning_curves.png")
+    evaluated = {cell: [c.get(study.EVAL_CURVE_TAG, empty) for c in runs] for cell, runs in run_curves.items()
+                 if any(study.EVAL_CURVE_TAG in c for c in runs)}
     if evaluated:
         study_stats.plot_learning_curves(evaluated, args.out / "eval_curves.png",
                                          ylabel="lift rate, deterministic evaluations during training")
-    print((args.out / "ablation.md").read_text())
+    print(markdown)
     return 0
 
 

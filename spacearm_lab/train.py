@@ -245,9 +245,13 @@ class _PeriodicEvaluationCallback(BaseCallback):
         self.args, self.train_venv, self.hook = args, venv, hook
         self.next_due = 0
 
-    def _on_training_start(self) -> None:
+    def _schedule_next(self) -> None:
+        """The next evaluation at the first multiple of the interval after the current step."""
         every = self.args.periodic_eval_every
         self.next_due = (self.num_timesteps // every + 1) * every
+
+    def _on_training_start(self) -> None:
+        self._schedule_next()
 
     def _on_step(self) -> bool:
         return True
@@ -255,8 +259,7 @@ class _PeriodicEvaluationCallback(BaseCallback):
     def _on_rollout_end(self) -> None:
         if self.num_timesteps < self.next_due:
             return
-        every = self.args.periodic_eval_every
-        self.next_due = (self.num_timesteps // every + 1) * every
+        self._schedule_next()
         rates = evaluate_during_training(self.model, self.train_venv, self.args)
         for flag, rate in rates.items():
             self.logger.record(f"eval/{flag}", rate)
@@ -419,8 +422,8 @@ def _demonstrations(args: TrainArgs, model: PPO, venv: VecNormalize, stage: int,
     demos = recipe.collect_demonstrations(run_env_kwargs(args, stage), args.n_envs, args.demo_episodes,
                                           model.gamma, args.seed, batched=args.vec_env == "batched", progress=mode)
     demos.save(kept)
-    if resumed:
-        return demonstrations.Demonstrations.load(kept)
+    if resumed:   # as a resumed run reads them back (raw observations: the run's statistics normalise them)
+        return dataclasses.replace(demos, obs=None, stats=None)
     venv.obs_rms, venv.ret_rms = demos.stats.obs_rms.copy(), demos.stats.ret_rms.copy()
     recipe.warm_start(model.policy, demos, args.demo_epochs, args.demo_log_std, args.seed, progress=mode)
     return demos

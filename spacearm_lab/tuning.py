@@ -427,10 +427,7 @@ def sweep(args: SweepArgs) -> int:
     if args.report_only:
         return report_only(args)
     ray_engine.require_ray()
-    try:
-        import optuna  # noqa: F401
-    except ImportError:
-        raise SystemExit(f"tuning needs Optuna, in the 'ray' optional extra: {ray_engine.INSTALL_HINT}") from None
+    _require_optuna("tuning")
     try:
         space = load_search_space(args.space)
         _sampler(space), _pruner(space)
@@ -459,10 +456,7 @@ def sweep(args: SweepArgs) -> int:
 def report_only(args: SweepArgs) -> int:
     """The report of the sweep in ``args.out`` from its journal, in this process (no Ray, nothing
     trained; the sweep's wall time is the one its drivers recorded); the exit code (2: no sweep there)."""
-    try:
-        import optuna  # noqa: F401
-    except ImportError:
-        raise SystemExit(f"the report needs Optuna, in the 'ray' optional extra: {ray_engine.INSTALL_HINT}") from None
+    _require_optuna("the report")
     if not (args.out / "sweep.json").is_file() or not (args.out / JOURNAL).is_file():
         print(f"--report-only: no sweep in {args.out} (no sweep.json and {JOURNAL})", file=sys.stderr)
         return 2
@@ -475,6 +469,14 @@ def report_only(args: SweepArgs) -> int:
     print(f"wrote {args.out / 'trials.csv'}, {args.out / 'tuned.yml'}, {args.out / 'tuned.md'}, "
           f"{args.out / 'compute.json'} and the figures")
     return 0
+
+
+def _require_optuna(what: str) -> None:
+    """:raises SystemExit: naming ``what`` needs Optuna and the extra that installs it, without Optuna."""
+    try:
+        import optuna  # noqa: F401
+    except ImportError:
+        raise SystemExit(f"{what} needs Optuna, in the 'ray' optional extra: {ray_engine.INSTALL_HINT}") from None
 
 
 def _train_fields(space: SearchSpace) -> list[str]:
@@ -527,13 +529,16 @@ class _Driver:
         self.failures = 0
         # the sweep's own progress over every model's trials (its ETA from the pace of the recent ones)
         self.overall = progress.PhaseProgress("sweep", protocol.trials * len(protocol.models), "trials", mode="off",
-                                              initial=sum(min(n, protocol.trials) for n in self.finished.values()),
-                                              clock=self.clock)
+                                              initial=self._finished_in_all(), clock=self.clock)
         left = sum(map(len, self.orphans.values()))
         print(f"tuning {', '.join(protocol.models)}: {protocol.trials} trials each of {protocol.budget} env steps, "
               f"{self.workers} at once on Ray ({args.address}); finished so far: "
               + ", ".join(f"{m} {self.finished[m]}" for m in protocol.models)
               + (f"; continuing {left} left running" if left else ""), flush=True)
+
+    def _finished_in_all(self) -> int:
+        """The finished trials of every model, each model's counted up to its ``trials``."""
+        return sum(min(n, self.protocol.trials) for n in self.finished.values())
 
     def _in_flight(self, model: str) -> int:
         return sum(1 for m, _ in self.pending.values() if m == model)
@@ -584,7 +589,7 @@ class _Driver:
         outcome = (f"objective {result['value']:.2f}" if result["state"] == "complete"
                    else f"pruned at {result['pruned_at_step']} steps")
         print(f"{model} trial {number}: {outcome} ({self.finished[model]}/{self.protocol.trials})", flush=True)
-        self.overall(sum(min(n, self.protocol.trials) for n in self.finished.values()))
+        self.overall(self._finished_in_all())
         print(self.overall.line(), flush=True)
         self.report()   # after every finished trial, so a driver killed later loses no figure
         return True
