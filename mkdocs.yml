@@ -139,6 +139,7 @@ nav:
           - env: api/gym_spacearm.env.md
           - vector: api/gym_spacearm.vector.md
           - engine: api/gym_spacearm.engine.md
+          - kernels: api/gym_spacearm.kernels.md
           - backend: api/gym_spacearm.backend.md
           - warp_backend: api/gym_spacearm.warp_backend.md
           - layout: api/gym_spacearm.layout.md

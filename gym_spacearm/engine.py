@@ -25,26 +25,17 @@ from typing import Any, Mapping, Sequence
 import mujoco
 import numpy as np
 
+from gym_spacearm import kernels as K
 from gym_spacearm import rewards as R
 from gym_spacearm.backend import SimulationBackend
-from gym_spacearm.cabin_air import inertia_box, object_air_wrench, wrench_coefficients
-from gym_spacearm.control import (
-    CONTROL_MODES,
-    HOME_ARM_QPOS,
-    N_ARM_JOINTS,
-    ControlConfig,
-    finger_command,
-    finger_servo_targets,
-    joint_targets,
-)
+from gym_spacearm.cabin_air import inertia_box, wrench_coefficients
+from gym_spacearm.control import CONTROL_MODES, HOME_ARM_QPOS, N_ARM_JOINTS, ControlConfig
 from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, SUCCESS_KEYS, Stage, check_stage, check_stages
 from gym_spacearm.layout import LAYOUTS, MODALITIES, Layout
-from gym_spacearm.measure import Readings, measure
 from gym_spacearm.microgravity import DEFAULT_VARIANTS, Conditions, MicrogravityConfig, check_variants
 from gym_spacearm.objects import OBJECT_KINDS, object_kind_index
 from gym_spacearm.ops import NUMPY, namespace
 from gym_spacearm.start import PAD_TOP, ResetConfig, StartDraw, draw_start, half_height
-from gym_spacearm.vecmath import QUAT_TO_MATRIX, clip, cross
 
 #: Physics steps of 4 ms (the MJCF's timestep) per control step: 5, so the controller runs at 50 Hz
 #: (``dt = 0.02 s``). 4 ms halves the physics cost of 2 ms and held every scripted grasp.
@@ -233,6 +224,41 @@ class StepResult:
     peak_contact_force: np.ndarray
     #: The reward terms' names, in the order of the columns of ``weighted`` and ``raw``.
     terms: tuple[str, ...] = R.REWARD_TERMS
+    #: The float and boolean blocks the fields are views of (:func:`kernels.settle_worlds`).
+    blocks: tuple[np.ndarray, np.ndarray] | None = None
+
+    @classmethod
+    def from_blocks(cls, floats: np.ndarray, bits: np.ndarray, stage: np.ndarray, errors: dict[int, str],
+                    terms: tuple[str, ...], public=lambda a: a) -> StepResult:
+        """The result whose fields are views of the compiled step's blocks (``public`` turns a host
+        array into the backend's kind)."""
+        t, base = len(terms), 2 * len(terms)
+        peaks = base + K.O_PEAKS
+        return cls(reward=public(floats[:, base + K.O_REWARD]), terminated=public(bits[:, K.B_TERMINATED]),
+                   diverged=public(bits[:, K.B_DIVERGED]), errors=errors, weighted=public(floats[:, t:base]),
+                   raw=public(floats[:, :t]), flags=public(bits[:, :len(SUCCESS_KEYS)]),
+                   is_success=public(bits[:, K.B_SUCCESS]), stage=public(stage),
+                   lift=public(floats[:, base + K.O_LIFT]), carry=public(floats[:, base + K.O_CARRY]),
+                   peak_contact_speed=public(floats[:, peaks]), peak_pad_force=public(floats[:, peaks + 1]),
+                   peak_contact_force=public(floats[:, peaks + 2]), terms=terms, blocks=(floats, bits))
+
+    def world_info(self, world: int = 0) -> dict[str, Any]:
+        """World ``world``'s info keys (those of :meth:`info_columns`) as Python numbers."""
+        floats, bits = self.blocks if self.blocks is not None else (None, None)
+        if floats is None:
+            return {key: column[world].item() for key, column in self.info_columns().items()}
+        t = len(self.terms)
+        values, flags = floats[world].tolist(), bits[world].tolist()
+        info = dict(zip(self._info_names(), values[t:2 * t] + values[:t], strict=True))
+        info.update(zip(SUCCESS_KEYS, flags, strict=False))
+        base = 2 * t
+        info.update(is_success=flags[K.B_SUCCESS], stage=int(self.stage[world]), lift=values[base + K.O_LIFT],
+                    carry=values[base + K.O_CARRY], peak_contact_speed=values[base + K.O_PEAKS],
+                    peak_pad_force=values[base + K.O_PEAKS + 1], peak_contact_force=values[base + K.O_PEAKS + 2])
+        return info
+
+    def _info_names(self) -> list[str]:
+        return [f"reward_{term}" for term in self.terms] + [f"raw_{term}" for term in self.terms]
 
     def info_columns(self) -> dict[str, np.ndarray]:
         """The step's info keys (``reward_<term>``, ``raw_<term>``, the success flags, ``is_success``,
@@ -274,19 +300,15 @@ class GraspEngine:
                  layouts: Mapping[str, Layout] = LAYOUTS) -> None:
         self.backend, self.settings = backend, settings
         self.layouts = dict(layouts)
-        self.index = ModelIndex(backend.model)
+        self.index = ix = ModelIndex(backend.model)
         self.num_worlds = n = backend.num_worlds
         self.control_dt = backend.model.opt.timestep * settings.frame_skip
         self.qpos0 = backend.model.qpos0.copy()
-        # Live arrays of the simulator.
+        # Live arrays of the simulator, as the backend gives them (for a reset's writes) ...
         self._qpos, self._qvel, self._ctrl = (backend.state(k) for k in ("qpos", "qvel", "ctrl"))
-        #: The arrays' namespace (numpy, or torch on the backend's device).
+        #: The arrays' namespace (numpy, or torch for a backend whose arrays are tensors).
         self.xp = namespace(self._qpos)
-        self._site_xpos, self._site_xquat = backend.output("site_xpos"), backend.output("site_xquat")
-        self._xpos, self._xquat, self._xipos = (backend.output(k) for k in ("xpos", "xquat", "xipos"))
-        self._xiquat, self._xfrc_applied = backend.output("xiquat"), backend.state("xfrc_applied")
-        self._cvel, self._cdof = backend.output("cvel"), backend.output("cdof")
-        self._subtree_com, self._sensordata = backend.output("subtree_com"), backend.output("sensordata")
+        self._xpos, self._xfrc_applied = backend.output("xpos"), backend.state("xfrc_applied")
         self._body_mass = backend.model_field("body_mass")
         self._body_inertia = backend.model_field("body_inertia")
         self._geom_size = backend.model_field("geom_size")
@@ -295,51 +317,82 @@ class GraspEngine:
         self._geom_rgba = backend.model_field("geom_rgba")
         self._geom_friction = backend.model_field("geom_friction")
         self._gainprm = backend.model_field("actuator_gainprm")
-        # Constants of the task, as arrays (on the backend's device); the object kinds' on the host,
-        # where a reset draws.
-        dev = self.device_array
+        # ... and as numpy views of the same memory, which the compiled step reads and writes.
+        sim = {name: host_view(backend.state(name)) for name in ("qpos", "qvel", "ctrl", "xfrc_applied")}
+        sim.update({name: host_view(backend.output(name)) for name in (
+            "site_xpos", "site_xquat", "xpos", "xquat", "xipos", "xiquat", "cvel", "cdof", "subtree_com", "sensordata")})
+        self._sim = sim
+        # Constants of the task.
         self._term_names = tuple(t.name for t in settings.reward_terms)
-        self._weights = dev(np.array([[s.weight(t) for t in self._term_names] for s in settings.stages]))
-        self._success_index = dev(np.array([SUCCESS_KEYS.index(s.success_key) for s in settings.stages]))
+        self._weights = np.array([[s.weight(t) for t in self._term_names] for s in settings.stages])
+        self._success_index = np.array([SUCCESS_KEYS.index(s.success_key) for s in settings.stages])
+        # Each term's column among the built-in ones (-1: a user's term, computed on the frame).
+        builtin = {t.name: k for k, t in enumerate(R.DEFAULT_REWARD_TERMS)}
+        self._term_columns = np.array([builtin[t.name] if t in R.DEFAULT_REWARD_TERMS else -1
+                                       for t in settings.reward_terms])
+        self._user_terms = [(k, t) for k, t in enumerate(settings.reward_terms) if self._term_columns[k] < 0]
         self._kind_side = np.array([k.side for k in OBJECT_KINDS])
         self._kind_mass = np.array([k.mass for k in OBJECT_KINDS])
         self._kind_rgba = np.array([k.rgba for k in OBJECT_KINDS])
-        self._rows = dev(np.arange(n))
-        ix = self.index
-        self._arm_range, self._arm_low, self._qpos_scale = dev(ix.arm_range), dev(ix.arm_low), dev(ix.qpos_scale)
-        self._divergence_ids = dev(_DIVERGENCE_IDS)
-        # The index arrays a step reads with, on the device (the model's ids, :class:`ModelIndex`).
-        (self._arm_qadr, self._arm_dadr, self._pad_force_idx, self._arm_act, self._finger_act,
-         self._contact_sites, self._contact_bodies, self._finger_points, self._gripper_force_idx, self._finger_dadr) = (
-            dev(getattr(ix, name)) for name in ("arm_qadr", "arm_dadr", "pad_force_idx", "arm_act",
-                                                "finger_act", "contact_sites", "contact_bodies", "finger_points",
-                                                "gripper_force_idx", "finger_dadr"))
-        # The one episode state.
-        self.pending_stage = np.full(n, settings.stage)   # host: read only at a reset
-        self.stage = dev(np.full(n, settings.stage))
+        self._reward_vector = K.config_vector(settings.reward_config)
+        self._control_vector = K.config_vector(settings.control_config)
+        self._divergence_ids = _DIVERGENCE_IDS
+        self._bodies = np.array([ix.grip_body, ix.grip_root, ix.obj_body, ix.obj_root, ix.cabin_sensor])
+        self._contact_sites = ix.contact_sites.astype(np.int64)
+        observation_columns = []
+        for m in ("geometry", "tactile"):
+            layout = self.layouts[m]
+            unknown = [name for name, *_ in layout.entries if name not in K.FRAME_COLUMNS]
+            if unknown:
+                raise ValueError(f"layouts[{m!r}] names {unknown}, which are not quantities of the frame; "
+                                 f"the frame's are {sorted(K.FRAME_COLUMNS)}")
+            columns = np.concatenate([K.FRAME_COLUMNS[name] + np.arange(size) for name, size, *_ in layout.entries])
+            observation_columns.append((columns, layout.low.astype(float), layout.high.astype(float)))
+        #: Each of the geometry and tactile observations' slots: its frame column and bounds.
+        self._observation_columns = tuple(observation_columns)
+        # The one episode state (numpy; a tensor backend's users see it through views of the same memory).
+        self.pending_stage = np.full(n, settings.stage)   # read only at a reset
+        self._stage = np.full(n, settings.stage)
         self.conditions: list[Conditions] = [Conditions(settings.variant[0], 0)] * n
-        self.side = dev(np.zeros(n))
+        self._side = np.zeros(n)
         # The constants of the air's wrench on each world's object (cabin_air.wrench_coefficients).
-        self.air_coefficients = tuple(dev(c) for c in wrench_coefficients(np.ones((n, 3)), 0.0, 0.0))
-        self._quat_to_matrix = dev(QUAT_TO_MATRIX)
-        self.air_wrench = dev(np.zeros((n, 6)))  # the air's [force N, torque N m] in xfrc_applied now
-        self.object_start = dev(np.zeros((n, 3)))
-        self.hold_origin = dev(np.full(n, np.nan))
-        self.previous_action = dev(np.zeros((n, settings.action_dim)))
-        self.success_latched = dev(np.zeros(n, dtype=bool))
-        self.peak_contact_speed = dev(np.zeros(n))
-        self.peak_pad_force = dev(np.zeros(n))
-        self.peak_contact_force = dev(np.zeros(n))
-        self.observations = {m: dev(np.zeros((n, len(self.layouts[m])), dtype=np.float32)) for m in MODALITIES}
-        self.frame: dict[str, Any] = {}
+        self._air_coefficients = tuple(np.ascontiguousarray(c) for c in wrench_coefficients(np.ones((n, 3)), 0.0, 0.0))
+        self._air_wrench = np.zeros((n, 6))  # the air's [force N, torque N m] in xfrc_applied now
+        self._object_start = np.zeros((n, 3))
+        self._hold_origin = np.full(n, np.nan)
+        self._previous_action = np.zeros((n, settings.action_dim))
+        self._success_latched = np.zeros(n, dtype=bool)
+        self._peaks = np.zeros((n, 3))      # the episode's peak contact speed, pad force, contact force
+        self._observations = {m: np.zeros((n, len(self.layouts[m])), dtype=np.float32) for m in MODALITIES}
         # What each world's speed and separation monitor uses: the last frame's p_obj - p_mid (m) and
         # object velocity (m/s).
-        self._target_offset = dev(np.zeros((n, 3)))
-        self._target_velocity = dev(np.zeros((n, 3)))
+        self._target_offset = np.zeros((n, 3))
+        self._target_velocity = np.zeros((n, 3))
+        # The frame, and a step's results, in buffers the compiled step fills.
+        self._frame = np.zeros((n, K.FRAME_WIDTH))
+        self._flags = np.zeros((n, len(K.FLAG_FIELDS)), dtype=bool)
+        self._builtin = np.zeros((n, len(R.DEFAULT_REWARD_TERMS)))
+        self._measured = False
+        public = self._public
+        self.observations = {m: public(v) for m, v in self._observations.items()}
+        self.frame: dict[str, Any] = {}
+        for name, width in K.FRAME_FIELDS:
+            c = K.FRAME_COLUMNS[name]
+            self.frame[name] = public(self._frame[:, c] if width == 1 else self._frame[:, c:c + width])
+        for k, name in enumerate(K.FLAG_FIELDS):
+            self.frame[name] = public(self._flags[:, k])
+        (self.stage, self.side, self.hold_origin, self.object_start, self.previous_action, self.success_latched,
+         self.air_wrench) = (public(a) for a in (self._stage, self._side, self._hold_origin, self._object_start,
+                                                 self._previous_action, self._success_latched, self._air_wrench))
+        self.air_coefficients = tuple(public(c) for c in self._air_coefficients)
 
     # ------------------------------------------------------------------ arrays
+    def _public(self, values: np.ndarray):
+        """A host array as users of this backend see it: itself, or a tensor sharing its memory."""
+        return values if self.xp is NUMPY else self.xp.torch.from_numpy(values)
+
     def device_array(self, values: np.ndarray):
-        """A host array as one of the engine's (itself for numpy; a tensor on the backend's device)."""
+        """A host array as one of the backend's kind (itself for numpy; a tensor on its device)."""
         return values if self.xp is NUMPY else self.xp.asarray(values, self._qpos)
 
     def _put(self, target, index, values) -> None:
@@ -413,70 +466,133 @@ class GraspEngine:
         ctrl[:, ix.adhesion_act] = attached
         put(self._ctrl, ids, ctrl)
         # The episode state.
-        put(self.stage, ids, self.pending_stage[ids])
+        self._stage[ids] = self.pending_stage[ids]
         for i, c in zip(ids.tolist(), conditions, strict=True):
             self.conditions[i] = c
-        put(self.side, ids, side)
+        self._side[ids] = side
         air = s.microgravity_config
         box = inertia_box(mass, np.repeat(inertia[:, None], 3, axis=1))
-        for target, values in zip(self.air_coefficients, wrench_coefficients(box, air.air_density, air.air_viscosity),
-                                  strict=True):
-            put(target, ids, values)
-        self.object_start[ids] = self._xpos[ids, body]
-        self.hold_origin[ids] = np.nan
-        self.air_wrench[ids] = 0.0                # the reset cleared xfrc_applied
-        self.previous_action[ids] = 0.0
-        self.success_latched[ids] = False
-        self.peak_contact_speed[ids] = 0.0
-        self.peak_pad_force[ids] = 0.0
-        self.peak_contact_force[ids] = 0.0
-        put(self.observations["semantic"], ids, self.layouts["semantic"].pack(
+        for target, values in zip(self._air_coefficients,
+                                  wrench_coefficients(box, air.air_density, air.air_viscosity), strict=True):
+            target[ids] = values
+        self._object_start[ids] = self._sim["xpos"][ids, body]
+        self._hold_origin[ids] = np.nan
+        self._air_wrench[ids] = 0.0                # the reset cleared xfrc_applied
+        self._previous_action[ids] = 0.0
+        self._success_latched[ids] = False
+        self._peaks[ids] = 0.0
+        self._observations["semantic"][ids] = self.layouts["semantic"].pack(
             {"kind_onehot": np.eye(len(OBJECT_KINDS))[kind], "side": side, "mass": mass, "attached": attached},
-            (len(ids),)))
-        # Every world's frame and observation, current (the others' are unchanged by a forward of ids).
-        frame = self._measure()
-        self.frame = frame
-        live = np.zeros(self.num_worlds, dtype=bool)
-        live[ids] = True
-        self._commit_frame(frame, self.device_array(live))
+            (len(ids),))
+        # The new episodes' frames and observations (the other worlds' are unchanged by a forward of ids).
+        worlds = np.zeros(self.num_worlds, dtype=bool)
+        worlds[ids] = True
+        self._observe(worlds, commit=True)
 
     # ------------------------------------------------------------------ step
     def step(self, actions: np.ndarray) -> StepResult:
         """Advance every world by one control step with ``actions`` ``(N, action_dim)`` (checked, clipped)."""
-        s, xp = self.settings, self.xp
-        self.apply_controls(actions)
-        self.apply_cabin_air()
-        self.backend.step(s.frame_skip)
-        diverged, errors = self._divergence()
-        with xp.errstate(invalid="ignore", over="ignore"):  # a diverged world may hold NaN: it is masked
-            f = self._measure()
-            flags = xp.concatenate([f[k][:, None] for k in SUCCESS_KEYS], axis=-1)       # (N, 3)
-            success = flags[self._rows, self._success_index[self.stage - 1]]
-            context = R.RewardContext(f, actions, self.previous_action, success, s.reward_config)
-            raw_terms = xp.concatenate([self._term_column(term, context) for term in s.reward_terms], axis=-1)
-        weighted = raw_terms * self._weights[self.stage - 1]
-        live = ~diverged
-        if errors:  # a diverged world scores nothing and keeps its last observation and frame
-            weighted[diverged] = 0.0
-            raw_terms[diverged] = 0.0
-            flags[diverged] = False
-            success[diverged] = False
-            for key, value in self.frame.items():
-                f[key] = xp.where(diverged.reshape((-1,) + (1,) * (value.ndim - 1)), value, f[key])
-        self.success_latched |= success
-        self.previous_action[:] = actions
-        self.frame = f
-        self._commit_frame(f, live)
-        return StepResult(
-            # sequential, in the terms' order (``sum`` over the terms, as a reader adds them up)
-            reward=xp.cumsum(weighted, axis=-1)[:, -1], terminated=f["out_of_workspace"] & live, diverged=diverged,
-            errors=errors,
-            weighted=weighted, raw=raw_terms, flags=flags, is_success=self.success_latched & live,
-            stage=xp.copy(self.stage), lift=xp.where(diverged, 0.0, f["lift"]),
-            carry=xp.where(diverged, 0.0, f["carry"]),
-            peak_contact_speed=xp.copy(self.peak_contact_speed), peak_pad_force=xp.copy(self.peak_pad_force),
-            peak_contact_force=xp.copy(self.peak_contact_force),
-            terms=self._term_names)
+        actions = self._host_actions(actions)
+        self._control(actions)
+        self.backend.step(self.settings.frame_skip)
+        return self._settle(actions)
+
+    def _host_actions(self, actions) -> np.ndarray:
+        """``actions`` as a C-contiguous float64 numpy array ``(N, action_dim)``."""
+        if type(actions) is not np.ndarray:
+            actions = self.xp.to_numpy(actions)
+        if actions.dtype != np.float64 or not actions.flags.c_contiguous:
+            actions = np.ascontiguousarray(actions, dtype=np.float64)
+        if actions.shape != self._previous_action.shape:
+            raise ValueError(f"actions must have shape {self._previous_action.shape} (worlds, action_dim), "
+                             f"got {actions.shape}")
+        return actions
+
+    def _control(self, actions: np.ndarray, air: bool = True) -> None:
+        """The control law into every world's controls and, with ``air``, the cabin air's wrench."""
+        sim, ix = self._sim, self.index
+        K.control_worlds(actions, sim["qpos"], sim["qvel"], sim["ctrl"], sim["site_xpos"], sim["cdof"],
+                         sim["subtree_com"], sim["xiquat"], sim["xfrc_applied"], self._target_offset,
+                         self._target_velocity, self._frame, self._air_coefficients[0], self._air_coefficients[1],
+                         self._air_wrench, ix.arm_qadr, ix.arm_dadr, ix.arm_act, ix.arm_range, ix.finger_act,
+                         ix.finger_dadr, ix.finger_points, self._contact_sites, ix.grip_root, ix.obj_body,
+                         self._control_vector, self.control_dt, self.settings.control_mode == "joint",
+                         air and self._measured and self.settings.microgravity_config.air_drag == "object")
+
+    def apply_controls(self, actions: np.ndarray) -> None:
+        """Write the servo targets of ``actions`` ``(N, action_dim)`` (clipped) into every world's
+        controls: the control law on the last frame and the current Jacobian; physics is not stepped."""
+        self._control(self._host_actions(actions), air=False)
+
+    def apply_cabin_air(self) -> None:
+        """Add the air's wrench on the object (at the last frame's velocity) to its ``xfrc_applied``, in
+        place of the last step's, where ``air_drag="object"``; held over the control step's substeps
+        (:mod:`gym_spacearm.cabin_air`). A force a user applies there is kept."""
+        if self.settings.microgravity_config.air_drag != "object" or not self._measured:
+            return
+        sim, body = self._sim, self.index.obj_body
+        for i in range(self.num_worlds):
+            K.world_air(i, sim["xiquat"], body, tuple(self._frame[i, K.OBJ_ANGVEL:K.OBJ_ANGVEL + 3]),
+                        tuple(self._frame[i, K.OBJ_LINVEL:K.OBJ_LINVEL + 3]), self._air_coefficients[0],
+                        self._air_coefficients[1], self._air_wrench, sim["xfrc_applied"])
+
+    def _observe(self, worlds: np.ndarray, commit: bool) -> None:
+        """The frames of ``worlds`` (a boolean mask) from the simulator's outputs; with ``commit``,
+        carried into their episode state and observations."""
+        sim, ix = self._sim, self.index
+        (geo_cols, geo_low, geo_high), (tac_cols, tac_low, tac_high) = self._observation_columns
+        K.observe_worlds(worlds, commit, sim["site_xpos"], sim["site_xquat"], sim["xpos"], sim["xquat"], sim["xipos"],
+                         sim["cvel"], sim["subtree_com"], sim["sensordata"], sim["qpos"], self._contact_sites,
+                         ix.contact_bodies, ix.pad_force_idx, ix.gripper_force_idx, ix.arm_qadr, ix.arm_low,
+                         ix.qpos_scale, self._bodies, self._object_start, self._hold_origin, self._side,
+                         self._reward_vector, self._frame, self._flags, self._target_offset, self._target_velocity,
+                         self._peaks, self._observations["geometry"], geo_cols, geo_low, geo_high,
+                         self._observations["tactile"], tac_cols, tac_low, tac_high)
+        self._measured = True
+
+    def _settle(self, actions: np.ndarray) -> StepResult:
+        """After physics: divergence, frames, rewards, success and the commit (:func:`kernels.settle_worlds`)."""
+        sim, ix, n = self._sim, self.index, self.num_worlds
+        n_terms = len(self._term_names)
+        floats = np.empty((n, 2 * n_terms + len(K.STEP_FLOATS)))
+        bits = np.empty((n, len(K.STEP_BITS)), dtype=bool)
+        previous = self._previous_action.copy() if self._user_terms else None
+        (geo_cols, geo_low, geo_high), (tac_cols, tac_low, tac_high) = self._observation_columns
+        K.settle_worlds(host_view(self.backend.warnings()), self._divergence_ids, sim["qpos"], sim["qvel"], actions,
+                        self._previous_action, self._stage, self._success_index, self._weights, self._term_columns,
+                        sim["site_xpos"], sim["site_xquat"], sim["xpos"], sim["xquat"], sim["xipos"], sim["cvel"],
+                        sim["subtree_com"], sim["sensordata"], self._contact_sites, ix.contact_bodies,
+                        ix.pad_force_idx, ix.gripper_force_idx, ix.arm_qadr, ix.arm_low, ix.qpos_scale, self._bodies,
+                        self._object_start, self._hold_origin, self._side, self._reward_vector, self._frame,
+                        self._flags, self._target_offset, self._target_velocity, self._peaks,
+                        self._observations["geometry"], geo_cols, geo_low, geo_high, self._observations["tactile"],
+                        tac_cols, tac_low, tac_high, self._builtin, self._success_latched, not self._user_terms,
+                        floats, bits)
+        if self._user_terms:
+            self._weigh_user_terms(actions, previous, bits, floats)
+        diverged = bits[:, K.B_DIVERGED]
+        errors = self._divergence_messages(diverged) if diverged.any() else {}
+        return StepResult.from_blocks(floats, bits, self._stage.copy(), errors, self._term_names, self._public)
+
+    def _weigh_user_terms(self, actions, previous, bits, floats) -> None:
+        """The step's terms when a user's term is among them: the built-in ones from the compiled step,
+        the user's on the frame, then the stage's weights and the sum, into ``floats``."""
+        s, n_terms = self.settings, len(self._term_names)
+        raw, weighted = floats[:, :n_terms], floats[:, n_terms:2 * n_terms]
+        flags = bits[:, :len(SUCCESS_KEYS)]
+        success = flags[np.arange(self.num_worlds), self._success_index[self._stage - 1]]
+        context = R.RewardContext(self.frame, self._public(actions), self._public(previous), self._public(success),
+                                  s.reward_config)
+        with np.errstate(invalid="ignore", over="ignore"):
+            for k, column in enumerate(self._term_columns):
+                if column >= 0:
+                    raw[:, k] = self._builtin[:, column]
+                else:
+                    raw[:, k] = self.xp.to_numpy(self._term_column(s.reward_terms[k], context))[:, 0]
+        raw[bits[:, K.B_DIVERGED]] = 0.0
+        weighted[:] = raw * self._weights[self._stage - 1]
+        # sequential, in the terms' order (``sum`` over the terms, as a reader adds them up)
+        floats[:, 2 * n_terms + K.O_REWARD] = np.cumsum(weighted, axis=-1)[:, -1]
 
     def _term_column(self, term: R.RewardTerm, context: R.RewardContext) -> Any:
         """One term's values as an ``(N, 1)`` column; a ``ValueError`` names a term of another shape."""
@@ -486,113 +602,33 @@ class GraspEngine:
                              f"({self.num_worlds},), got {getattr(values, 'shape', type(values).__name__)}")
         return values[:, None]
 
-    def apply_controls(self, actions: np.ndarray) -> None:
-        """Write the servo targets of ``actions`` ``(N, action_dim)`` (clipped) into every world's
-        controls: the control law on the last frame and the current Jacobian; physics is not stepped."""
-        s, cc, xp = self.settings, self.settings.control_config, self.xp
-        fingers_now = self._ctrl[:, self._finger_act]
-        fingers = finger_servo_targets(fingers_now, finger_command(actions, cc), cc, self.control_dt)
-        # How far each contact point may slide with its finger this step: the commanded step or the
-        # finger's current speed (the servo's lag or catch-up), whichever is larger.
-        moving = xp.maximum(xp.abs(fingers - fingers_now), xp.abs(self._qvel[:, self._finger_dadr]) * self.control_dt)
-        slide = moving @ self._finger_points
-        points = self._site_xpos[:, self._contact_sites]
-        arm_target, _ = joint_targets(
-            actions, self._qpos[:, self._arm_qadr], self._ctrl[:, self._arm_act], self._jacobian(), cc,
-            self._arm_range, self.control_dt, s.control_mode, self._target_offset, self._target_velocity,
-            point_offsets=points - points[:, :1], point_motion=slide)
-        self._ctrl[:, self._arm_act] = arm_target
-        self._ctrl[:, self._finger_act] = fingers
-
-    def apply_cabin_air(self) -> None:
-        """Add the air's wrench on the object (at the last frame's velocity) to its ``xfrc_applied``, in
-        place of the last step's, where ``air_drag="object"``; held over the control step's substeps
-        (:mod:`gym_spacearm.cabin_air`). A force a user applies there is kept."""
-        air = self.settings.microgravity_config
-        if air.air_drag != "object" or not self.frame:
-            return
-        f, body = self.frame, self.index.obj_body
-        wrench = object_air_wrench(self._xiquat[:, body], f["obj_angvel"], f["obj_linvel"], self.air_coefficients,
-                                   self._quat_to_matrix)
-        self._xfrc_applied[:, body] += wrench - self.air_wrench
-        self.air_wrench[:] = wrench
-
-    def _commit_frame(self, f: dict[str, Any], live: np.ndarray) -> None:
-        """Carry frame ``f`` into the episode state and observations of the ``live`` worlds."""
-        xp = self.xp
-        rows = slice(None) if live.all() else live        # every world: views, not fancy-index copies
-        self.hold_origin[rows] = f["hold_origin"][rows]
-        self._target_offset[rows] = (f["p_obj"] - f["p_mid"])[rows]
-        self._target_velocity[rows] = f["obj_linvel"][rows]
-        self.peak_contact_speed[rows] = xp.maximum(self.peak_contact_speed, f["contact_speed"])[rows]
-        self.peak_pad_force[rows] = xp.maximum(self.peak_pad_force, f["pad_force_max"])[rows]
-        self.peak_contact_force[rows] = xp.maximum(self.peak_contact_force, f["contact_force_max"])[rows]
-        for m in ("geometry", "tactile"):
-            layout, observation = self.layouts[m], self.observations[m]
-            value = clip(f[m], layout.low, layout.high)[rows]
-            observation[rows] = value if xp is NUMPY else value.to(observation.dtype)
-
-    def _divergence(self) -> tuple[np.ndarray, dict[int, str]]:
-        """``(N,)`` whether each world diverged in the last step, and what happened, by world."""
-        counts = self.backend.warnings()[:, self._divergence_ids]
-        warned = counts.any(axis=1)
-        finite = self.xp.isfinite(self._qpos.sum(-1) + self._qvel.sum(-1))
-        diverged = warned | ~finite
-        if not diverged.any():
-            return diverged, {}
+    def _divergence_messages(self, diverged: np.ndarray) -> dict[int, str]:
+        """What diverged in each world of ``diverged``: the first MuJoCo warning, or a non-finite state."""
         to_host = self.xp.to_numpy
-        time, counts, warned = to_host(self.backend.time()), to_host(counts), to_host(warned)
+        time, counts = to_host(self.backend.time()), to_host(self.backend.warnings())[:, self._divergence_ids]
         errors = {}
-        for i in np.flatnonzero(to_host(diverged)).tolist():   # only the worlds that diverged, to name the cause
-            if warned[i]:
+        for i in np.flatnonzero(diverged).tolist():
+            if counts[i].any():
                 name = DIVERGENCE_WARNINGS[int(np.flatnonzero(counts[i])[0])].name
                 errors[i] = f"MuJoCo warning {name} at t={time[i]:.3f}s"
             else:
                 errors[i] = f"non-finite state at t={time[i]:.3f}s"
-        return diverged, errors
+        return errors
 
     # ------------------------------------------------------------------ read-out
-    def _jacobian(self) -> np.ndarray:
+    def jacobian(self) -> np.ndarray:
         """``(N, 6, 7)`` the gripper centre's Jacobian over the arm joints (translation rows first),
-        from the last forward pass: ``mj_jacSite``'s arithmetic on the batch."""
-        ix = self.index
-        cdof = self._cdof[:, self._arm_dadr]                                        # (N, 7, 6)
-        offset = self._site_xpos[:, ix.grip_site] - self._subtree_com[:, ix.grip_root]  # (N, 3)
-        jacp = cdof[..., 3:] + cross(cdof[..., :3], offset[:, None, :])
-        xp = self.xp
-        return xp.ascontiguousarray(xp.swapaxes(xp.concatenate([jacp, cdof[..., :3]], axis=-1), -1, -2))
-
-    def _velocity(self, body: int, root: int, point: np.ndarray) -> np.ndarray:
-        """``(N, 6)`` ``[angular, linear]`` world-frame velocity of ``point`` on ``body``: the
-        arithmetic of ``mj_objectVelocity`` (``flg_local = 0``) on the batch."""
-        cvel = self._cvel[:, body]
-        linear = cvel[:, 3:] - cross(point - self._subtree_com[:, root], cvel[:, :3])
-        return self.xp.concatenate([cvel[:, :3], linear], axis=-1)
-
-    def _read(self) -> Readings:
-        ix = self.index
-        obj = ix.obj_body
-        points, point_cvel = self._site_xpos[:, self._contact_sites], self._cvel[:, self._contact_bodies]
-        point_linvel = point_cvel[..., 3:] - cross(points - self._subtree_com[:, ix.grip_root][:, None],
-                                                   point_cvel[..., :3])
-        return Readings(
-            tips=points[:, :3], grip_quat=self._site_xquat[:, ix.grip_site],
-            obj_pos=self._xpos[:, obj], obj_quat=self._xquat[:, obj],
-            obj_vel=self._velocity(obj, ix.obj_root, self._xipos[:, obj]),
-            grip_vel=self._velocity(ix.grip_body, ix.grip_root, self._site_xpos[:, ix.grip_site]),
-            contact_point_vel=point_linvel, gripper_forces=self._sensordata[:, self._gripper_force_idx],
-            arm_qpos=self._qpos[:, self._arm_qadr], pad_forces=self._sensordata[:, self._pad_force_idx],
-            cabin_force=self._sensordata[:, ix.cabin_sensor])
-
-    def _measure(self) -> dict[str, Any]:
-        """The frame of every world's current outputs (nothing is committed)."""
-        return measure(self._read(), self.object_start, self.hold_origin, self.side, self._arm_low, self._qpos_scale,
-                       self.settings.reward_config, self.layouts)
+        from the last forward pass: ``mj_jacSite``'s arithmetic (:func:`kernels.world_jacobian`)."""
+        sim, ix = self._sim, self.index
+        out = np.empty((self.num_worlds, 6, len(ix.arm_dadr)))
+        K.jacobian_worlds(sim["site_xpos"], sim["cdof"], sim["subtree_com"], ix.arm_dadr, int(self._contact_sites[0]),
+                          ix.grip_root, out)
+        return out
 
     def remeasure(self) -> dict[str, Any]:
         """Recompute :attr:`frame` from the simulator's current outputs, for a caller that changed the
         state itself (and ran ``mj_forward``); the episode state is not advanced."""
-        self.frame = self._measure()
+        self._observe(np.ones(self.num_worlds, dtype=bool), commit=False)
         return self.frame
 
     @property
@@ -600,6 +636,33 @@ class GraspEngine:
         """``(N,)`` kg, each world's object mass (its kind's, times the reset's mass scale)."""
         return self.xp.copy(self._body_mass[:, self.index.obj_body])
 
+    @property
+    def peak_contact_speed(self):
+        """``(N,)`` m/s, each episode's fastest contact-point speed so far."""
+        return self._public(self._peaks[:, 0])
+
+    @property
+    def peak_pad_force(self):
+        """``(N,)`` N, each episode's largest pad force so far."""
+        return self._public(self._peaks[:, 1])
+
+    @property
+    def peak_contact_force(self):
+        """``(N,)`` N, each episode's largest force of a gripper part on the object so far."""
+        return self._public(self._peaks[:, 2])
+
     def world_frame(self, world: int) -> dict[str, Any]:
         """World ``world``'s last frame: every entry of :attr:`frame` at that row, as copies."""
         return {key: self.xp.to_numpy(value[world]) for key, value in self.frame.items()}
+
+
+def host_view(values) -> np.ndarray:
+    """A numpy view of a backend's array: itself, or a CPU tensor's own memory; a ``ValueError`` for
+    memory the host cannot address (a tensor on a GPU)."""
+    if type(values) is np.ndarray:
+        return values
+    device = getattr(values, "device", None)
+    if getattr(device, "type", "cpu") != "cpu":
+        raise ValueError(f"the step engine's compiled arithmetic runs on host memory; this backend's arrays are "
+                         f"on {device}")
+    return values.detach().numpy()

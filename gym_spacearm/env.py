@@ -320,7 +320,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
             raise RuntimeError("step() before reset(): call reset() first")
         self._check_model_timestep()
         result = self.engine.step(self._check_action(action)[None])
-        info: dict[str, Any] = {key: column.item() for key, column in result.info_columns().items()}  # (1,) each
+        info: dict[str, Any] = result.world_info(0)
         if result.errors:
             info["physics_error"] = result.errors[0]
         if self.render_mode == "human":

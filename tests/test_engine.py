@@ -99,7 +99,7 @@ def test_the_read_out_is_mujocos_own_jacobian_and_velocities():
         env.step(env.action_space.sample())
         jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
         mujoco.mj_jacSite(m, d, jacp, jacr, ix.grip_site)
-        jacobian = base.engine._jacobian()[0]
+        jacobian = base.engine.jacobian()[0]
         assert np.array_equal(jacobian[:3], jacp[:, ix.arm_dadr]) and np.array_equal(jacobian[3:], jacr[:, ix.arm_dadr])
         velocity = np.zeros(6)
         mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, ix.obj_body, velocity, 0)

@@ -1,7 +1,7 @@
-"""The engine's step as torch ops (the GPU path's arithmetic), checked on the CPU against the numpy engine.
+"""The engine on torch tensors (CPU), checked against the numpy engine.
 
 ``backend.TorchViews`` shows the C engine's arrays as torch tensors, so the same physics drives both
-engines and every difference is the arithmetic's: float64 torch against float64 numpy.
+engines; the compiled step runs on the tensors' own memory.
 """
 
 from __future__ import annotations
@@ -48,22 +48,29 @@ def test_the_torch_engine_computes_what_the_numpy_engine_does():
                 engine.reset(ids, [np.random.default_rng(50 + i) for i in ids])
 
 
-def test_a_torch_step_never_leaves_torch(monkeypatch):
-    """On a GPU a tensor turned into a numpy array fails (or copies to the host): here any such
-    conversion raises, through steps and a reset, and the engine's per-step arrays are all tensors."""
+def test_a_torch_engine_steps_in_the_tensors_own_memory():
+    """The compiled step reads and writes the tensors' memory: observations, frame and stage are the
+    same tensors after steps and a reset (no per-step copies), and they change with the step."""
     _, engine = _engines(4)
-
-    def forbidden(self, *args, **kwargs):
-        raise AssertionError("a tensor was converted to numpy inside the engine")
-
-    monkeypatch.setattr(torch.Tensor, "__array__", forbidden)
+    observation, frame_entry = engine.observations["geometry"], engine.frame["p_mid"]
+    pointers = (observation.data_ptr(), frame_entry.data_ptr(), engine.stage.data_ptr())
+    before = observation.clone()
     for _ in range(5):
-        engine.step(torch.zeros(4, 7, dtype=torch.float64))
+        engine.step(torch.full((4, 7), 0.5, dtype=torch.float64))
     engine.reset(np.array([2]), [np.random.default_rng(9)])
     engine.step(torch.zeros(4, 7, dtype=torch.float64))
-    host_only = {"pending_stage", "qpos0", "_kind_side", "_kind_mass", "_kind_rgba"}   # read at a reset's draws
-    on_host = [name for name, value in vars(engine).items() if isinstance(value, np.ndarray) and name not in host_only]
-    assert not on_host, f"engine arrays left on the host: {on_host}"
+    assert engine.observations["geometry"] is observation and engine.frame["p_mid"] is frame_entry
+    assert (observation.data_ptr(), frame_entry.data_ptr(), engine.stage.data_ptr()) == pointers
+    assert not torch.equal(observation, before)
+
+
+def test_arrays_the_host_cannot_address_are_refused_by_name():
+    """A backend whose tensors live on a device the compiled CPU step cannot read gets a ValueError
+    naming the device, not a crash inside the kernel."""
+    from gym_spacearm.engine import host_view
+
+    with pytest.raises(ValueError, match="on meta"):
+        host_view(torch.empty(3, device="meta"))
 
 
 def test_make_vec_with_a_device_gives_the_tensor_env_that_matches_the_numpy_env():

@@ -66,10 +66,10 @@ def test_the_vector_env_runs_on_warp():
         envs["warp"].world_data(0)
 
 
-def test_torch_arrays_run_the_engine_as_torch_ops_like_the_numpy_views():
-    """arrays="torch" (wp.to_torch tensors; the GPU path's arrays, here on Warp's CPU device): the
-    engine's step runs as torch ops and agrees with the numpy-view engine on the same Warp physics to
-    float32 rounding, over free motion of every kind and variant."""
+def test_torch_arrays_run_the_engine_like_the_numpy_views():
+    """arrays="torch" (wp.to_torch tensors, here on Warp's CPU device): the engine's step agrees with
+    the numpy-view engine on the same Warp physics to float32 rounding, over free motion of every
+    kind and variant."""
     import torch
 
     _, w = engines()
@@ -78,8 +78,10 @@ def test_torch_arrays_run_the_engine_as_torch_ops_like_the_numpy_views():
     actions = np.random.default_rng(0).uniform(-1, 1, (20, len(WORLDS), 7))
     for a in actions:
         rw, rt = w.step(a), wt.step(torch.as_tensor(a, dtype=torch.float32))
-        for key in ("p_obj", "p_mid", "obj_linvel", "geometry", "tactile"):
+        for key in ("p_obj", "p_mid", "obj_linvel"):
             np.testing.assert_allclose(wt.frame[key].numpy(), w.frame[key], atol=2e-5, err_msg=key)
+        for m in ("geometry", "tactile"):
+            np.testing.assert_allclose(wt.observations[m].numpy(), w.observations[m], atol=2e-5, err_msg=m)
         np.testing.assert_allclose(rt.reward.numpy(), rw.reward, atol=2e-5)
         assert np.array_equal(rt.flags.numpy(), rw.flags)
 
