@@ -145,7 +145,6 @@ nav:
           - layout: api/gym_spacearm.layout.md
           - control: api/gym_spacearm.control.md
           - start: api/gym_spacearm.start.md
-          - measure: api/gym_spacearm.measure.md
           - microgravity: api/gym_spacearm.microgravity.md
           - conditions: api/gym_spacearm.conditions.md
           - cabin_air: api/gym_spacearm.cabin_air.md

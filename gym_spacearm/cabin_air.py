@@ -3,8 +3,8 @@
 MuJoCo's fluid model (``opt.density``, ``opt.viscosity`` > 0) acts on every body of the model, the
 arm's links included, and costs half of ``mj_step``'s throughput on this scene. The only body whose
 motion the air shapes is the free-floating object (the position-servoed arm does not feel it), so
-the engine applies the same model to the object alone: :func:`object_air_wrench` is the arithmetic
-of MuJoCo's ``mj_inertiaBoxFluidModel`` (engine_passive.c; no wind): Stokes drag of the box's
+the engine applies the same model to the object alone: :func:`gym_spacearm.kernels.world_air` is the
+arithmetic of MuJoCo's ``mj_inertiaBoxFluidModel`` (engine_passive.c; no wind): Stokes drag of the box's
 mean-side sphere (viscosity) and quadratic drag per inertial axis (density). The engine adds the
 resulting force and torque to the object's ``xfrc_applied`` before each control step's physics
 substeps. ``tests/test_physics.py`` checks it against MuJoCo's own ``qfrc_fluid`` on the scene.
@@ -20,7 +20,6 @@ from __future__ import annotations
 import numpy as np
 
 from gym_spacearm.ops import namespace
-from gym_spacearm.vecmath import QUAT_TO_MATRIX, quat_to_matrix
 
 #: Where cabin air acts: ``"object"`` (the free object only, applied by the engine: the default),
 #: ``"all"`` (MuJoCo's fluid model on every body, ``opt.density`` / ``opt.viscosity``), ``"none"``.
@@ -56,18 +55,3 @@ def wrench_coefficients(box: np.ndarray, density: float, viscosity: float) -> tu
                       b2 * (fourth[..., 0] + fourth[..., 1])], axis=-1)
     areas = xp.stack([b1 * b2, b0 * b2, b0 * b1], axis=-1)
     return linear, xp.stack([0.5 * density * areas, density * lever / 64.0], axis=-2)
-
-
-def object_air_wrench(quat: np.ndarray, angular: np.ndarray, linear: np.ndarray,
-                      coefficients: tuple[np.ndarray, np.ndarray], table: np.ndarray = QUAT_TO_MATRIX) -> np.ndarray:
-    """``(..., 6)`` the world-frame ``[force, torque]`` (``xfrc_applied``'s layout) of the air on a
-    body whose inertial frame has orientation ``quat`` ``(..., 4)``, moving at world-frame ``angular``
-    and ``linear`` centre-of-mass velocities ``(..., 3)``; ``coefficients`` of
-    :func:`wrench_coefficients`; ``table``: :data:`~gym_spacearm.vecmath.QUAT_TO_MATRIX` as an
-    array of ``quat``'s kind (a caller on a device passes its own copy, made once)."""
-    xp = namespace(quat)
-    rotation = quat_to_matrix(quat, table)                                # (..., 3, 3), body -> world
-    local = xp.stack([linear, angular], axis=-2) @ rotation                # (..., 2, 3): rows R^T v
-    stokes, drag = coefficients
-    wrench = (-(stokes * local) - drag * xp.abs(local) * local) @ xp.swapaxes(rotation, -1, -2)   # rows R w
-    return wrench.reshape(tuple(quat.shape[:-1]) + (6,))

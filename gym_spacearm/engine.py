@@ -3,7 +3,7 @@
 :class:`GraspEngine` owns the whole task over a :mod:`~gym_spacearm.backend` of N worlds: the
 control law (IK on the batched Jacobian, :func:`gym_spacearm.control.joint_targets`), physics
 (``backend.step``), the read-out of poses, velocities and contact sensors, the frame
-(:func:`gym_spacearm.measure.measure`), the reward terms of eqs. (2)-(6), success flags,
+(:func:`gym_spacearm.kernels.world_frame`), the reward terms of eqs. (2)-(6), success flags,
 observations and resets. Every one of them runs on the batch at once; there is one episode state,
 kept here, and nothing else holds a copy of it.
 
@@ -18,6 +18,7 @@ world ``i`` reproduces a single env seeded alike) and the bookkeeping of what wa
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, fields
 from typing import Any, Mapping, Sequence
@@ -194,88 +195,120 @@ class ModelIndex:
             raise ValueError(f"the gripper site's dof chain {sorted(chain)} is not the arm's dofs {self.arm_dadr}")
 
 
-@dataclass
 class StepResult:
-    """One engine step, every field ``(N, ...)``.
+    """One engine step, every field ``(N, ...)``: views of the compiled step's two result blocks
+    (:func:`gym_spacearm.kernels.settle_worlds`), made when read.
 
-    :param reward: the weighted sum of the stage's terms; 0 for a diverged world.
-    :param terminated: the object left the workspace.
-    :param diverged: the physics diverged in this step: the world is to be truncated and reset; its
+    :attr reward: the weighted sum of the stage's terms; 0 for a diverged world.
+    :attr terminated: the object left the workspace.
+    :attr diverged: the physics diverged in this step: the world is to be truncated and reset; its
         observation is its last good one.
-    :param errors: world -> what diverged (a MuJoCo warning or a non-finite state).
-    :param weighted: ``(N, n_terms)`` weighted terms, ``raw`` the unweighted ones (in the order of
+    :attr errors: world -> what diverged (a MuJoCo warning or a non-finite state).
+    :attr weighted: ``(N, n_terms)`` weighted terms, ``raw`` the unweighted ones (in the order of
         ``terms``).
-    :param flags: ``(N, 3)`` approached, grasped, lifted (order of ``SUCCESS_KEYS``).
+    :attr flags: ``(N, 3)`` approached, grasped, lifted (order of ``SUCCESS_KEYS``).
+    :attr is_success: the stage's success reached in this episode so far; ``stage`` each world's stage;
+        ``lift`` and ``carry`` (m) the frame's; ``peak_contact_speed`` (m/s), ``peak_pad_force`` and
+        ``peak_contact_force`` (N) the episode's peaks so far.
     """
 
-    reward: np.ndarray
-    terminated: np.ndarray
-    diverged: np.ndarray
-    errors: dict[int, str]
-    weighted: np.ndarray
-    raw: np.ndarray
-    flags: np.ndarray
-    is_success: np.ndarray
-    stage: np.ndarray
-    lift: np.ndarray
-    carry: np.ndarray
-    peak_contact_speed: np.ndarray
-    peak_pad_force: np.ndarray
-    peak_contact_force: np.ndarray
-    #: The reward terms' names, in the order of the columns of ``weighted`` and ``raw``.
-    terms: tuple[str, ...] = R.REWARD_TERMS
-    #: The float and boolean blocks the fields are views of (:func:`kernels.settle_worlds`).
-    blocks: tuple[np.ndarray, np.ndarray] | None = None
+    __slots__ = ("floats", "bits", "stage", "errors", "terms", "_public")
 
-    @classmethod
-    def from_blocks(cls, floats: np.ndarray, bits: np.ndarray, stage: np.ndarray, errors: dict[int, str],
-                    terms: tuple[str, ...], public=lambda a: a) -> StepResult:
-        """The result whose fields are views of the compiled step's blocks (``public`` turns a host
-        array into the backend's kind)."""
-        t, base = len(terms), 2 * len(terms)
-        peaks = base + K.O_PEAKS
-        return cls(reward=public(floats[:, base + K.O_REWARD]), terminated=public(bits[:, K.B_TERMINATED]),
-                   diverged=public(bits[:, K.B_DIVERGED]), errors=errors, weighted=public(floats[:, t:base]),
-                   raw=public(floats[:, :t]), flags=public(bits[:, :len(SUCCESS_KEYS)]),
-                   is_success=public(bits[:, K.B_SUCCESS]), stage=public(stage),
-                   lift=public(floats[:, base + K.O_LIFT]), carry=public(floats[:, base + K.O_CARRY]),
-                   peak_contact_speed=public(floats[:, peaks]), peak_pad_force=public(floats[:, peaks + 1]),
-                   peak_contact_force=public(floats[:, peaks + 2]), terms=terms, blocks=(floats, bits))
+    def __init__(self, floats: np.ndarray, bits: np.ndarray, stage: np.ndarray, errors: dict[int, str],
+                 terms: tuple[str, ...] = R.REWARD_TERMS, public: Any = None) -> None:
+        #: ``(N, 2 n_terms + 6)``: raw terms, weighted terms, then :data:`gym_spacearm.kernels.STEP_FLOATS`.
+        self.floats = floats
+        #: ``(N, 6)``: :data:`gym_spacearm.kernels.STEP_BITS`.
+        self.bits = bits
+        self.errors, self.terms = errors, terms
+        self._public = public
+        self.stage = self._show(stage)
 
-    def world_info(self, world: int = 0) -> dict[str, Any]:
-        """World ``world``'s info keys (those of :meth:`info_columns`) as Python numbers."""
-        floats, bits = self.blocks if self.blocks is not None else (None, None)
-        if floats is None:
-            return {key: column[world].item() for key, column in self.info_columns().items()}
-        t = len(self.terms)
-        values, flags = floats[world].tolist(), bits[world].tolist()
-        info = dict(zip(self._info_names(), values[t:2 * t] + values[:t], strict=True))
-        info.update(zip(SUCCESS_KEYS, flags, strict=False))
-        base = 2 * t
-        info.update(is_success=flags[K.B_SUCCESS], stage=int(self.stage[world]), lift=values[base + K.O_LIFT],
-                    carry=values[base + K.O_CARRY], peak_contact_speed=values[base + K.O_PEAKS],
-                    peak_pad_force=values[base + K.O_PEAKS + 1], peak_contact_force=values[base + K.O_PEAKS + 2])
-        return info
+    def _show(self, values: np.ndarray):
+        return values if self._public is None else self._public(values)
 
-    def _info_names(self) -> list[str]:
-        return [f"reward_{term}" for term in self.terms] + [f"raw_{term}" for term in self.terms]
+    def _float(self, column: int):
+        return self._show(self.floats[:, 2 * len(self.terms) + column])
+
+    @property
+    def raw(self):
+        return self._show(self.floats[:, :len(self.terms)])
+
+    @property
+    def weighted(self):
+        return self._show(self.floats[:, len(self.terms):2 * len(self.terms)])
+
+    @property
+    def reward(self):
+        return self._float(K.O_REWARD)
+
+    @property
+    def lift(self):
+        return self._float(K.O_LIFT)
+
+    @property
+    def carry(self):
+        return self._float(K.O_CARRY)
+
+    @property
+    def peak_contact_speed(self):
+        return self._float(K.O_PEAKS)
+
+    @property
+    def peak_pad_force(self):
+        return self._float(K.O_PEAKS + 1)
+
+    @property
+    def peak_contact_force(self):
+        return self._float(K.O_PEAKS + 2)
+
+    @property
+    def flags(self):
+        return self._show(self.bits[:, :len(SUCCESS_KEYS)])
+
+    @property
+    def terminated(self):
+        return self._show(self.bits[:, K.B_TERMINATED])
+
+    @property
+    def is_success(self):
+        return self._show(self.bits[:, K.B_SUCCESS])
+
+    @property
+    def diverged(self):
+        return self._show(self.bits[:, K.B_DIVERGED])
 
     def info_columns(self) -> dict[str, np.ndarray]:
         """The step's info keys (``reward_<term>``, ``raw_<term>``, the success flags, ``is_success``,
         ``stage``, ``lift``, ``carry``, the episode's peaks of contact-point speed, pad force and
         contact force), each an ``(N,)`` array; ``physics_error`` is in
-        :attr:`errors`. The single env takes row 0, the vector env the columns."""
-        columns: dict[str, np.ndarray] = {}
-        for j, term in enumerate(self.terms):
-            columns[f"reward_{term}"] = self.weighted[:, j]
-        for j, term in enumerate(self.terms):
-            columns[f"raw_{term}"] = self.raw[:, j]
+        :attr:`errors`. The single env takes row 0 (:meth:`world_info`), the vector env the columns."""
+        show, floats, bits, t = self._show, self.floats, self.bits, len(self.terms)
+        columns = {name: show(floats[:, t + j if j < t else j - t]) for j, name in enumerate(_info_names(self.terms))}
         for j, key in enumerate(SUCCESS_KEYS):
-            columns[key] = self.flags[:, j]
+            columns[key] = show(bits[:, j])
         columns.update(is_success=self.is_success, stage=self.stage, lift=self.lift, carry=self.carry,
                        peak_contact_speed=self.peak_contact_speed, peak_pad_force=self.peak_pad_force,
                        peak_contact_force=self.peak_contact_force)
         return columns
+
+    def world_info(self, world: int = 0) -> dict[str, Any]:
+        """World ``world``'s info keys (those of :meth:`info_columns`) as Python numbers."""
+        t = len(self.terms)
+        values, flags = self.floats[world].tolist(), self.bits[world].tolist()
+        info = dict(zip(_info_names(self.terms), values[t:2 * t] + values[:t], strict=True))
+        base = 2 * t
+        info.update(zip(SUCCESS_KEYS, flags, strict=False))
+        info.update(is_success=flags[K.B_SUCCESS], stage=int(self.stage[world]), lift=values[base + K.O_LIFT],
+                    carry=values[base + K.O_CARRY], peak_contact_speed=values[base + K.O_PEAKS],
+                    peak_pad_force=values[base + K.O_PEAKS + 1], peak_contact_force=values[base + K.O_PEAKS + 2])
+        return info
+
+
+@functools.lru_cache(maxsize=16)
+def _info_names(terms: tuple[str, ...]) -> tuple[str, ...]:
+    """The info keys of the weighted then the raw terms."""
+    return tuple(f"reward_{term}" for term in terms) + tuple(f"raw_{term}" for term in terms)
 
 
 class GraspEngine:
@@ -287,7 +320,7 @@ class GraspEngine:
     :param layouts: the modality layouts (default :data:`gym_spacearm.layout.LAYOUTS`).
 
     After :meth:`reset`, :attr:`observations` holds each modality's ``(N, dim)`` float32 array and
-    :attr:`frame` the last frame (:func:`gym_spacearm.measure.measure`, ``(N, ...)`` arrays).
+    :attr:`frame` the last frame (:func:`gym_spacearm.kernels.world_frame`, ``(N, ...)`` arrays).
 
     The arrays are the backend's kind: numpy for the C backends, torch tensors on the backend's
     device for a backend whose arrays are tensors (:class:`~gym_spacearm.warp_backend.WarpBackend`
@@ -558,21 +591,21 @@ class GraspEngine:
         bits = np.empty((n, len(K.STEP_BITS)), dtype=bool)
         previous = self._previous_action.copy() if self._user_terms else None
         (geo_cols, geo_low, geo_high), (tac_cols, tac_low, tac_high) = self._observation_columns
-        K.settle_worlds(host_view(self.backend.warnings()), self._divergence_ids, sim["qpos"], sim["qvel"], actions,
-                        self._previous_action, self._stage, self._success_index, self._weights, self._term_columns,
-                        sim["site_xpos"], sim["site_xquat"], sim["xpos"], sim["xquat"], sim["xipos"], sim["cvel"],
-                        sim["subtree_com"], sim["sensordata"], self._contact_sites, ix.contact_bodies,
-                        ix.pad_force_idx, ix.gripper_force_idx, ix.arm_qadr, ix.arm_low, ix.qpos_scale, self._bodies,
-                        self._object_start, self._hold_origin, self._side, self._reward_vector, self._frame,
-                        self._flags, self._target_offset, self._target_velocity, self._peaks,
-                        self._observations["geometry"], geo_cols, geo_low, geo_high, self._observations["tactile"],
-                        tac_cols, tac_low, tac_high, self._builtin, self._success_latched, not self._user_terms,
-                        floats, bits)
+        n_diverged = K.settle_worlds(
+            host_view(self.backend.warnings()), self._divergence_ids, sim["qpos"], sim["qvel"], actions,
+            self._previous_action, self._stage, self._success_index, self._weights, self._term_columns,
+            sim["site_xpos"], sim["site_xquat"], sim["xpos"], sim["xquat"], sim["xipos"], sim["cvel"],
+            sim["subtree_com"], sim["sensordata"], self._contact_sites, ix.contact_bodies, ix.pad_force_idx,
+            ix.gripper_force_idx, ix.arm_qadr, ix.arm_low, ix.qpos_scale, self._bodies, self._object_start,
+            self._hold_origin, self._side, self._reward_vector, self._frame, self._flags, self._target_offset,
+            self._target_velocity, self._peaks, self._observations["geometry"], geo_cols, geo_low, geo_high,
+            self._observations["tactile"], tac_cols, tac_low, tac_high, self._builtin, self._success_latched, not
+            self._user_terms, floats, bits)
         if self._user_terms:
             self._weigh_user_terms(actions, previous, bits, floats)
-        diverged = bits[:, K.B_DIVERGED]
-        errors = self._divergence_messages(diverged) if diverged.any() else {}
-        return StepResult.from_blocks(floats, bits, self._stage.copy(), errors, self._term_names, self._public)
+        errors = self._divergence_messages(bits[:, K.B_DIVERGED]) if n_diverged else {}
+        return StepResult(floats, bits, self._stage.copy(), errors, self._term_names,
+                          None if self.xp is NUMPY else self._public)
 
     def _weigh_user_terms(self, actions, previous, bits, floats) -> None:
         """The step's terms when a user's term is among them: the built-in ones from the compiled step,

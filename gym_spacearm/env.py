@@ -19,11 +19,11 @@ from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from gym_spacearm.backend import DataBackend
 from gym_spacearm.engine import GraspEngine, ModelIndex, TaskSettings
+from gym_spacearm.kernels import clip_actions
 from gym_spacearm.layout import FEATURE_NAMES, TACTILE, modality_space
 from gym_spacearm.microgravity import Conditions
 from gym_spacearm.objects import OBJECT_KINDS
 from gym_spacearm.tactile import TACTILE_FEATURE_NAMES
-from gym_spacearm.vecmath import clip
 
 #: The scene, shipped inside the package.
 MODEL_PATH = Path(__file__).parent / "assets" / "spacearm_grasp.xml"
@@ -298,7 +298,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
 
     @property
     def last_frame(self) -> dict[str, Any]:
-        """The current frame (:func:`gym_spacearm.measure.measure`) without a batch axis: views of
+        """The current frame (:func:`gym_spacearm.kernels.world_frame`) without a batch axis: views of
         the engine's, current until the next step or reset."""
         return {key: value[0] for key, value in self.engine.frame.items()}
 
@@ -319,7 +319,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         if not self._has_reset:
             raise RuntimeError("step() before reset(): call reset() first")
         self._check_model_timestep()
-        result = self.engine.step(self._check_action(action)[None])
+        result = self.engine.step(self._check_action(action))
         info: dict[str, Any] = result.world_info(0)
         if result.errors:
             info["physics_error"] = result.errors[0]
@@ -338,9 +338,10 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
             raise ValueError(
                 f"action must have shape {self.action_space.shape} for control_mode="
                 f"{self.control_mode!r}, got shape {action.shape}")
-        if not np.isfinite(action).all():
+        clipped = np.empty((1,) + action.shape)
+        if not clip_actions(action, clipped):
             raise ValueError(f"action contains NaN or inf: {action.tolist()}")
-        return clip(action, -1.0, 1.0)
+        return clipped
 
     def _observation(self) -> dict[str, np.ndarray]:
         """The three modalities of the current frame (copies)."""

@@ -11,11 +11,12 @@ Units: positions m (world frame), velocities m/s and rad/s, forces N, angles rad
 
 The frame of a world is one row of a float64 buffer (:data:`FRAME_FIELDS`, by name and width) and
 one row of a boolean buffer (:data:`FLAG_FIELDS`); :class:`~gym_spacearm.engine.GraspEngine` hands
-them out as named views (:func:`gym_spacearm.measure.measure`'s keys).
+them out as named views (:func:`gym_spacearm.kernels.world_frame`'s keys).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import fields
 
@@ -244,6 +245,40 @@ def contact_force_reward(contact_force_max, rc):
 
 
 @register_jitable
+def action_rate_reward(action, previous_action):
+    """:func:`gym_spacearm.rewards.action_rate_penalty` of one action ``(n,)`` and the one before."""
+    total = 0.0
+    for j in range(action.shape[0]):
+        delta = action[j] - previous_action[j]
+        total += delta * delta
+    return -(total / action.shape[0])
+
+
+@register_jitable
+def tactile_pieces(f_lf, f_rf, dir_lf, dir_rf, contact_force):
+    """The scalar tactile features of eq. (1) from the pad forces on the object (N) and the unit
+    directions from each fingertip to the object's centre: ``(||f_lf||, ||f_rf||, symmetry,
+    cos_theta_lf, cos_theta_rf, contact_lf, contact_rf)``, the contacts 1.0 at and above
+    ``contact_force`` (N), else 0.0."""
+    n_lf, n_rf = norm(f_lf), norm(f_rf)
+    return (n_lf, n_rf, abs(n_lf - n_rf), dot(unit(f_lf), dir_lf), dot(unit(f_rf), dir_rf),
+            1.0 if n_lf >= contact_force else 0.0, 1.0 if n_rf >= contact_force else 0.0)
+
+
+@register_jitable
+def lifted(is_grasped, carry, rc):
+    """:func:`gym_spacearm.rewards.is_lifted`."""
+    return is_grasped and carry >= rc[R_LIFT_HEIGHT]
+
+
+@register_jitable
+def approached(p_mid, p_obj, rc):
+    """:func:`gym_spacearm.rewards.is_approached` (without the grasp that also counts)."""
+    rel = sub(p_mid, p_obj)
+    return dot(rel, rel) <= rc[R_APPROACH_DISTANCE] ** 2
+
+
+@register_jitable
 def between(p_lf, p_rf, p_obj, side):
     """:func:`gym_spacearm.rewards.is_between`."""
     seg = sub(p_rf, p_lf)
@@ -267,9 +302,24 @@ def grasped(p_lf, p_rf, p_obj, gap, side, n_lf, n_rf, rc):
 def world_frame(i, site_xpos, site_xquat, xpos, xquat, xipos, cvel, subtree_com, sensordata, qpos,
                 contact_sites, contact_bodies, pad_force_idx, gripper_force_idx, arm_qadr, arm_low, arm_scale,
                 bodies, object_start, hold_origin, side, rc, frame, flags):
-    """Read world ``i``'s outputs and write its frame row (``frame[i]``, ``flags[i]``):
-    :func:`gym_spacearm.measure.measure` for one world. ``bodies`` is ``(grip_body, grip_root,
-    obj_body, obj_root, cabin_sensor_adr)``; ``hold_origin`` the committed one (it is not updated)."""
+    """Read world ``i``'s outputs and write its frame: ``frame[i]`` (:data:`FRAME_FIELDS`) and
+    ``flags[i]`` (:data:`FLAG_FIELDS`). ``bodies`` is ``(grip_body, grip_root, obj_body, obj_root,
+    cabin_sensor_adr)``; ``hold_origin`` the committed one (it is not updated here).
+
+    The frame: the geometry and tactile layouts' entries by name (``mid_rel_obj``, ``gap``, ``f_lf``,
+    ...; :mod:`gym_spacearm.layout`), the positions ``p_mid``, ``p_lf``, ``p_rf``, ``p_obj``; the
+    flags ``approached``, ``grasped``, ``lifted`` (each implying the one before) and
+    ``out_of_workspace``, and ``collision`` (1 while an arm link touches the cabin); ``lift``, the
+    object's displacement along the lift axis since reset, ``carry`` (``h``) its displacement since
+    both pads closed on it (0 while they do not both touch it), ``hold_origin`` the lift-axis
+    coordinate where they closed (NaN while they do not); ``grip_speed`` the gripper-centre speed,
+    ``contact_speed`` the fastest contact point's speed (m/s); ``pad_force_max`` the larger pad
+    force and ``contact_force_max`` the largest net force of a gripper part on the object (N);
+    ``dir_lf``, ``dir_rf`` the unit directions from each fingertip to the object's centre; ``side``.
+
+    The pads' contact sensors (geom1 = pad, body2 = object, ``reduce="netforce"``) report the net
+    world-frame force each pad exerts on the object: pushing the object into a pad gives a force
+    pointing from that pad into the object (checked in ``tests/test_tactile.py``)."""
     grip_body, grip_root, obj_body, obj_root, cabin = bodies[0], bodies[1], bodies[2], bodies[3], bodies[4]
     p_mid = row3(site_xpos, i, contact_sites[0])
     p_lf = row3(site_xpos, i, contact_sites[1])
@@ -304,9 +354,8 @@ def world_frame(i, site_xpos, site_xquat, xpos, xquat, xipos, cvel, subtree_com,
     f_rf = (sensordata[i, pad_force_idx[1, 0]], sensordata[i, pad_force_idx[1, 1]], sensordata[i, pad_force_idx[1, 2]])
     dir_lf = unit(sub(p_obj, p_lf))
     dir_rf = unit(sub(p_obj, p_rf))
-    n_lf, n_rf = norm(f_lf), norm(f_rf)
-    contact_lf = 1.0 if n_lf >= rc[R_CONTACT_FORCE] else 0.0
-    contact_rf = 1.0 if n_rf >= rc[R_CONTACT_FORCE] else 0.0
+    n_lf, n_rf, symmetry, cos_lf, cos_rf, contact_lf, contact_rf = tactile_pieces(f_lf, f_rf, dir_lf, dir_rf,
+                                                                                  rc[R_CONTACT_FORCE])
     held = contact_lf > 0.0 and contact_rf > 0.0
     origin = hold_origin[i]
     if held:
@@ -341,9 +390,9 @@ def world_frame(i, site_xpos, site_xquat, xpos, xquat, xipos, cvel, subtree_com,
     put3(frame, i, F_RF, f_rf)
     frame[i, N_LF] = n_lf
     frame[i, N_RF] = n_rf
-    frame[i, SYMMETRY] = abs(n_lf - n_rf)
-    frame[i, COS_LF] = dot(unit(f_lf), dir_lf)
-    frame[i, COS_RF] = dot(unit(f_rf), dir_rf)
+    frame[i, SYMMETRY] = symmetry
+    frame[i, COS_LF] = cos_lf
+    frame[i, COS_RF] = cos_rf
     frame[i, CONTACT_LF] = contact_lf
     frame[i, CONTACT_RF] = contact_rf
     frame[i, LIFT] = height - object_start[i, Z]
@@ -356,12 +405,11 @@ def world_frame(i, site_xpos, site_xquat, xpos, xquat, xipos, cvel, subtree_com,
     put3(frame, i, DIR_LF, dir_lf)
     put3(frame, i, DIR_RF, dir_rf)
     frame[i, COLLISION] = 1.0 if sensordata[i, cabin] > 0.0 else 0.0
-    rel = sub(p_mid, p_obj)
     is_grasped = grasped(p_lf, p_rf, p_obj, gap, s, n_lf, n_rf, rc)
     drift = sub(p_obj, row3_2d(object_start, i))
     flags[i, GRASPED] = is_grasped
-    flags[i, APPROACHED] = dot(rel, rel) <= rc[R_APPROACH_DISTANCE] ** 2 or is_grasped
-    flags[i, LIFTED] = is_grasped and carry >= rc[R_LIFT_HEIGHT]
+    flags[i, APPROACHED] = approached(p_mid, p_obj, rc) or is_grasped
+    flags[i, LIFTED] = lifted(is_grasped, carry, rc)
     flags[i, OUT_OF_WORKSPACE] = dot(drift, drift) > rc[R_WORKSPACE_RADIUS] ** 2
 
 
@@ -386,12 +434,7 @@ def world_rewards(i, frame, flags, stage, success_index, actions, previous_actio
                                         col3(frame, i, DIR_LF), col3(frame, i, DIR_RF), contact_lf, contact_rf, rc)
     raw[i, T_PL] = pose_lift_reward(col3(frame, i, APPROACH), frame[i, CARRY], contact_lf * contact_rf, rc)
     raw[i, T_SUCCESS] = 1.0 if success else 0.0
-    total = 0.0
-    n = actions.shape[1]
-    for j in range(n):
-        delta = actions[i, j] - previous_action[i, j]
-        total += delta * delta
-    raw[i, T_ACTION_RATE] = -(total / n)
+    raw[i, T_ACTION_RATE] = action_rate_reward(actions[i], previous_action[i])
     raw[i, T_COLLISION] = -frame[i, COLLISION]
     raw[i, T_CONTACT_FORCE] = contact_force_reward(frame[i, CONTACT_FORCE_MAX], rc)
     raw[i, T_WORKSPACE] = -1.0 if flags[i, OUT_OF_WORKSPACE] else 0.0
@@ -700,11 +743,14 @@ def settle_worlds(warnings, divergence_ids, qpos, qvel, actions, previous_action
     6)`` (raw terms, weighted terms, then :data:`STEP_FLOATS`) and ``bits`` ``(N, 6)``
     (:data:`STEP_BITS`). ``term_columns[t]`` is the built-in column of the step's term ``t``; with
     ``score_terms`` false (a user's term among them) the caller fills the terms and the reward. A
-    diverged world scores nothing and keeps its last frame and observation."""
+    diverged world scores nothing and keeps its last frame and observation. Returns how many
+    worlds diverged."""
     n_terms = term_columns.shape[0]
     base = 2 * n_terms
+    n_diverged = 0
     for i in range(qpos.shape[0]):
         diverged = world_diverged(i, warnings, divergence_ids, qpos, qvel)
+        n_diverged += diverged
         success = False
         if diverged:
             for t in range(base + O_PEAKS):
@@ -734,6 +780,7 @@ def settle_worlds(warnings, divergence_ids, qpos, qvel, actions, previous_action
             out[i, base + O_PEAKS + k] = peaks[i, k]
         for k in range(actions.shape[1]):
             previous_action[i, k] = actions[i, k]
+    return n_diverged
 
 
 @numba.njit(cache=True, nogil=True)
@@ -741,3 +788,125 @@ def jacobian_worlds(site_xpos, cdof, subtree_com, arm_dadr, site, root, out):
     """Every world's Jacobian of ``site`` (:func:`world_jacobian`) into ``out`` ``(N, 6, 7)``."""
     for i in range(out.shape[0]):
         world_jacobian(i, site_xpos, cdof, subtree_com, arm_dadr, site, root, out[i])
+
+
+@numba.njit(cache=True, nogil=True)
+def clip_actions(actions, out):
+    """``out = clip(actions, -1, 1)`` (same shape); False, with ``out`` unspecified, where an action
+    is not finite."""
+    flat, target = actions.reshape(-1), out.reshape(-1)
+    for k in range(flat.shape[0]):
+        a = flat[k]
+        if not math.isfinite(a):
+            return False
+        target[k] = min(max(a, -1.0), 1.0)
+    return True
+
+
+# ---------------------------------------------------------------------------------------- array forms
+# The world functions over rows of arrays, for the array API of gym_spacearm.rewards and
+# gym_spacearm.tactile: ``(B, 3)`` vectors and ``(B,)`` scalars in, ``(B,)`` or ``(B, k)`` out.
+@numba.njit(cache=True)
+def geo_rows(p_mid, p_lf, p_rf, p_obj, rc, out):
+    for i in range(out.shape[0]):
+        out[i] = geo_reward(row3_2d(p_mid, i), row3_2d(p_lf, i), row3_2d(p_rf, i), row3_2d(p_obj, i), rc)
+
+
+@numba.njit(cache=True)
+def sym_rows(p_mid, p_lf, p_rf, p_obj, rc, out):
+    for i in range(out.shape[0]):
+        out[i] = sym_reward(row3_2d(p_mid, i), row3_2d(p_lf, i), row3_2d(p_rf, i), row3_2d(p_obj, i), rc)
+
+
+@numba.njit(cache=True)
+def hover_rows(p_mid, p_obj, rc, out):
+    for i in range(out.shape[0]):
+        out[i] = hover_reward(row3_2d(p_mid, i), row3_2d(p_obj, i), rc)
+
+
+@numba.njit(cache=True)
+def tactile_grasp_rows(gap, side, f_lf, f_rf, dir_lf, dir_rf, contact_lf, contact_rf, rc, out):
+    for i in range(out.shape[0]):
+        out[i] = tactile_grasp_reward(gap[i], side[i], row3_2d(f_lf, i), row3_2d(f_rf, i), row3_2d(dir_lf, i),
+                                      row3_2d(dir_rf, i), contact_lf[i], contact_rf[i], rc)
+
+
+@numba.njit(cache=True)
+def pose_lift_rows(approach_axis, carry, holding, rc, out):
+    for i in range(out.shape[0]):
+        out[i] = pose_lift_reward(row3_2d(approach_axis, i), carry[i], holding[i], rc)
+
+
+@numba.njit(cache=True)
+def action_rate_rows(action, previous_action, out):
+    for i in range(out.shape[0]):
+        out[i] = action_rate_reward(action[i], previous_action[i])
+
+
+@numba.njit(cache=True)
+def contact_force_rows(contact_force_max, rc, out):
+    for i in range(out.shape[0]):
+        out[i] = contact_force_reward(contact_force_max[i], rc)
+
+
+@numba.njit(cache=True)
+def approached_rows(p_mid, p_obj, rc, out):
+    for i in range(out.shape[0]):
+        out[i] = approached(row3_2d(p_mid, i), row3_2d(p_obj, i), rc)
+
+
+@numba.njit(cache=True)
+def lifted_rows(is_grasped, carry, rc, out):
+    for i in range(out.shape[0]):
+        out[i] = lifted(is_grasped[i], carry[i], rc)
+
+
+@numba.njit(cache=True)
+def grasped_rows(p_lf, p_rf, p_obj, gap, side, n_lf, n_rf, rc, out):
+    for i in range(out.shape[0]):
+        out[i] = grasped(row3_2d(p_lf, i), row3_2d(p_rf, i), row3_2d(p_obj, i), gap[i], side[i], n_lf[i], n_rf[i], rc)
+
+
+@numba.njit(cache=True)
+def tactile_rows(f_lf, f_rf, p_lf, p_rf, com, contact_force, out):
+    """The 13 tactile features (``f_lf``, ``f_rf``, then :func:`tactile_pieces`) per row into ``out``."""
+    for i in range(out.shape[0]):
+        a, b = row3_2d(f_lf, i), row3_2d(f_rf, i)
+        c = row3_2d(com, i)
+        pieces = tactile_pieces(a, b, unit(sub(c, row3_2d(p_lf, i))), unit(sub(c, row3_2d(p_rf, i))), contact_force)
+        for k in range(3):
+            out[i, k] = a[k]
+            out[i, 3 + k] = b[k]
+        for k in range(7):
+            out[i, 6 + k] = pieces[k]
+
+
+def as_rows(values, batch: tuple[int, ...], width: int = 0) -> np.ndarray:
+    """``values`` broadcast to ``batch`` (``+ (width,)`` for vectors) as C-contiguous float64 rows
+    ``(B,)`` or ``(B, width)``; a CPU tensor is read in place of a copy where it can be."""
+    shape = batch + ((width,) if width else ())
+    array = np.broadcast_to(np.asarray(values, dtype=np.float64), shape)
+    return np.ascontiguousarray(array.reshape((-1, width) if width else (-1,)))
+
+
+def batch_of(*shapes: tuple[int, ...]) -> tuple[int, ...]:
+    """The broadcast leading shape of arguments' leading shapes."""
+    return tuple(np.broadcast_shapes(*shapes))
+
+
+def like_inputs(out: np.ndarray, *inputs):
+    """``out`` as a tensor when any input is one (on the first tensor's device), else itself."""
+    for x in inputs:
+        if type(x).__module__.startswith("torch"):
+            import torch
+
+            return torch.as_tensor(out, device=x.device)
+    return out
+
+
+@functools.lru_cache(maxsize=32)
+def cached_config_vector(config: RewardConfig | ControlConfig) -> np.ndarray:
+    """:func:`config_vector`, once per (frozen, hashable) config; read-only."""
+    vector = config_vector(config)
+    vector.flags.writeable = False
+    return vector

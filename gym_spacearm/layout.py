@@ -1,7 +1,7 @@
 """Observation layouts, written once: each modality is a sequence of named, sized, bounded entries.
 
 A :class:`Layout` is the single source of where a quantity sits in a modality's vector. The
-read-out (:func:`gym_spacearm.measure.measure`) *packs* named pieces into a vector in the layout's
+read-out (:func:`gym_spacearm.kernels.world_frame`) *packs* named pieces into a vector in the layout's
 order, and everything that reads a slot back (rewards, the scripted expert, docs tables, tests)
 takes it by name through :attr:`Layout.slices`. Reordering a layout therefore moves a quantity in
 the observation and nowhere else (``tests/test_engine.py`` reorders one and checks the rewards).

@@ -1,13 +1,13 @@
-"""The engine's array functions, for numpy arrays and torch tensors alike: ``xp = namespace(array)``.
+"""Array functions for numpy arrays and torch tensors alike: ``xp = namespace(array)``.
 
-The reward, tactile, measurement and control functions take arrays with a leading batch shape and
-call ``xp.<function>`` where they used ``np.<function>``. :data:`NUMPY`'s entries *are* the numpy
-functions (so the numpy engine computes the same bits it always did); :class:`TorchOps` gives their
-torch equivalents, on the tensors' own device, so the same code runs on GPU tensors (MuJoCo Warp's
-state through ``wp.to_torch``) without a copy to the host. Torch is imported only when a tensor
-is seen: ``gym_spacearm`` itself needs numpy only.
+The env's array plumbing calls ``xp.<function>`` where it would call ``np.<function>``: a layout
+packing named pieces, the vector env's action checks and copies, a reset writing its draws into a
+backend's arrays, the cabin air's constants. (The task's arithmetic itself is compiled per world,
+:mod:`gym_spacearm.kernels`.) :data:`NUMPY`'s entries *are* the numpy functions; :class:`TorchOps`
+gives their torch equivalents, on the tensors' own device. Torch is imported only when a tensor is
+seen: ``gym_spacearm`` itself needs numpy only.
 
-Only what the engine uses is here; each function keeps numpy's name and argument order.
+Only what the package uses is here; each function keeps numpy's name and argument order.
 """
 
 from __future__ import annotations
@@ -18,33 +18,16 @@ import numpy as np
 
 
 class NumpyOps:
-    """The numpy functions the engine calls, under their own names."""
+    """The numpy functions the package calls, under their own names."""
 
     name = "numpy"
     maximum = staticmethod(np.maximum)
     minimum = staticmethod(np.minimum)
     sqrt = staticmethod(np.sqrt)
-    exp = staticmethod(np.exp)
-    tanh = staticmethod(np.tanh)
-    abs = staticmethod(np.abs)
-    hypot = staticmethod(np.hypot)
-    sin = staticmethod(np.sin)
-    arccos = staticmethod(np.arccos)
-    isnan = staticmethod(np.isnan)
     isfinite = staticmethod(np.isfinite)
     where = staticmethod(np.where)
     concatenate = staticmethod(np.concatenate)
-    expand_dims = staticmethod(np.expand_dims)
-    swapaxes = staticmethod(np.swapaxes)
-    cumsum = staticmethod(np.cumsum)
-    solve = staticmethod(np.linalg.solve)
     copy = staticmethod(np.copy)
-    zeros_like = staticmethod(np.zeros_like)
-    # ``np.amax`` / ``np.amin`` are these reductions behind a Python wrapper (the same values)
-    amax = staticmethod(np.maximum.reduce)
-    amin = staticmethod(np.minimum.reduce)
-    ascontiguousarray = staticmethod(np.ascontiguousarray)
-    errstate = staticmethod(np.errstate)
 
     @staticmethod
     def stack(arrays: Any, axis: int = 0) -> np.ndarray:
@@ -64,17 +47,6 @@ class NumpyOps:
         """Booleans (or numbers) as float64."""
         return np.asarray(x, dtype=float)
 
-    _eyes: dict[int, np.ndarray] = {}
-
-    @classmethod
-    def eye(cls, n: int, like: Any) -> np.ndarray:
-        """The ``(n, n)`` identity (one read-only array per ``n``, made once)."""
-        eye = cls._eyes.get(n)
-        if eye is None:
-            eye = cls._eyes[n] = np.eye(n)
-            eye.flags.writeable = False
-        return eye
-
     @staticmethod
     def asarray(x: Any, like: Any) -> np.ndarray:
         """``x`` as an array of this namespace (for numpy: itself, unconverted)."""
@@ -90,9 +62,7 @@ class TorchOps:
         import torch
 
         self.torch = torch
-        # torch's own functions where they take numpy's arguments
-        self.sqrt, self.exp, self.tanh, self.abs, self.sin = torch.sqrt, torch.exp, torch.tanh, torch.abs, torch.sin
-        self.arccos, self.isnan, self.isfinite, self.solve = torch.arccos, torch.isnan, torch.isfinite, torch.linalg.solve
+        self.sqrt, self.isfinite = torch.sqrt, torch.isfinite
 
     def _pair(self, a: Any, b: Any) -> tuple[Any, Any]:
         t = self.torch
@@ -108,9 +78,6 @@ class TorchOps:
     def minimum(self, a, b):
         return self.torch.minimum(*self._pair(a, b))
 
-    def hypot(self, a, b):
-        return self.torch.hypot(*self._pair(a, b))
-
     def where(self, condition, a, b):
         t = self.torch
         if t.is_tensor(a) or t.is_tensor(b):
@@ -123,44 +90,14 @@ class TorchOps:
     def stack(self, arrays, axis: int = 0):
         return self.torch.stack(list(arrays), dim=axis)
 
-    def expand_dims(self, x, axis: int):
-        return x.unsqueeze(axis)
-
-    def swapaxes(self, x, a: int, b: int):
-        return x.transpose(a, b)
-
-    def cumsum(self, x, axis: int):
-        return self.torch.cumsum(x, dim=axis)
-
     def copy(self, x):
         return x.clone()
-
-    def zeros_like(self, x):
-        return self.torch.zeros_like(x)
-
-    def amax(self, x, axis: int):
-        return self.torch.amax(x, dim=axis)
-
-    def amin(self, x, axis: int):
-        return self.torch.amin(x, dim=axis)
-
-    def ascontiguousarray(self, x):
-        return x.contiguous()
-
-    def errstate(self, **kwargs):
-        """No-op (torch does not warn on NaN or overflow)."""
-        import contextlib
-
-        return contextlib.nullcontext()
 
     def to_numpy(self, x):
         return x.detach().cpu().numpy().copy()
 
     def as_float(self, x):
         return x.to(self.torch.get_default_dtype()) if self.torch.is_tensor(x) else self.torch.as_tensor(x).float()
-
-    def eye(self, n: int, like: Any):
-        return self.torch.eye(n, dtype=like.dtype, device=like.device)
 
     def asarray(self, x: Any, like: Any):
         """``x`` (a number, list or numpy array) as a tensor on ``like``'s device: float64 values in

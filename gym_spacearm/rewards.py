@@ -1,9 +1,11 @@
 """Reward terms (the paper's equations (2)-(6) plus penalties) and the three success criteria.
 
-Every term is a small pure numpy function of positions, forces and parameters that broadcasts over
-a leading batch axis: vectors are ``(..., 3)``, scalars ``(...)``. Positions are in metres, forces
-in newtons. The paper's Y ("up", lift) axis is MuJoCo's world z axis here, and its X-Z plane is
-MuJoCo's x-y plane: :data:`LIFT_AXIS` is the one place that says so.
+Every term is a function of positions, forces and parameters that broadcasts over a leading batch
+axis: vectors are ``(..., 3)``, scalars ``(...)``. Each evaluates the compiled world function of
+:mod:`gym_spacearm.kernels` that the step engine runs (``geo_reward``, ...), so there is one
+definition of every term. Positions are in metres, forces in newtons. The paper's Y ("up", lift)
+axis is MuJoCo's world z axis here, and its X-Z plane is MuJoCo's x-y plane: :data:`LIFT_AXIS` is
+the one place that says so.
 
 All weights, kernel widths and thresholds live in :class:`RewardConfig`, named by meaning (the
 paper's symbol beside each); the per-stage weights of the terms (the curriculum's reward channel)
@@ -23,7 +25,6 @@ import numpy as np
 
 from gym_spacearm.checks import check_fields
 from gym_spacearm.ops import namespace
-from gym_spacearm.vecmath import clip, norm
 
 #: Index of the paper's Y (lift) axis in MuJoCo world coordinates (z).
 LIFT_AXIS = 2
@@ -103,9 +104,22 @@ class RewardConfig:
         )
 
 
-def tanh_kernel(distance: np.ndarray, width: float) -> np.ndarray:
-    """``1 - tanh(width * distance)``: 1 at zero distance, falling to 0; ``(...) -> (...)``."""
-    return 1.0 - namespace(distance).tanh(width * distance)
+def _run(rows_function, vectors: tuple, scalars: tuple, cfg: RewardConfig | None, dtype=float) -> Any:
+    """Evaluate a compiled world function over the broadcast batch of ``vectors`` (``(..., 3)``) and
+    ``scalars`` (``(...)``): the array form of :mod:`gym_spacearm.kernels`' definition."""
+    from gym_spacearm import kernels as K
+
+    batch = K.batch_of(*(np.shape(v)[:-1] for v in vectors), *(np.shape(x) for x in scalars))
+    args = [K.as_rows(v, batch, 3) for v in vectors] + [K.as_rows(x, batch) for x in scalars]
+    out = np.empty(int(np.prod(batch, dtype=int)), dtype=dtype)
+    rows_function(*args, *(() if cfg is None else (K.cached_config_vector(cfg),)), out)
+    return K.like_inputs(out.reshape(batch), *vectors, *scalars)
+
+
+def _kernels():
+    from gym_spacearm import kernels
+
+    return kernels
 
 
 def r_geo(p_mid: np.ndarray, p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarray,
@@ -116,31 +130,20 @@ def r_geo(p_mid: np.ndarray, p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarr
     ``d_1`` is the mean distance of gripper centre and both fingertips to the object, ``d_2`` the
     gripper-centre distance, ``d_3`` the gripper-centre distance in the paper's X-Z plane.
     """
-    rel = p_mid - p_obj
-    d = norm(rel)
-    d_1 = (d + norm(p_lf - p_obj) + norm(p_rf - p_obj)) / 3.0
-    d_3 = namespace(rel).hypot(rel[..., PLANE_AXES[0]], rel[..., PLANE_AXES[1]])
-    return (cfg.geo_mean_weight * tanh_kernel(d_1, cfg.geo_mean_width)
-            + cfg.geo_centre_weight * tanh_kernel(d, cfg.geo_centre_width)
-            + cfg.geo_plane_weight * tanh_kernel(d_3, cfg.geo_plane_width))
+    return _run(_kernels().geo_rows, (p_mid, p_lf, p_rf, p_obj), (), cfg)
 
 
 def r_sym(p_mid: np.ndarray, p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarray,
           cfg: RewardConfig) -> np.ndarray:
     """Eq. (3): ``alpha_4 (1 - tanh(lambda_4 |y_lf - y_rf|)) + gamma_1 max(0, delta_1 - |y_mid - y_obj|)``
     (``sym_level_weight``, ``sym_level_width``, ``sym_band_slope``, ``sym_band_half_width``)."""
-    y, xp = LIFT_AXIS, namespace(p_mid)
-    level = tanh_kernel(xp.abs(p_lf[..., y] - p_rf[..., y]), cfg.sym_level_width)
-    band = xp.maximum(0.0, cfg.sym_band_half_width - xp.abs(p_mid[..., y] - p_obj[..., y]))
-    return cfg.sym_level_weight * level + cfg.sym_band_slope * band
+    return _run(_kernels().sym_rows, (p_mid, p_lf, p_rf, p_obj), (), cfg)
 
 
 def r_hover(p_mid: np.ndarray, p_obj: np.ndarray, cfg: RewardConfig) -> np.ndarray:
     """Eq. (4): ``-exp(lambda_5 (|y_mid - y_obj| - delta_2))`` (``hover_rate``, ``hover_offset``), the
     exponent clipped at ``hover_max_exponent``."""
-    xp = namespace(p_mid)
-    dy = xp.abs(p_mid[..., LIFT_AXIS] - p_obj[..., LIFT_AXIS])
-    return -xp.exp(xp.minimum(cfg.hover_rate * (dy - cfg.hover_offset), cfg.hover_max_exponent))
+    return _run(_kernels().hover_rows, (p_mid, p_obj), (), cfg)
 
 
 def r_tactile_grasp(gap: np.ndarray, side: np.ndarray, f_lf: np.ndarray, f_rf: np.ndarray,
@@ -161,14 +164,14 @@ def r_tactile_grasp(gap: np.ndarray, side: np.ndarray, f_lf: np.ndarray, f_rf: n
     :param side: ``(...)`` the object's side ``s_obj`` (m).
     :param dir_lf: ``(..., 3)`` unit direction from the left fingertip to the object centre.
     """
-    xp = namespace(gap)
-    gap_term = cfg.tactile_gap_weight * xp.exp(-cfg.tactile_gap_width * xp.abs(gap - (side + cfg.tactile_gap_margin)))
-    balance = tanh_kernel(xp.abs(norm(f_lf) - norm(f_rf)), cfg.tactile_balance_width)
-    if cfg.gate_symmetry_on_contact:
-        balance = balance * contact_lf * contact_rf
-    push = (clip((f_lf * dir_lf).sum(-1) / cfg.tactile_force_scale, -1.0, 1.0)
-            + clip((f_rf * dir_rf).sum(-1) / cfg.tactile_force_scale, -1.0, 1.0))
-    return gap_term + 0.5 * (balance + push + contact_lf + contact_rf)
+    K = _kernels()
+    batch = K.batch_of(*(np.shape(v)[:-1] for v in (f_lf, f_rf, dir_lf, dir_rf)),
+                       *(np.shape(x) for x in (gap, side, contact_lf, contact_rf)))
+    vectors = [K.as_rows(v, batch, 3) for v in (f_lf, f_rf, dir_lf, dir_rf)]
+    gap_, side_, c_lf, c_rf = (K.as_rows(x, batch) for x in (gap, side, contact_lf, contact_rf))
+    out = np.empty(int(np.prod(batch, dtype=int)))
+    K.tactile_grasp_rows(gap_, side_, *vectors, c_lf, c_rf, K.cached_config_vector(cfg), out)
+    return K.like_inputs(out.reshape(batch), gap, f_lf)
 
 
 def r_pose_lift(approach_axis: np.ndarray, carry: np.ndarray, holding: np.ndarray,
@@ -186,34 +189,24 @@ def r_pose_lift(approach_axis: np.ndarray, carry: np.ndarray, holding: np.ndarra
     :param carry: ``(...)`` the carry ``h`` (m).
     :param holding: ``(...)`` 1 while both pads touch the object.
     """
-    pose = -approach_axis[..., LIFT_AXIS]
-    h = carry / cfg.lift_height
-    progress = namespace(h).minimum(cfg.lift_progress_cap * (h + cfg.lift_progress_offset), cfg.lift_progress_cap)
-    return cfg.pose_weight * pose + cfg.lift_progress_weight * progress * holding
+    return _run(_kernels().pose_lift_rows, (approach_axis,), (carry, holding), cfg)
 
 
 def action_rate_penalty(action: np.ndarray, previous_action: np.ndarray) -> np.ndarray:
     """``-||a_t - a_{t-1}||^2 / dim``: discourages jerky commands; ``(..., n) -> (...)``."""
-    delta = action - previous_action
-    return -((delta * delta).sum(-1) / delta.shape[-1])   # the mean, as numpy's mean computes it
+    K = _kernels()
+    n = np.shape(action)[-1]
+    batch = K.batch_of(np.shape(action)[:-1], np.shape(previous_action)[:-1])
+    rows = [K.as_rows(a, batch, n) for a in (action, previous_action)]
+    out = np.empty(int(np.prod(batch, dtype=int)))
+    K.action_rate_rows(*rows, out)
+    return K.like_inputs(out.reshape(batch), action)
 
 
 def is_approached(p_mid: np.ndarray, p_obj: np.ndarray, cfg: RewardConfig) -> np.ndarray:
-    """Stage-1 success: the gripper centre is within ``approach_distance`` of the object centre."""
-    rel = p_mid - p_obj
-    return (rel * rel).sum(-1) <= cfg.approach_distance ** 2
-
-
-def is_between(p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarray, side: np.ndarray) -> np.ndarray:
-    """The object's centre lies between the fingertips: its projection on the fingertip segment
-    falls in the segment's middle half, and it is within ``s_obj / 2`` of the segment's line (so
-    both pads press on faces, not past an edge)."""
-    seg = p_rf - p_lf
-    rel = p_obj - p_lf
-    length2 = namespace(seg).maximum((seg * seg).sum(-1), 1e-12)
-    t = (rel * seg).sum(-1) / length2
-    off = rel - t[..., None] * seg
-    return (t >= 0.25) & (t <= 0.75) & ((off * off).sum(-1) <= (side / 2.0) ** 2)
+    """Stage-1 success: the gripper centre is within ``approach_distance`` of the object centre (the
+    frame's ``approached`` also counts a grasp)."""
+    return _run(_kernels().approached_rows, (p_mid, p_obj), (), cfg, dtype=bool)
 
 
 def is_grasped(p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarray, gap: np.ndarray,
@@ -221,36 +214,38 @@ def is_grasped(p_lf: np.ndarray, p_rf: np.ndarray, p_obj: np.ndarray, gap: np.nd
                cfg: RewardConfig) -> np.ndarray:
     """Stage-2 success, from position and tactile cues (a grasp also counts as ``approached``).
 
-    The object is between the pads (:func:`is_between`), both ``||f_i|| >= contact_force``, the
-    forces are balanced (``s / (||f_lf|| + ||f_rf||) <= balance_tolerance``) and the gap fits the
-    object: ``|gap - (s_obj + grasp_gap_offset)| <= grasp_gap_tolerance``.
+    The object's centre lies between the pads (its projection on the fingertip segment falls in
+    the segment's middle half, within ``s_obj / 2`` of the segment's line, so both pads press on
+    faces, not past an edge), both ``||f_i|| >= contact_force``, the forces are balanced
+    (``s / (||f_lf|| + ||f_rf||) <= balance_tolerance``) and the gap fits the object:
+    ``|gap - (s_obj + grasp_gap_offset)| <= grasp_gap_tolerance``.
     """
-    xp = namespace(f_lf_norm)
-    both = (f_lf_norm >= cfg.contact_force) & (f_rf_norm >= cfg.contact_force)
-    total = xp.maximum(f_lf_norm + f_rf_norm, 1e-9)
-    balanced = xp.abs(f_lf_norm - f_rf_norm) / total <= cfg.balance_tolerance
-    fits = xp.abs(gap - (side + cfg.grasp_gap_offset)) <= cfg.grasp_gap_tolerance
-    return both & balanced & fits & is_between(p_lf, p_rf, p_obj, side)
+    return _run(_kernels().grasped_rows, (p_lf, p_rf, p_obj), (gap, side, f_lf_norm, f_rf_norm), cfg, dtype=bool)
 
 
 def is_lifted(grasped: np.ndarray, carry: np.ndarray, cfg: RewardConfig) -> np.ndarray:
     """Stage-3 success: grasped, and carried at least ``lift_height`` along the lift axis since both
     pads closed on the object (the contact held all the way)."""
-    return grasped & (carry >= cfg.lift_height)
+    K = _kernels()
+    batch = K.batch_of(np.shape(grasped), np.shape(carry))
+    grasped_rows = np.ascontiguousarray(np.broadcast_to(np.asarray(grasped, dtype=bool), batch).reshape(-1))
+    out = np.empty(int(np.prod(batch, dtype=int)), dtype=bool)
+    K.lifted_rows(grasped_rows, K.as_rows(carry, batch), K.cached_config_vector(cfg), out)
+    return K.like_inputs(out.reshape(batch), grasped, carry)
 
 
 def contact_force_penalty(contact_force_max: np.ndarray, cfg: RewardConfig) -> np.ndarray:
     """``-min(max(0, F - F_safe) / F_safe, 1)`` with ``F`` the largest net force of a gripper part
     (either finger, pad included, or the hand) on the object (N): 0 up to ``safe_contact_force``,
     -1 at twice it; ``(...) -> (...)``."""
-    return -clip((contact_force_max - cfg.safe_contact_force) / cfg.safe_contact_force, 0.0, 1.0)
+    return _run(_kernels().contact_force_rows, (), (contact_force_max,), cfg)
 
 
 @dataclass(frozen=True)
 class RewardContext:
     """What a reward term reads at a step; every array has the batch shape ``(N,)`` in front.
 
-    :param frame: the step's frame (:func:`gym_spacearm.measure.measure`: positions in m, forces in N,
+    :param frame: the step's frame (:func:`gym_spacearm.kernels.world_frame`: positions in m, forces in N,
         velocities in m/s, flags), ``(N, ...)`` arrays.
     :param action: ``(N, n)`` the clipped action of this step.
     :param previous_action: ``(N, n)`` the episode's previous action.

@@ -1,8 +1,8 @@
-"""Tactile features of the paper's equation (1), as numpy functions that broadcast over a batch.
+"""Tactile features of the paper's equation (1), as functions that broadcast over a batch.
 
 Every function takes arrays with a trailing axis of 3 for vectors (``(..., 3)``) and returns the
-leading shape ``(...)`` for scalars, so the single environment calls them without a batch axis and
-a batched backend calls the same code with one.
+leading shape ``(...)`` for scalars. Each evaluates the compiled world function the step engine
+runs (:func:`gym_spacearm.kernels.tactile_pieces`), so the features have one definition.
 
 Sign convention: ``f_i`` is the force that fingertip pad ``i`` applies **to the object**, in the
 world frame (N). A pad pressing on the object from its left therefore gives a force pointing from
@@ -12,10 +12,6 @@ the pad towards the object's centre of mass, and ``cos(theta_i)`` is close to +1
 from __future__ import annotations
 
 import numpy as np
-
-from gym_spacearm.layout import TACTILE
-from gym_spacearm.ops import namespace
-from gym_spacearm.vecmath import norm, unit
 
 #: Layout of the tactile feature vector returned by :func:`tactile_features` (13 values).
 TACTILE_FEATURE_NAMES: tuple[str, ...] = (
@@ -28,23 +24,10 @@ TACTILE_FEATURE_NAMES: tuple[str, ...] = (
 )
 
 
-#: ``||f_i||`` (N): shape ``(..., 3) -> (...)``.
-force_norm = norm
+def _kernels():
+    from gym_spacearm import kernels
 
-
-def force_symmetry(f_lf: np.ndarray, f_rf: np.ndarray) -> np.ndarray:
-    """``s = | ||f_lf|| - ||f_rf|| |`` (N): the force imbalance, 0 for a balanced grasp."""
-    return namespace(f_lf).abs(force_norm(f_lf) - force_norm(f_rf))
-
-
-def force_alignment(force: np.ndarray, tip_pos: np.ndarray, com: np.ndarray) -> np.ndarray:
-    """``cos(theta_i) = f_i/||f_i|| . (c - p_i)/||c - p_i||``, in [-1, 1]; 0 where ``f_i = 0``.
-
-    :param force: ``(..., 3)`` force the pad applies to the object (N).
-    :param tip_pos: ``(..., 3)`` fingertip position ``p_i`` (m).
-    :param com: ``(..., 3)`` the object's centre of mass ``c`` (m).
-    """
-    return (unit(force) * unit(com - tip_pos)).sum(-1)
+    return kernels
 
 
 def tactile_features(
@@ -55,7 +38,8 @@ def tactile_features(
     com: np.ndarray,
     contact_threshold: float,
 ) -> np.ndarray:
-    """The 13 tactile features, in the order of :data:`TACTILE_FEATURE_NAMES` (the default layout's).
+    """The 13 tactile features, in the order of :data:`TACTILE_FEATURE_NAMES` (the default layout's):
+    :func:`gym_spacearm.kernels.tactile_pieces`, the step engine's definition.
 
     :param f_lf: ``(..., 3)`` left pad force on the object, world frame (N).
     :param f_rf: ``(..., 3)`` right pad force on the object, world frame (N).
@@ -65,36 +49,27 @@ def tactile_features(
     :param contact_threshold: force norm (N) at and above which a pad counts as in contact.
     :return: ``(..., 13)`` float array.
     """
-    xp = namespace(f_lf)
-    forces = xp.stack([f_lf, f_rf], axis=-2)                              # (..., 2, 3)
-    tips = xp.stack([p_lf, p_rf], axis=-2)                                # (..., 2, 3)
-    return pad_features(forces, unit(xp.expand_dims(com, -2) - tips), contact_threshold)
+    K = _kernels()
+    vectors = (f_lf, f_rf, p_lf, p_rf, com)
+    batch = K.batch_of(*(np.shape(v)[:-1] for v in vectors))
+    out = np.empty((int(np.prod(batch, dtype=int)), len(TACTILE_FEATURE_NAMES)))
+    K.tactile_rows(*(K.as_rows(v, batch, 3) for v in vectors), float(contact_threshold), out)
+    return K.like_inputs(out.reshape(batch + (len(TACTILE_FEATURE_NAMES),)), *vectors)
 
 
-def pad_feature_pieces(forces: np.ndarray, tip_to_com: np.ndarray, contact_threshold: float) -> dict[str, np.ndarray]:
-    """The tactile features of both pads at once, by the names of :data:`gym_spacearm.layout.TACTILE`.
+def force_symmetry(f_lf: np.ndarray, f_rf: np.ndarray) -> np.ndarray:
+    """``s = | ||f_lf|| - ||f_rf|| |`` (N): the force imbalance, 0 for a balanced grasp."""
+    zero = np.zeros(3)
+    features = tactile_features(f_lf, f_rf, zero, zero, zero, np.inf)
+    return features[..., TACTILE_FEATURE_NAMES.index("symmetry")]
 
-    The environment calls this form: it reads both pad forces as one array and reuses the
-    fingertip-to-centre directions for the tactile-grasp reward.
 
-    :param forces: ``(..., 2, 3)`` left and right pad forces on the object (N).
-    :param tip_to_com: ``(..., 2, 3)`` unit directions from each fingertip to the object's centre.
-    :param contact_threshold: force norm (N) at and above which a pad counts as in contact.
-    :return: ``f_lf``, ``f_rf`` ``(..., 3)``; ``f_lf_norm``, ``f_rf_norm``, ``symmetry``,
-        ``cos_theta_lf``, ``cos_theta_rf``, ``contact_lf``, ``contact_rf`` ``(...)`` (flags as 0/1 floats).
+def force_alignment(force: np.ndarray, tip_pos: np.ndarray, com: np.ndarray) -> np.ndarray:
+    """``cos(theta_i) = f_i/||f_i|| . (c - p_i)/||c - p_i||``, in [-1, 1]; 0 where ``f_i = 0``.
+
+    :param force: ``(..., 3)`` force the pad applies to the object (N).
+    :param tip_pos: ``(..., 3)`` fingertip position ``p_i`` (m).
+    :param com: ``(..., 3)`` the object's centre of mass ``c`` (m).
     """
-    xp = namespace(forces)
-    norms = force_norm(forces)                                            # (..., 2)
-    cos = (unit(forces) * tip_to_com).sum(-1)                             # (..., 2)
-    contact = xp.as_float(norms >= contact_threshold)
-    return {"f_lf": forces[..., 0, :], "f_rf": forces[..., 1, :],
-            "f_lf_norm": norms[..., 0], "f_rf_norm": norms[..., 1],
-            "symmetry": xp.abs(norms[..., 0] - norms[..., 1]),
-            "cos_theta_lf": cos[..., 0], "cos_theta_rf": cos[..., 1],
-            "contact_lf": contact[..., 0], "contact_rf": contact[..., 1]}
-
-
-def pad_features(forces: np.ndarray, tip_to_com: np.ndarray, contact_threshold: float) -> np.ndarray:
-    """The 13 tactile features of :func:`pad_feature_pieces` as one ``(..., 13)`` vector, in the
-    order of :data:`gym_spacearm.layout.TACTILE` (the observation's)."""
-    return TACTILE.pack(pad_feature_pieces(forces, tip_to_com, contact_threshold), forces.shape[:-2])
+    features = tactile_features(force, np.zeros(3), tip_pos, tip_pos, com, np.inf)
+    return features[..., TACTILE_FEATURE_NAMES.index("cos_theta_lf")]

@@ -97,7 +97,7 @@ class World:
 
     @property
     def last_frame(self) -> dict[str, Any]:
-        """The world's last frame (:func:`gym_spacearm.measure.measure`, no batch axis), copied."""
+        """The world's last frame (:func:`gym_spacearm.kernels.world_frame`, no batch axis), copied."""
         return self._engine.world_frame(self.number)
 
     @property
@@ -237,7 +237,7 @@ class SpaceArmGraspVectorEnv(VectorEnv):
 
     @property
     def last_frame(self) -> dict[str, Any]:
-        """The last frame of every world (:func:`gym_spacearm.measure.measure`, ``(N, ...)`` arrays)."""
+        """The last frame of every world (:func:`gym_spacearm.kernels.world_frame`, ``(N, ...)`` arrays)."""
         return self.engine.frame
 
     # ------------------------------------------------------------------ reset

@@ -5,28 +5,30 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gym_spacearm.control import ControlConfig, separation_speed_limit
+from gym_spacearm import kernels as K
+from gym_spacearm.control import ControlConfig
 from gym_spacearm.diagnostics import place_object
 
 CC = ControlConfig()
+
+
+def _separation(velocity, offset, object_velocity):
+    """The compiled control law's speed and separation monitor (:func:`kernels.separation_limit`)."""
+    return np.array(K.separation_limit(tuple(velocity), tuple(offset), tuple(object_velocity), K.config_vector(CC)))
 
 
 def test_separation_limit_caps_the_relative_speed_by_the_range():
     v_obj = np.array([0.02, 0.0, 0.0])
     offset = np.array([0.0, 0.10, 0.0])                         # 10 cm away: at most 0.15 m/s relative
     fast = np.array([0.0, 0.25, 0.0])
-    limited = separation_speed_limit(fast, offset, v_obj, CC)
+    limited = _separation(fast, offset, v_obj)
     assert np.linalg.norm(limited - v_obj) == pytest.approx(CC.approach_rate * 0.10)
     # Close in: the floor min_relative_speed.
-    near = separation_speed_limit(fast, np.array([0.0, 0.005, 0.0]), v_obj, CC)
+    near = _separation(fast, np.array([0.0, 0.005, 0.0]), v_obj)
     assert np.linalg.norm(near - v_obj) == pytest.approx(CC.min_relative_speed)
-    # Moving with the object (carrying it, matching its drift) is not slowed.
-    np.testing.assert_allclose(separation_speed_limit(v_obj, np.zeros(3), v_obj, CC), v_obj)
-    # Far away nothing changes; batches broadcast.
-    batch = separation_speed_limit(np.stack([fast, fast]), np.array([[0, 0.5, 0], [0, 0.1, 0]]),
-                                   np.stack([v_obj, v_obj]), CC)
-    np.testing.assert_allclose(batch[0], fast)
-    np.testing.assert_allclose(batch[1], limited)
+    # Moving with the object (carrying it, matching its drift) is not slowed; far away nothing changes.
+    np.testing.assert_allclose(_separation(v_obj, np.zeros(3), v_obj), v_obj)
+    np.testing.assert_allclose(_separation(fast, np.array([0.0, 0.5, 0.0]), v_obj), fast)
 
 
 @pytest.mark.parametrize("control_mode", ["ee_delta", "joint"])
@@ -67,14 +69,20 @@ def test_the_speed_limit_holds_at_every_point_that_can_touch_the_object(make_env
     assert info["peak_contact_speed"] <= CC.max_speed
 
 
-def test_speed_limit_scale_leaves_room_for_the_fingers_slide():
-    """A point whose finger slides 2 mm this step may move 3 mm by the arm under a 5 mm limit."""
-    from gym_spacearm.control import speed_limit_scale
-
-    displacement = np.array([[[0.004, 0.0, 0.0], [0.0, 0.006, 0.0]]])     # (1, 2, 3) m
-    np.testing.assert_allclose(speed_limit_scale(displacement, np.array([[0.0, 0.0]]), 0.005), [0.005 / 0.006])
-    np.testing.assert_allclose(speed_limit_scale(displacement, np.array([[0.002, 0.0]]), 0.005), [0.003 / 0.004])
-    np.testing.assert_allclose(speed_limit_scale(displacement, np.array([[0.006, 0.0]]), 0.005), [0.0])
+def test_the_speed_limit_leaves_room_for_the_fingers_slide():
+    """A point whose finger slides 2 mm this step may move 3 mm by the arm under a 5 mm limit
+    (:func:`kernels.speed_limit`: joint 1 moves the hand 1 m per rad along x, joint 2 turns it
+    about z, so a point 1 m out along y moves by both)."""
+    jac = np.zeros((6, 7))
+    jac[0, 0] = 1.0          # joint 1: the hand translates along x
+    jac[5, 1] = 1.0          # joint 2: the hand turns about z
+    offsets = np.array([[0.0, 0.0, 0.0], [0.0, 1.0, 0.0]])        # the centre, and a point 1 m out
+    dq = np.array([0.004, 0.0, 0, 0, 0, 0, 0])                    # both points move 4 mm
+    assert K.speed_limit(jac, dq, offsets, np.array([0.0, 0.0]), 0.005) == 1.0
+    assert K.speed_limit(jac, dq, offsets, np.array([0.002, 0.0]), 0.005) == pytest.approx(0.003 / 0.004)
+    assert K.speed_limit(jac, dq, offsets, np.array([0.006, 0.0]), 0.005) == 0.0
+    turn = np.array([0.0, 0.006, 0, 0, 0, 0, 0])                  # the outer point moves 6 mm, the centre not
+    assert K.speed_limit(jac, turn, offsets, np.array([0.0, 0.0]), 0.005) == pytest.approx(0.005 / 0.006)
 
 
 def test_a_lunge_at_a_floating_object_only_nudges_it(make_env):

@@ -97,7 +97,8 @@ def test_result_figures_have_one_copy_and_the_site_shows_it(site):
 
 @pytest.mark.parametrize("module, symbols", [
     ("gym_spacearm.env", ["gym_spacearm.env.SpaceArmGraspEnv"]),
-    ("gym_spacearm.control", ["gym_spacearm.control.ControlConfig", "gym_spacearm.control.joint_targets"]),
+    ("gym_spacearm.control", ["gym_spacearm.control.ControlConfig", "gym_spacearm.control.HOME_ARM_QPOS"]),
+    ("gym_spacearm.kernels", ["gym_spacearm.kernels.world_control", "gym_spacearm.kernels.world_frame"]),
     ("gym_spacearm.engine", ["gym_spacearm.engine.GraspEngine", "gym_spacearm.engine.TaskSettings"]),
     ("gym_spacearm.backend", ["gym_spacearm.backend.BatchBackend", "gym_spacearm.backend.DataBackend"]),
     ("gym_spacearm.layout", ["gym_spacearm.layout.Layout", "gym_spacearm.layout.GEOMETRY"]),

@@ -10,8 +10,9 @@ from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
 import gym_spacearm  # noqa: F401
 import sb3_snn  # noqa: F401
+from gym_spacearm import kernels as K
+from gym_spacearm.control import HOME_ARM_QPOS, ControlConfig
 from gym_spacearm.env import MAX_EPISODE_STEPS
-from gym_spacearm.ik import damped_least_squares
 from gym_spacearm.rewards import REWARD_TERMS
 from gym_spacearm.vector import SpaceArmGraspVectorEnv
 from sb3_snn.vec_env import VectorEnvAdapter
@@ -73,13 +74,25 @@ def test_scripted_grasp_lifts_in_every_world():
     assert lifted.all()
 
 
-def test_batched_ik_equals_the_single_arm_solution():
+def test_the_compiled_ik_is_the_damped_least_squares_solution():
+    """:func:`kernels.ik_step` solves ``dq = J^T (J J^T + l^2 I)^-1 e + k (p - J^T (J J^T + l^2 I)^-1 J p)``
+    (``p = q_home - q``) for the twist its action asks for, as numpy's dense solve does."""
     rng = np.random.default_rng(3)
-    jac, twist, posture = rng.normal(size=(5, 6, 7)), rng.normal(size=(5, 6)), rng.normal(size=(5, 7))
-    batched = damped_least_squares(jac, twist, 0.05, posture, 0.05)
-    for i in range(5):
-        np.testing.assert_allclose(batched[i], damped_least_squares(jac[i], twist[i], 0.05, posture[i], 0.05),
-                                   atol=1e-10)
+    cc = ControlConfig()
+    kc = K.config_vector(cc)
+    dt = 0.02
+    for _ in range(5):
+        jac, q = rng.normal(size=(6, 7)), rng.normal(size=7)
+        action = np.concatenate([rng.uniform(-0.5, 0.5, 6), [0.0]])[None]
+        dq = np.empty(7)
+        K.ik_step(0, action, q[None], np.arange(7), jac, (1.0, 1.0, 1.0), (0.0, 0.0, 0.0), kc, dt, np.empty((6, 8)), dq)
+        velocity = action[0, :3] * cc.max_speed              # inside the speed limits: not scaled
+        twist = np.concatenate([velocity * dt, action[0, 3:6] * cc.max_angular_speed * dt])
+        posture = HOME_ARM_QPOS - q
+        system = jac @ jac.T + cc.ik_damping ** 2 * np.eye(6)
+        expected = (jac.T @ np.linalg.solve(system, twist)
+                    + cc.posture_gain * (posture - jac.T @ np.linalg.solve(system, jac @ posture)))
+        np.testing.assert_allclose(dq, expected, atol=1e-10)
 
 
 def test_make_vec_gives_the_batched_env_and_set_stage_applies_at_reset():
