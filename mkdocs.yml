@@ -140,6 +140,8 @@ nav:
           - vector: api/gym_spacearm.vector.md
           - engine: api/gym_spacearm.engine.md
           - kernels: api/gym_spacearm.kernels.md
+          - launch: api/gym_spacearm.launch.md
+          - cuda_launchers: api/gym_spacearm.cuda_launchers.md
           - backend: api/gym_spacearm.backend.md
           - warp_backend: api/gym_spacearm.warp_backend.md
           - layout: api/gym_spacearm.layout.md

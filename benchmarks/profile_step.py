@@ -5,7 +5,8 @@ sums the samples by phase (physics, control, read-out, rewards, ...).
     python benchmarks/profile_step.py [--worlds 16] [--threads 1] [--steps 1500]
 
 py-spy samples the running process from outside, so the profile is not slowed down the way
-``cProfile`` slows down code made of many small numpy calls.
+``cProfile`` slows down code made of many small calls. The engine's compiled calls show as the
+Python frame that makes them (``_control``, ``_settle``).
 """
 
 from __future__ import annotations
@@ -23,11 +24,8 @@ from pathlib import Path
 PHASES: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("physics (Batch.step)", ("step (mujoco/batch.py",)),
     ("autoreset (draws, writes, forward)", ("_write_start", "reset (gym_spacearm/engine.py")),
-    ("control: IK and joint targets", ("apply_controls",)),
-    ("read-out and frame (measure)", ("_measure",)),
-    ("reward terms", ("_term_column",)),
-    ("observations and episode state", ("_commit_frame", "_observations")),
-    ("divergence check", ("_divergence",)),
+    ("control law and cabin air (compiled)", ("_control (gym_spacearm/engine.py",)),
+    ("read-out, frame, rewards, observations (compiled)", ("_settle (gym_spacearm/engine.py",)),
     ("infos", ("_infos",)),
 )
 

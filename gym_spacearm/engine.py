@@ -1,11 +1,12 @@
 """The step engine: N worlds of the grasp task as ``(N, ...)`` arrays, the single env included (N = 1).
 
 :class:`GraspEngine` owns the whole task over a :mod:`~gym_spacearm.backend` of N worlds: the
-control law (IK on the batched Jacobian, :func:`gym_spacearm.control.joint_targets`), physics
+control law (IK on the Jacobian, :func:`gym_spacearm.kernels.world_control`), physics
 (``backend.step``), the read-out of poses, velocities and contact sensors, the frame
 (:func:`gym_spacearm.kernels.world_frame`), the reward terms of eqs. (2)-(6), success flags,
-observations and resets. Every one of them runs on the batch at once; there is one episode state,
-kept here, and nothing else holds a copy of it.
+observations and resets. The task's arithmetic is compiled per world (:mod:`gym_spacearm.kernels`)
+and runs for every world in one call; there is one episode state, kept here, and nothing else holds
+a copy of it.
 
 The per-world Python left runs for the worlds that reset (one step in 400 per world), not on every
 step: the random draw (:func:`gym_spacearm.start.draw_start`; each world owns its generator, so that
@@ -32,6 +33,7 @@ from gym_spacearm.backend import SimulationBackend
 from gym_spacearm.cabin_air import inertia_box, wrench_coefficients
 from gym_spacearm.control import CONTROL_MODES, HOME_ARM_QPOS, N_ARM_JOINTS, ControlConfig
 from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, SUCCESS_KEYS, Stage, check_stage, check_stages
+from gym_spacearm.launch import CudaLaunch, HostLaunch, launch_for
 from gym_spacearm.layout import LAYOUTS, MODALITIES, Layout
 from gym_spacearm.microgravity import DEFAULT_VARIANTS, Conditions, MicrogravityConfig, check_variants
 from gym_spacearm.objects import OBJECT_KINDS, object_kind_index
@@ -318,19 +320,22 @@ class GraspEngine:
         :class:`~gym_spacearm.backend.DataBackend`), made from a model the settings were applied to.
     :param settings: the task.
     :param layouts: the modality layouts (default :data:`gym_spacearm.layout.LAYOUTS`).
+    :param launch: where the compiled step runs (:mod:`gym_spacearm.launch`; default: where the
+        backend's arrays are).
 
     After :meth:`reset`, :attr:`observations` holds each modality's ``(N, dim)`` float32 array and
     :attr:`frame` the last frame (:func:`gym_spacearm.kernels.world_frame`, ``(N, ...)`` arrays).
 
-    The arrays are the backend's kind: numpy for the C backends, torch tensors on the backend's
-    device for a backend whose arrays are tensors (:class:`~gym_spacearm.warp_backend.WarpBackend`
-    with ``arrays="torch"``, :class:`~gym_spacearm.backend.TorchViews`); the step's arithmetic then
-    runs as torch ops there (:mod:`gym_spacearm.ops`), and only a reset's random draws are made on
-    the host and written in.
+    The arrays are the backend's kind: numpy for the C backends, torch tensors for a backend whose
+    arrays are tensors (:class:`~gym_spacearm.warp_backend.WarpBackend` with ``arrays="torch"``,
+    :class:`~gym_spacearm.backend.TorchViews`). A step is three compiled calls of
+    :mod:`gym_spacearm.kernels`' world functions around the physics: on the host for numpy arrays
+    and CPU tensors (read in place), one CUDA thread per world for tensors on a GPU
+    (:mod:`gym_spacearm.launch`); only a reset's random draws are made on the host and written in.
     """
 
     def __init__(self, backend: SimulationBackend, settings: TaskSettings,
-                 layouts: Mapping[str, Layout] = LAYOUTS) -> None:
+                 layouts: Mapping[str, Layout] = LAYOUTS, launch: HostLaunch | CudaLaunch | None = None) -> None:
         self.backend, self.settings = backend, settings
         self.layouts = dict(layouts)
         self.index = ix = ModelIndex(backend.model)
@@ -350,28 +355,34 @@ class GraspEngine:
         self._geom_rgba = backend.model_field("geom_rgba")
         self._geom_friction = backend.model_field("geom_friction")
         self._gainprm = backend.model_field("actuator_gainprm")
-        # ... and as numpy views of the same memory, which the compiled step reads and writes.
-        sim = {name: host_view(backend.state(name)) for name in ("qpos", "qvel", "ctrl", "xfrc_applied")}
-        sim.update({name: host_view(backend.output(name)) for name in (
+        # ... and as the compiled step reads and writes them: numpy views of the same memory on the
+        # host, the tensors themselves on a CUDA device.
+        self._launch = L = launch if launch is not None else launch_for(self._qpos)
+        sim = {name: L.view(backend.state(name)) for name in ("qpos", "qvel", "ctrl", "xfrc_applied")}
+        sim.update({name: L.view(backend.output(name)) for name in (
             "site_xpos", "site_xquat", "xpos", "xquat", "xipos", "xiquat", "cvel", "cdof", "subtree_com", "sensordata")})
         self._sim = sim
-        # Constants of the task.
+        # Constants of the task, where the step runs.
         self._term_names = tuple(t.name for t in settings.reward_terms)
-        self._weights = np.array([[s.weight(t) for t in self._term_names] for s in settings.stages])
-        self._success_index = np.array([SUCCESS_KEYS.index(s.success_key) for s in settings.stages])
+        self._weights_host = np.array([[s.weight(t) for t in self._term_names] for s in settings.stages])
+        self._weights = L.array(self._weights_host)
+        self._success_index_host = np.array([SUCCESS_KEYS.index(s.success_key) for s in settings.stages])
+        self._success_index = L.array(self._success_index_host)
         # Each term's column among the built-in ones (-1: a user's term, computed on the frame).
         builtin = {t.name: k for k, t in enumerate(R.DEFAULT_REWARD_TERMS)}
-        self._term_columns = np.array([builtin[t.name] if t in R.DEFAULT_REWARD_TERMS else -1
-                                       for t in settings.reward_terms])
-        self._user_terms = [(k, t) for k, t in enumerate(settings.reward_terms) if self._term_columns[k] < 0]
+        term_columns = np.array([builtin[t.name] if t in R.DEFAULT_REWARD_TERMS else -1 for t in settings.reward_terms])
+        self._term_columns_host, self._term_columns = term_columns, L.array(term_columns)
+        self._user_terms = [(k, t) for k, t in enumerate(settings.reward_terms) if term_columns[k] < 0]
         self._kind_side = np.array([k.side for k in OBJECT_KINDS])
         self._kind_mass = np.array([k.mass for k in OBJECT_KINDS])
         self._kind_rgba = np.array([k.rgba for k in OBJECT_KINDS])
-        self._reward_vector = K.config_vector(settings.reward_config)
-        self._control_vector = K.config_vector(settings.control_config)
-        self._divergence_ids = _DIVERGENCE_IDS
-        self._bodies = np.array([ix.grip_body, ix.grip_root, ix.obj_body, ix.obj_root, ix.cabin_sensor])
-        self._contact_sites = ix.contact_sites.astype(np.int64)
+        self._reward_vector = L.array(K.config_vector(settings.reward_config))
+        self._control_vector = L.array(K.config_vector(settings.control_config))
+        self._divergence_ids = L.array(_DIVERGENCE_IDS)
+        self._bodies = L.array([ix.grip_body, ix.grip_root, ix.obj_body, ix.obj_root, ix.cabin_sensor])
+        self._ix = {name: L.array(getattr(ix, name)) for name in (
+            "arm_qadr", "arm_dadr", "arm_act", "arm_range", "arm_low", "qpos_scale", "finger_act", "finger_dadr",
+            "finger_points", "contact_sites", "contact_bodies", "pad_force_idx", "gripper_force_idx")}
         observation_columns = []
         for m in ("geometry", "tactile"):
             layout = self.layouts[m]
@@ -380,33 +391,34 @@ class GraspEngine:
                 raise ValueError(f"layouts[{m!r}] names {unknown}, which are not quantities of the frame; "
                                  f"the frame's are {sorted(K.FRAME_COLUMNS)}")
             columns = np.concatenate([K.FRAME_COLUMNS[name] + np.arange(size) for name, size, *_ in layout.entries])
-            observation_columns.append((columns, layout.low.astype(float), layout.high.astype(float)))
+            observation_columns.append((L.array(columns), L.array(layout.low, float), L.array(layout.high, float)))
         #: Each of the geometry and tactile observations' slots: its frame column and bounds.
         self._observation_columns = tuple(observation_columns)
-        # The one episode state (numpy; a tensor backend's users see it through views of the same memory).
-        self.pending_stage = np.full(n, settings.stage)   # read only at a reset
-        self._stage = np.full(n, settings.stage)
+        # The one episode state, where the step runs (a host tensor backend's users see it through
+        # tensors over the same memory).
+        self.pending_stage = np.full(n, settings.stage)   # read only at a reset, on the host
+        self._stage = L.array(np.full(n, settings.stage))
         self.conditions: list[Conditions] = [Conditions(settings.variant[0], 0)] * n
-        self._side = np.zeros(n)
+        self._side = L.array(np.zeros(n))
         # The constants of the air's wrench on each world's object (cabin_air.wrench_coefficients).
-        self._air_coefficients = tuple(np.ascontiguousarray(c) for c in wrench_coefficients(np.ones((n, 3)), 0.0, 0.0))
-        self._air_wrench = np.zeros((n, 6))  # the air's [force N, torque N m] in xfrc_applied now
-        self._object_start = np.zeros((n, 3))
-        self._hold_origin = np.full(n, np.nan)
-        self._previous_action = np.zeros((n, settings.action_dim))
-        self._success_latched = np.zeros(n, dtype=bool)
-        self._peaks = np.zeros((n, 3))      # the episode's peak contact speed, pad force, contact force
-        self._observations = {m: np.zeros((n, len(self.layouts[m])), dtype=np.float32) for m in MODALITIES}
+        self._air_coefficients = tuple(L.array(c) for c in wrench_coefficients(np.ones((n, 3)), 0.0, 0.0))
+        self._air_wrench = L.array(np.zeros((n, 6)))  # the air's [force N, torque N m] in xfrc_applied now
+        self._object_start = L.array(np.zeros((n, 3)))
+        self._hold_origin = L.array(np.full(n, np.nan))
+        self._previous_action = L.array(np.zeros((n, settings.action_dim)))
+        self._success_latched = L.array(np.zeros(n, dtype=bool))
+        self._peaks = L.array(np.zeros((n, 3)))      # the episode's peak contact speed, pad force, contact force
+        self._observations = {m: L.array(np.zeros((n, len(self.layouts[m])), dtype=np.float32)) for m in MODALITIES}
         # What each world's speed and separation monitor uses: the last frame's p_obj - p_mid (m) and
         # object velocity (m/s).
-        self._target_offset = np.zeros((n, 3))
-        self._target_velocity = np.zeros((n, 3))
+        self._target_offset = L.array(np.zeros((n, 3)))
+        self._target_velocity = L.array(np.zeros((n, 3)))
         # The frame, and a step's results, in buffers the compiled step fills.
-        self._frame = np.zeros((n, K.FRAME_WIDTH))
-        self._flags = np.zeros((n, len(K.FLAG_FIELDS)), dtype=bool)
-        self._builtin = np.zeros((n, len(R.DEFAULT_REWARD_TERMS)))
+        self._frame = L.array(np.zeros((n, K.FRAME_WIDTH)))
+        self._flags = L.array(np.zeros((n, len(K.FLAG_FIELDS)), dtype=bool))
+        self._builtin = L.array(np.zeros((n, len(R.DEFAULT_REWARD_TERMS))))
         self._measured = False
-        public = self._public
+        public = L.public
         self.observations = {m: public(v) for m, v in self._observations.items()}
         self.frame: dict[str, Any] = {}
         for name, width in K.FRAME_FIELDS:
@@ -420,20 +432,18 @@ class GraspEngine:
         self.air_coefficients = tuple(public(c) for c in self._air_coefficients)
 
     # ------------------------------------------------------------------ arrays
-    def _public(self, values: np.ndarray):
-        """A host array as users of this backend see it: itself, or a tensor sharing its memory."""
-        return values if self.xp is NUMPY else self.xp.torch.from_numpy(values)
-
     def device_array(self, values: np.ndarray):
         """A host array as one of the backend's kind (itself for numpy; a tensor on its device)."""
         return values if self.xp is NUMPY else self.xp.asarray(values, self._qpos)
 
     def _put(self, target, index, values) -> None:
         """``target[index] = values`` for host ``values`` (converted to ``target``'s dtype and device)."""
-        if self.xp is NUMPY:
+        if type(target) is np.ndarray:
             target[index] = values
         else:
-            target[index] = self.xp.asarray(np.asarray(values), target).to(target.dtype)
+            import torch
+
+            target[index] = torch.as_tensor(np.asarray(values), device=target.device).to(target.dtype)
 
     # ------------------------------------------------------------------ curriculum
     def set_stage(self, stage: int, ids: np.ndarray | None = None) -> None:
@@ -499,133 +509,133 @@ class GraspEngine:
         ctrl[:, ix.adhesion_act] = attached
         put(self._ctrl, ids, ctrl)
         # The episode state.
-        self._stage[ids] = self.pending_stage[ids]
+        put(self._stage, ids, self.pending_stage[ids])
         for i, c in zip(ids.tolist(), conditions, strict=True):
             self.conditions[i] = c
-        self._side[ids] = side
+        put(self._side, ids, side)
         air = s.microgravity_config
         box = inertia_box(mass, np.repeat(inertia[:, None], 3, axis=1))
         for target, values in zip(self._air_coefficients,
                                   wrench_coefficients(box, air.air_density, air.air_viscosity), strict=True):
-            target[ids] = values
-        self._object_start[ids] = self._sim["xpos"][ids, body]
-        self._hold_origin[ids] = np.nan
-        self._air_wrench[ids] = 0.0                # the reset cleared xfrc_applied
-        self._previous_action[ids] = 0.0
-        self._success_latched[ids] = False
-        self._peaks[ids] = 0.0
-        self._observations["semantic"][ids] = self.layouts["semantic"].pack(
+            put(target, ids, values)
+        put(self._object_start, ids, self.xp.to_numpy(self._xpos[ids, body]))
+        for target, value in ((self._hold_origin, np.nan), (self._air_wrench, 0.0),   # the reset cleared xfrc_applied
+                              (self._previous_action, 0.0), (self._success_latched, False), (self._peaks, 0.0)):
+            put(target, ids, np.full((len(ids),) + tuple(target.shape[1:]), value))
+        put(self._observations["semantic"], ids, self.layouts["semantic"].pack(
             {"kind_onehot": np.eye(len(OBJECT_KINDS))[kind], "side": side, "mass": mass, "attached": attached},
-            (len(ids),))
+            (len(ids),)))
         # The new episodes' frames and observations (the other worlds' are unchanged by a forward of ids).
         worlds = np.zeros(self.num_worlds, dtype=bool)
         worlds[ids] = True
-        self._observe(worlds, commit=True)
+        self._observe(self._launch.array(worlds), commit=True)
 
     # ------------------------------------------------------------------ step
     def step(self, actions: np.ndarray) -> StepResult:
         """Advance every world by one control step with ``actions`` ``(N, action_dim)`` (checked, clipped)."""
-        actions = self._host_actions(actions)
-        self._control(actions)
+        actions = self._step_actions(actions)
+        self._control(actions, control=True, air=True)
         self.backend.step(self.settings.frame_skip)
         return self._settle(actions)
 
-    def _host_actions(self, actions) -> np.ndarray:
-        """``actions`` as a C-contiguous float64 numpy array ``(N, action_dim)``."""
-        if type(actions) is not np.ndarray:
-            actions = self.xp.to_numpy(actions)
-        if actions.dtype != np.float64 or not actions.flags.c_contiguous:
-            actions = np.ascontiguousarray(actions, dtype=np.float64)
-        if actions.shape != self._previous_action.shape:
-            raise ValueError(f"actions must have shape {self._previous_action.shape} (worlds, action_dim), "
-                             f"got {actions.shape}")
+    def _step_actions(self, actions):
+        """``actions`` as the compiled step reads them (float64, C-contiguous, where it runs)."""
+        actions = self._launch.actions(actions)
+        if tuple(actions.shape) != tuple(self._previous_action.shape):
+            raise ValueError(f"actions must have shape {tuple(self._previous_action.shape)} (worlds, action_dim), "
+                             f"got {tuple(actions.shape)}")
         return actions
 
-    def _control(self, actions: np.ndarray, air: bool = True) -> None:
-        """The control law into every world's controls and, with ``air``, the cabin air's wrench."""
-        sim, ix = self._sim, self.index
-        K.control_worlds(actions, sim["qpos"], sim["qvel"], sim["ctrl"], sim["site_xpos"], sim["cdof"],
-                         sim["subtree_com"], sim["xiquat"], sim["xfrc_applied"], self._target_offset,
-                         self._target_velocity, self._frame, self._air_coefficients[0], self._air_coefficients[1],
-                         self._air_wrench, ix.arm_qadr, ix.arm_dadr, ix.arm_act, ix.arm_range, ix.finger_act,
-                         ix.finger_dadr, ix.finger_points, self._contact_sites, ix.grip_root, ix.obj_body,
-                         self._control_vector, self.control_dt, self.settings.control_mode == "joint",
-                         air and self._measured and self.settings.microgravity_config.air_drag == "object")
+    def _control(self, actions, control: bool, air: bool) -> None:
+        """With ``control``, the control law into every world's controls; with ``air``, the cabin air's
+        wrench (where ``air_drag="object"``, once a frame is measured)."""
+        sim, ix, c = self._sim, self.index, self._ix
+        air = air and self._measured and self.settings.microgravity_config.air_drag == "object"
+        if not (control or air):
+            return
+        self._launch.control(
+            actions, sim["qpos"], sim["qvel"], sim["ctrl"], sim["site_xpos"], sim["cdof"], sim["subtree_com"],
+            sim["xiquat"], sim["xfrc_applied"], self._target_offset, self._target_velocity, self._frame,
+            self._air_coefficients[0], self._air_coefficients[1], self._air_wrench, c["arm_qadr"], c["arm_dadr"],
+            c["arm_act"], c["arm_range"], c["finger_act"], c["finger_dadr"], c["finger_points"], c["contact_sites"],
+            ix.grip_root, ix.obj_body, self._control_vector, self.control_dt, self.settings.control_mode == "joint",
+            control, air)
 
     def apply_controls(self, actions: np.ndarray) -> None:
         """Write the servo targets of ``actions`` ``(N, action_dim)`` (clipped) into every world's
         controls: the control law on the last frame and the current Jacobian; physics is not stepped."""
-        self._control(self._host_actions(actions), air=False)
+        self._control(self._step_actions(actions), control=True, air=False)
 
     def apply_cabin_air(self) -> None:
         """Add the air's wrench on the object (at the last frame's velocity) to its ``xfrc_applied``, in
         place of the last step's, where ``air_drag="object"``; held over the control step's substeps
         (:mod:`gym_spacearm.cabin_air`). A force a user applies there is kept."""
-        if self.settings.microgravity_config.air_drag != "object" or not self._measured:
-            return
-        sim, body = self._sim, self.index.obj_body
-        for i in range(self.num_worlds):
-            K.world_air(i, sim["xiquat"], body, tuple(self._frame[i, K.OBJ_ANGVEL:K.OBJ_ANGVEL + 3]),
-                        tuple(self._frame[i, K.OBJ_LINVEL:K.OBJ_LINVEL + 3]), self._air_coefficients[0],
-                        self._air_coefficients[1], self._air_wrench, sim["xfrc_applied"])
+        self._control(self._previous_action, control=False, air=True)
 
-    def _observe(self, worlds: np.ndarray, commit: bool) -> None:
-        """The frames of ``worlds`` (a boolean mask) from the simulator's outputs; with ``commit``,
-        carried into their episode state and observations."""
-        sim, ix = self._sim, self.index
+    def _observe(self, worlds, commit: bool) -> None:
+        """The frames of ``worlds`` (a boolean mask where the step runs) from the simulator's outputs;
+        with ``commit``, carried into their episode state and observations."""
+        sim, c = self._sim, self._ix
         (geo_cols, geo_low, geo_high), (tac_cols, tac_low, tac_high) = self._observation_columns
-        K.observe_worlds(worlds, commit, sim["site_xpos"], sim["site_xquat"], sim["xpos"], sim["xquat"], sim["xipos"],
-                         sim["cvel"], sim["subtree_com"], sim["sensordata"], sim["qpos"], self._contact_sites,
-                         ix.contact_bodies, ix.pad_force_idx, ix.gripper_force_idx, ix.arm_qadr, ix.arm_low,
-                         ix.qpos_scale, self._bodies, self._object_start, self._hold_origin, self._side,
-                         self._reward_vector, self._frame, self._flags, self._target_offset, self._target_velocity,
-                         self._peaks, self._observations["geometry"], geo_cols, geo_low, geo_high,
-                         self._observations["tactile"], tac_cols, tac_low, tac_high)
+        self._launch.observe(
+            worlds, commit, sim["site_xpos"], sim["site_xquat"], sim["xpos"], sim["xquat"], sim["xipos"], sim["cvel"],
+            sim["subtree_com"], sim["sensordata"], sim["qpos"], c["contact_sites"], c["contact_bodies"],
+            c["pad_force_idx"], c["gripper_force_idx"], c["arm_qadr"], c["arm_low"], c["qpos_scale"], self._bodies,
+            self._object_start, self._hold_origin, self._side, self._reward_vector, self._frame, self._flags,
+            self._target_offset, self._target_velocity, self._peaks, self._observations["geometry"], geo_cols,
+            geo_low, geo_high, self._observations["tactile"], tac_cols, tac_low, tac_high)
         self._measured = True
 
-    def _settle(self, actions: np.ndarray) -> StepResult:
-        """After physics: divergence, frames, rewards, success and the commit (:func:`kernels.settle_worlds`)."""
-        sim, ix, n = self._sim, self.index, self.num_worlds
+    def _settle(self, actions) -> StepResult:
+        """After physics: divergence, frames, rewards, success and the commit (:func:`kernels.world_settle`)."""
+        sim, c, n, L = self._sim, self._ix, self.num_worlds, self._launch
         n_terms = len(self._term_names)
-        floats = np.empty((n, 2 * n_terms + len(K.STEP_FLOATS)))
-        bits = np.empty((n, len(K.STEP_BITS)), dtype=bool)
-        previous = self._previous_action.copy() if self._user_terms else None
+        floats = L.empty((n, 2 * n_terms + len(K.STEP_FLOATS)))
+        bits = L.empty((n, len(K.STEP_BITS)), dtype=np.bool_)
+        previous = L.copy(self._previous_action) if self._user_terms else None
         (geo_cols, geo_low, geo_high), (tac_cols, tac_low, tac_high) = self._observation_columns
-        n_diverged = K.settle_worlds(
-            host_view(self.backend.warnings()), self._divergence_ids, sim["qpos"], sim["qvel"], actions,
+        n_diverged = L.settle(
+            L.view(self.backend.warnings()), self._divergence_ids, sim["qpos"], sim["qvel"], actions,
             self._previous_action, self._stage, self._success_index, self._weights, self._term_columns,
             sim["site_xpos"], sim["site_xquat"], sim["xpos"], sim["xquat"], sim["xipos"], sim["cvel"],
-            sim["subtree_com"], sim["sensordata"], self._contact_sites, ix.contact_bodies, ix.pad_force_idx,
-            ix.gripper_force_idx, ix.arm_qadr, ix.arm_low, ix.qpos_scale, self._bodies, self._object_start,
+            sim["subtree_com"], sim["sensordata"], c["contact_sites"], c["contact_bodies"], c["pad_force_idx"],
+            c["gripper_force_idx"], c["arm_qadr"], c["arm_low"], c["qpos_scale"], self._bodies, self._object_start,
             self._hold_origin, self._side, self._reward_vector, self._frame, self._flags, self._target_offset,
             self._target_velocity, self._peaks, self._observations["geometry"], geo_cols, geo_low, geo_high,
-            self._observations["tactile"], tac_cols, tac_low, tac_high, self._builtin, self._success_latched, not
-            self._user_terms, floats, bits)
+            self._observations["tactile"], tac_cols, tac_low, tac_high, self._builtin, self._success_latched,
+            not self._user_terms, floats, bits)
         if self._user_terms:
-            self._weigh_user_terms(actions, previous, bits, floats)
-        errors = self._divergence_messages(bits[:, K.B_DIVERGED]) if n_diverged else {}
-        return StepResult(floats, bits, self._stage.copy(), errors, self._term_names,
-                          None if self.xp is NUMPY else self._public)
+            floats = self._weigh_user_terms(actions, previous, bits, floats)
+        errors = self._divergence_messages(L.to_host(bits[:, K.B_DIVERGED])) if n_diverged else {}
+        public = L.public
+        return StepResult(floats, bits, L.copy(self._stage), errors, self._term_names,
+                          None if public(floats) is floats else public)
 
-    def _weigh_user_terms(self, actions, previous, bits, floats) -> None:
+    def _weigh_user_terms(self, actions, previous, bits, floats):
         """The step's terms when a user's term is among them: the built-in ones from the compiled step,
-        the user's on the frame, then the stage's weights and the sum, into ``floats``."""
-        s, n_terms = self.settings, len(self._term_names)
-        raw, weighted = floats[:, :n_terms], floats[:, n_terms:2 * n_terms]
-        flags = bits[:, :len(SUCCESS_KEYS)]
-        success = flags[np.arange(self.num_worlds), self._success_index[self._stage - 1]]
-        context = R.RewardContext(self.frame, self._public(actions), self._public(previous), self._public(success),
-                                  s.reward_config)
+        the user's on the frame, then the stage's weights and the sum; returns ``floats`` filled."""
+        s, n_terms, L = self.settings, len(self._term_names), self._launch
+        bits_host, stage = L.to_host(bits), L.to_host(self._stage)
+        success = bits_host[np.arange(self.num_worlds), self._success_index_host[stage - 1]]
+        context = R.RewardContext(self.frame, L.public(actions), L.public(previous),
+                                  L.public(L.array(success)), s.reward_config)
+        host = L.to_host(floats)
+        raw, weighted = host[:, :n_terms], host[:, n_terms:2 * n_terms]
+        builtin = L.to_host(self._builtin)
         with np.errstate(invalid="ignore", over="ignore"):
-            for k, column in enumerate(self._term_columns):
+            for k, column in enumerate(self._term_columns_host):
                 if column >= 0:
-                    raw[:, k] = self._builtin[:, column]
+                    raw[:, k] = builtin[:, column]
                 else:
-                    raw[:, k] = self.xp.to_numpy(self._term_column(s.reward_terms[k], context))[:, 0]
-        raw[bits[:, K.B_DIVERGED]] = 0.0
-        weighted[:] = raw * self._weights[self._stage - 1]
+                    raw[:, k] = np.asarray(L.to_host(self._term_column(s.reward_terms[k], context)))[:, 0]
+        raw[bits_host[:, K.B_DIVERGED]] = 0.0
+        weighted[:] = raw * self._weights_host[stage - 1]
         # sequential, in the terms' order (``sum`` over the terms, as a reader adds them up)
-        floats[:, 2 * n_terms + K.O_REWARD] = np.cumsum(weighted, axis=-1)[:, -1]
+        host[:, 2 * n_terms + K.O_REWARD] = np.cumsum(weighted, axis=-1)[:, -1]
+        if L.on_device:
+            floats.copy_(L.array(host))
+            return floats
+        return host
 
     def _term_column(self, term: R.RewardTerm, context: R.RewardContext) -> Any:
         """One term's values as an ``(N, 1)`` column; a ``ValueError`` names a term of another shape."""
@@ -636,9 +646,11 @@ class GraspEngine:
         return values[:, None]
 
     def _divergence_messages(self, diverged: np.ndarray) -> dict[int, str]:
-        """What diverged in each world of ``diverged``: the first MuJoCo warning, or a non-finite state."""
-        to_host = self.xp.to_numpy
-        time, counts = to_host(self.backend.time()), to_host(self.backend.warnings())[:, self._divergence_ids]
+        """What diverged in each world of ``diverged`` (host booleans): the first MuJoCo warning, or a
+        non-finite state."""
+        to_host = self._launch.to_host
+        time = to_host(self.backend.time())
+        counts = to_host(self.backend.warnings())[:, _DIVERGENCE_IDS]
         errors = {}
         for i in np.flatnonzero(diverged).tolist():
             if counts[i].any():
@@ -652,16 +664,16 @@ class GraspEngine:
     def jacobian(self) -> np.ndarray:
         """``(N, 6, 7)`` the gripper centre's Jacobian over the arm joints (translation rows first),
         from the last forward pass: ``mj_jacSite``'s arithmetic (:func:`kernels.world_jacobian`)."""
-        sim, ix = self._sim, self.index
-        out = np.empty((self.num_worlds, 6, len(ix.arm_dadr)))
-        K.jacobian_worlds(sim["site_xpos"], sim["cdof"], sim["subtree_com"], ix.arm_dadr, int(self._contact_sites[0]),
-                          ix.grip_root, out)
-        return out
+        sim, ix, L = self._sim, self.index, self._launch
+        out = L.empty((self.num_worlds, 6, len(ix.arm_dadr)))
+        L.jacobian(sim["site_xpos"], sim["cdof"], sim["subtree_com"], self._ix["arm_dadr"], int(ix.contact_sites[0]),
+                   ix.grip_root, out)
+        return L.public(out)
 
     def remeasure(self) -> dict[str, Any]:
         """Recompute :attr:`frame` from the simulator's current outputs, for a caller that changed the
         state itself (and ran ``mj_forward``); the episode state is not advanced."""
-        self._observe(np.ones(self.num_worlds, dtype=bool), commit=False)
+        self._observe(self._launch.array(np.ones(self.num_worlds, dtype=bool)), commit=False)
         return self.frame
 
     @property
@@ -672,30 +684,18 @@ class GraspEngine:
     @property
     def peak_contact_speed(self):
         """``(N,)`` m/s, each episode's fastest contact-point speed so far."""
-        return self._public(self._peaks[:, 0])
+        return self._launch.public(self._peaks[:, 0])
 
     @property
     def peak_pad_force(self):
         """``(N,)`` N, each episode's largest pad force so far."""
-        return self._public(self._peaks[:, 1])
+        return self._launch.public(self._peaks[:, 1])
 
     @property
     def peak_contact_force(self):
         """``(N,)`` N, each episode's largest force of a gripper part on the object so far."""
-        return self._public(self._peaks[:, 2])
+        return self._launch.public(self._peaks[:, 2])
 
     def world_frame(self, world: int) -> dict[str, Any]:
         """World ``world``'s last frame: every entry of :attr:`frame` at that row, as copies."""
         return {key: self.xp.to_numpy(value[world]) for key, value in self.frame.items()}
-
-
-def host_view(values) -> np.ndarray:
-    """A numpy view of a backend's array: itself, or a CPU tensor's own memory; a ``ValueError`` for
-    memory the host cannot address (a tensor on a GPU)."""
-    if type(values) is np.ndarray:
-        return values
-    device = getattr(values, "device", None)
-    if getattr(device, "type", "cpu") != "cpu":
-        raise ValueError(f"the step engine's compiled arithmetic runs on host memory; this backend's arrays are "
-                         f"on {device}")
-    return values.detach().numpy()

@@ -660,16 +660,18 @@ def world_commit(i, frame, hold_origin, target_offset, target_velocity, peaks, g
 def control_worlds(actions, qpos, qvel, ctrl, site_xpos, cdof, subtree_com, xiquat, xfrc_applied, target_offset,
                    target_velocity, frame, air_stokes, air_drag, air_wrench, arm_qadr, arm_dadr, arm_act, arm_range,
                    finger_act, finger_dadr, finger_points, contact_sites, grip_root, obj_body, kc, dt, joint_mode,
-                   apply_air):
-    """Every world's control law (:func:`world_control`) and, with ``apply_air``, the cabin air on
-    its object at the last frame's velocities (:func:`world_air`)."""
+                   apply_control, apply_air):
+    """Every world's control law (:func:`world_control`) with ``apply_control``, and the cabin air
+    on its object at the last frame's velocities (:func:`world_air`) with ``apply_air``."""
     jac, work = np.empty((6, N_JOINTS)), np.empty((6, 8))
     dq, lead = np.empty(N_JOINTS), np.empty(N_JOINTS)
     offsets, slide = np.empty((contact_sites.shape[0], 3)), np.empty(contact_sites.shape[0])
     for i in range(actions.shape[0]):
-        world_control(i, actions, qpos, qvel, ctrl, site_xpos, cdof, subtree_com, target_offset, target_velocity,
-                      arm_qadr, arm_dadr, arm_act, arm_range, finger_act, finger_dadr, finger_points, contact_sites,
-                      grip_root, kc, dt, joint_mode, jac, work, dq, lead, offsets, slide)
+        if apply_control:
+            world_control(i, actions, qpos, qvel, ctrl, site_xpos, cdof, subtree_com, target_offset,
+                          target_velocity, arm_qadr, arm_dadr, arm_act, arm_range, finger_act, finger_dadr,
+                          finger_points, contact_sites, grip_root, kc, dt, joint_mode, jac, work, dq, lead, offsets,
+                          slide)
         if apply_air:
             world_air(i, xiquat, obj_body, col3(frame, i, OBJ_ANGVEL), col3(frame, i, OBJ_LINVEL), air_stokes,
                       air_drag, air_wrench, xfrc_applied)
@@ -731,6 +733,53 @@ def world_score(i, builtin, term_columns, weights, stage, out):
     out[i, 2 * n_terms + O_REWARD] = total
 
 
+@register_jitable
+def world_settle(i, warnings, divergence_ids, qpos, qvel, actions, previous_action, stage, success_index, weights,
+                 term_columns, site_xpos, site_xquat, xpos, xquat, xipos, cvel, subtree_com, sensordata,
+                 contact_sites, contact_bodies, pad_force_idx, gripper_force_idx, arm_qadr, arm_low, arm_scale,
+                 bodies, object_start, hold_origin, side, rc, frame, flags, target_offset, target_velocity, peaks,
+                 geo_obs, geo_cols, geo_low, geo_high, tac_obs, tac_cols, tac_low, tac_high, builtin,
+                 success_latched, score_terms, out, bits):
+    """After physics, world ``i``: its divergence check, frame, built-in reward terms (``builtin``),
+    success, the commit of its state and observations, and its results: ``out[i]`` (raw terms,
+    weighted terms, then :data:`STEP_FLOATS`) and ``bits[i]`` (:data:`STEP_BITS`).
+    ``term_columns[t]`` is the built-in column of the step's term ``t``; with ``score_terms`` false
+    (a user's term among them) the caller fills the terms and the reward. A diverged world scores
+    nothing and keeps its last frame and observation. Returns whether it diverged."""
+    base = 2 * term_columns.shape[0]
+    diverged = world_diverged(i, warnings, divergence_ids, qpos, qvel)
+    success = False
+    if diverged:
+        for t in range(base + O_PEAKS):
+            out[i, t] = 0.0
+        for t in range(builtin.shape[1]):
+            builtin[i, t] = 0.0
+        for k in range(B_SUCCESS):
+            bits[i, k] = False
+    else:
+        world_frame(i, site_xpos, site_xquat, xpos, xquat, xipos, cvel, subtree_com, sensordata, qpos,
+                    contact_sites, contact_bodies, pad_force_idx, gripper_force_idx, arm_qadr, arm_low, arm_scale,
+                    bodies, object_start, hold_origin, side, rc, frame, flags)
+        success = world_rewards(i, frame, flags, stage, success_index, actions, previous_action, rc, builtin)
+        if score_terms:
+            world_score(i, builtin, term_columns, weights, stage, out)
+        world_commit(i, frame, hold_origin, target_offset, target_velocity, peaks, geo_obs, geo_cols, geo_low,
+                     geo_high, tac_obs, tac_cols, tac_low, tac_high)
+        for k in range(3):
+            bits[i, k] = flags[i, k]
+        bits[i, B_TERMINATED] = flags[i, OUT_OF_WORKSPACE]
+        out[i, base + O_LIFT] = frame[i, LIFT]
+        out[i, base + O_CARRY] = frame[i, CARRY]
+    success_latched[i] = success_latched[i] or success
+    bits[i, B_SUCCESS] = success_latched[i] and not diverged
+    bits[i, B_DIVERGED] = diverged
+    for k in range(3):
+        out[i, base + O_PEAKS + k] = peaks[i, k]
+    for k in range(actions.shape[1]):
+        previous_action[i, k] = actions[i, k]
+    return diverged
+
+
 @numba.njit(cache=True, nogil=True)
 def settle_worlds(warnings, divergence_ids, qpos, qvel, actions, previous_action, stage, success_index, weights,
                   term_columns, site_xpos, site_xquat, xpos, xquat, xipos, cvel, subtree_com, sensordata,
@@ -738,48 +787,15 @@ def settle_worlds(warnings, divergence_ids, qpos, qvel, actions, previous_action
                   bodies, object_start, hold_origin, side, rc, frame, flags, target_offset, target_velocity, peaks,
                   geo_obs, geo_cols, geo_low, geo_high, tac_obs, tac_cols, tac_low, tac_high, builtin,
                   success_latched, score_terms, out, bits):
-    """After physics: each world's divergence check, frame, built-in reward terms (``builtin``),
-    success, the commit of its state and observations, and its results: ``out`` ``(N, 2 n_terms +
-    6)`` (raw terms, weighted terms, then :data:`STEP_FLOATS`) and ``bits`` ``(N, 6)``
-    (:data:`STEP_BITS`). ``term_columns[t]`` is the built-in column of the step's term ``t``; with
-    ``score_terms`` false (a user's term among them) the caller fills the terms and the reward. A
-    diverged world scores nothing and keeps its last frame and observation. Returns how many
-    worlds diverged."""
-    n_terms = term_columns.shape[0]
-    base = 2 * n_terms
+    """:func:`world_settle` for every world; returns how many diverged."""
     n_diverged = 0
     for i in range(qpos.shape[0]):
-        diverged = world_diverged(i, warnings, divergence_ids, qpos, qvel)
-        n_diverged += diverged
-        success = False
-        if diverged:
-            for t in range(base + O_PEAKS):
-                out[i, t] = 0.0
-            for t in range(builtin.shape[1]):
-                builtin[i, t] = 0.0
-            for k in range(B_SUCCESS):
-                bits[i, k] = False
-        else:
-            world_frame(i, site_xpos, site_xquat, xpos, xquat, xipos, cvel, subtree_com, sensordata, qpos,
-                        contact_sites, contact_bodies, pad_force_idx, gripper_force_idx, arm_qadr, arm_low, arm_scale,
-                        bodies, object_start, hold_origin, side, rc, frame, flags)
-            success = world_rewards(i, frame, flags, stage, success_index, actions, previous_action, rc, builtin)
-            if score_terms:
-                world_score(i, builtin, term_columns, weights, stage, out)
-            world_commit(i, frame, hold_origin, target_offset, target_velocity, peaks, geo_obs, geo_cols, geo_low,
-                         geo_high, tac_obs, tac_cols, tac_low, tac_high)
-            for k in range(3):
-                bits[i, k] = flags[i, k]
-            bits[i, B_TERMINATED] = flags[i, OUT_OF_WORKSPACE]
-            out[i, base + O_LIFT] = frame[i, LIFT]
-            out[i, base + O_CARRY] = frame[i, CARRY]
-        success_latched[i] = success_latched[i] or success
-        bits[i, B_SUCCESS] = success_latched[i] and not diverged
-        bits[i, B_DIVERGED] = diverged
-        for k in range(3):
-            out[i, base + O_PEAKS + k] = peaks[i, k]
-        for k in range(actions.shape[1]):
-            previous_action[i, k] = actions[i, k]
+        n_diverged += world_settle(
+            i, warnings, divergence_ids, qpos, qvel, actions, previous_action, stage, success_index, weights,
+            term_columns, site_xpos, site_xquat, xpos, xquat, xipos, cvel, subtree_com, sensordata, contact_sites,
+            contact_bodies, pad_force_idx, gripper_force_idx, arm_qadr, arm_low, arm_scale, bodies, object_start,
+            hold_origin, side, rc, frame, flags, target_offset, target_velocity, peaks, geo_obs, geo_cols, geo_low,
+            geo_high, tac_obs, tac_cols, tac_low, tac_high, builtin, success_latched, score_terms, out, bits)
     return n_diverged
 
 

@@ -234,7 +234,7 @@ def test_a_non_finite_control_is_reported_as_a_physics_error(make_env, tmp_path,
     env = make_env()
     env.reset(seed=0)
     base = env.unwrapped
-    monkeypatch.setattr(base.engine, "_control", lambda actions: base.data.ctrl.__setitem__(slice(None), np.nan))
+    monkeypatch.setattr(base.engine, "_control", lambda actions, **_: base.data.ctrl.__setitem__(slice(None), np.nan))
     obs, reward, terminated, truncated, info = env.step(np.zeros(7, dtype=np.float32))
     assert truncated and "BADCTRL" in info["physics_error"]
 

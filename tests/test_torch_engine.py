@@ -67,10 +67,10 @@ def test_a_torch_engine_steps_in_the_tensors_own_memory():
 def test_arrays_the_host_cannot_address_are_refused_by_name():
     """A backend whose tensors live on a device the compiled CPU step cannot read gets a ValueError
     naming the device, not a crash inside the kernel."""
-    from gym_spacearm.engine import host_view
+    from gym_spacearm.launch import launch_for
 
     with pytest.raises(ValueError, match="on meta"):
-        host_view(torch.empty(3, device="meta"))
+        launch_for(torch.empty(3, device="meta"))
 
 
 def test_make_vec_with_a_device_gives_the_tensor_env_that_matches_the_numpy_env():
