@@ -199,9 +199,9 @@ def _ids(ids: Sequence[int] | np.ndarray, n: int) -> np.ndarray | None:
 class TorchViews(ViewedArrays):
     """Another backend with its arrays seen as torch tensors that share their memory (``torch.from_numpy``).
 
-    The engine then runs its step as torch ops on the C engine's physics (on the CPU): the parity
-    check of the torch path against the numpy one, and the torch-tensor env on CPU. Stepping,
-    resets and ``set_const`` are the wrapped backend's.
+    The engine then steps the tensors' own memory on the C engine's physics (on the CPU): the
+    torch-tensor env on CPU and its check against the numpy one. Stepping, resets and
+    ``set_const`` are the wrapped backend's.
 
     :param backend: a backend whose arrays are numpy (:class:`BatchBackend`, :class:`DataBackend`)
     """

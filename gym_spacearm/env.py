@@ -174,6 +174,12 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     "dict") is applied by ``gymnasium.make``.
 
     ## Version History
+    * v1, package 0.7.0: the step's arithmetic compiled per world (:mod:`gym_spacearm.kernels`, numba),
+      the same source for the CPU loop and one CUDA thread per world. Same task, spaces and
+      semantics; every trajectory's last bits move (sums in the kernels' own order where numpy's
+      used BLAS, a Cholesky solve for the IK, libm's tanh): over 300 steps of six worlds the
+      observations stay within 7.7e-10 and the rewards within 2.8e-12 of 0.6.0's, and the recorded
+      digests are 0.7.0's.
     * v0, package 0.5.0: one vector env class for numpy arrays and torch tensors
       (``gymnasium.make_vec(..., device=...)``), with Gymnasium's info contract for both; reward
       terms as records (``reward_terms=``); :class:`~gym_spacearm.rewards.RewardConfig`'s fields

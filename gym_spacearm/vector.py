@@ -15,8 +15,8 @@ observations, rewards and infos to ``gymnasium.make("SpaceArmGrasp-v1")`` seeded
     envs = gymnasium.make_vec("SpaceArmGrasp-v1", num_envs=4096, device="cuda")   # torch tensors (Warp)
 
 The array kind is the only difference: with ``device`` the actions, observations, rewards, flags
-and info columns are torch tensors on it, and the engine's arithmetic runs as torch ops where the
-physics' state lives (nothing is copied per step; a reset draws each world's start on the host from
+and info columns are torch tensors on it, and the engine's compiled step runs where the physics'
+state lives (nothing is copied per step; a reset draws each world's start on the host from
 its own generator, as the numpy env does, and writes it in). The info contract is Gymnasium's for
 both: each key an ``(N,)`` column with its ``_key`` mask (a column's mask is of its kind: tensors
 for tensor columns; the names ``object_kind``, ``variant`` and ``physics_error`` are numpy object

@@ -5,8 +5,8 @@
 ``step``, ``reset_data`` by world, ``set_const`` and ``forward``. Every array the engine reads or
 writes is a zero-copy view of a Warp array: a numpy view (``arrays="numpy"``, the CPU device
 only) or a torch tensor on the Warp array's device (``arrays="torch"``, through ``wp.to_torch``),
-with which :class:`~gym_spacearm.engine.GraspEngine` runs its control, read-out, rewards,
-observations and resets as torch ops on that device. On a CUDA device the ``nstep`` physics
+with which :class:`~gym_spacearm.engine.GraspEngine` runs its compiled step where the arrays are
+(one CUDA thread per world on a GPU, :mod:`gym_spacearm.launch`). On a CUDA device the ``nstep`` physics
 substeps of a control step are captured once as a CUDA graph (after one eager call that compiles
 the kernels) and launched as one; on the CPU they run directly. ``tests/test_warp_backend.py``
 checks both array kinds against the C engine on the CPU. Differences from the C backends, by

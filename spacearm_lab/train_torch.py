@@ -4,9 +4,9 @@ The same recipe (:mod:`spacearm_lab.recipe`) as :mod:`spacearm_lab.train` (the h
 ``snn`` / ``ann`` blocks, the curriculum,
 the scripted-expert warm start) with the rollout buffer, advantages and updates in torch on
 ``--device``. The environments (:class:`gym_spacearm.vector.SpaceArmGraspVectorEnv`): on the CPU
-with ``--backend batch``, MuJoCo's C engine with numpy arithmetic, its arrays made tensors by
+with ``--backend batch``, MuJoCo's C engine on numpy arrays, made tensors by
 :class:`sb3_snn.torch_ppo.TorchVectorAdapter`; otherwise on tensors (``--backend warp`` is MuJoCo
-Warp, the engine's arithmetic as torch ops on ``--device``, e.g. ``--backend warp --device cuda``). What
+Warp, the engine's step on ``--device``, e.g. ``--backend warp --device cuda``). What
 differs from ``train.py``: the curriculum is checked once per rollout (not per step), and the
 demonstrations warm-start the policy but are not kept in the loss (``train.py``'s
 ``--demo-weight``; no regularizer here). The result is saved as SB3 files as well, so
@@ -86,9 +86,9 @@ def main(argv: list[str] | None = None) -> int:
     stage = recipe.first_stage(args.curriculum)
     env_kwargs = recipe.env_kwargs(args.obs_mode, args.variant.split(","), stage)
     if args.backend == "batch" and args.device == "cpu":
-        # the C engine's numpy arithmetic is the faster one on the CPU: its arrays become tensors at the step
+        # the C engine on numpy arrays is the faster one on the CPU: its arrays become tensors at the step
         env = TorchVectorAdapter(SpaceArmGraspVectorEnv(args.n_envs, backend="batch", **env_kwargs), device="cpu")
-    else:   # the engine's arithmetic as torch ops on the device
+    else:   # the engine's step where the tensors are
         env = TorchVectorAdapter(SpaceArmGraspVectorEnv(args.n_envs, backend=args.backend, device=args.device,
                                                         **env_kwargs))
     tb = args.out / "tb"
