@@ -107,6 +107,12 @@ def row3(a, i, k):
 
 
 @register_jitable
+def row3_2d(a, i):
+    """``a[i, 0:3]`` as a tuple."""
+    return (a[i, 0], a[i, 1], a[i, 2])
+
+
+@register_jitable
 def col3(buffer, i, c):
     """``buffer[i, c:c + 3]`` as a tuple."""
     return (buffer[i, c], buffer[i, c + 1], buffer[i, c + 2])
@@ -411,12 +417,6 @@ def world_frame(i, site_xpos, site_xquat, xpos, xquat, xipos, cvel, subtree_com,
     flags[i, APPROACHED] = approached(p_mid, p_obj, rc) or is_grasped
     flags[i, LIFTED] = lifted(is_grasped, carry, rc)
     flags[i, OUT_OF_WORKSPACE] = dot(drift, drift) > rc[R_WORKSPACE_RADIUS] ** 2
-
-
-@register_jitable
-def row3_2d(a, i):
-    """``a[i, 0:3]`` as a tuple."""
-    return (a[i, 0], a[i, 1], a[i, 2])
 
 
 @register_jitable
