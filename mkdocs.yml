@@ -139,12 +139,14 @@ nav:
           - env: api/gym_spacearm.env.md
           - vector: api/gym_spacearm.vector.md
           - engine: api/gym_spacearm.engine.md
+          - kernels: api/gym_spacearm.kernels.md
+          - launch: api/gym_spacearm.launch.md
+          - cuda_launchers: api/gym_spacearm.cuda_launchers.md
           - backend: api/gym_spacearm.backend.md
           - warp_backend: api/gym_spacearm.warp_backend.md
           - layout: api/gym_spacearm.layout.md
           - control: api/gym_spacearm.control.md
           - start: api/gym_spacearm.start.md
-          - measure: api/gym_spacearm.measure.md
           - microgravity: api/gym_spacearm.microgravity.md
           - conditions: api/gym_spacearm.conditions.md
           - cabin_air: api/gym_spacearm.cabin_air.md

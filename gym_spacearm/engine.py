@@ -1,11 +1,12 @@
 """The step engine: N worlds of the grasp task as ``(N, ...)`` arrays, the single env included (N = 1).
 
 :class:`GraspEngine` owns the whole task over a :mod:`~gym_spacearm.backend` of N worlds: the
-control law (IK on the batched Jacobian, :func:`gym_spacearm.control.joint_targets`), physics
+control law (IK on the Jacobian, :func:`gym_spacearm.kernels.world_control`), physics
 (``backend.step``), the read-out of poses, velocities and contact sensors, the frame
-(:func:`gym_spacearm.measure.measure`), the reward terms of eqs. (2)-(6), success flags,
-observations and resets. Every one of them runs on the batch at once; there is one episode state,
-kept here, and nothing else holds a copy of it.
+(:func:`gym_spacearm.kernels.world_frame`), the reward terms of eqs. (2)-(6), success flags,
+observations and resets. The task's arithmetic is compiled per world (:mod:`gym_spacearm.kernels`)
+and runs for every world in one call; there is one episode state, kept here, and nothing else holds
+a copy of it.
 
 The per-world Python left runs for the worlds that reset (one step in 400 per world), not on every
 step: the random draw (:func:`gym_spacearm.start.draw_start`; each world owns its generator, so that
@@ -18,6 +19,7 @@ world ``i`` reproduces a single env seeded alike) and the bookkeeping of what wa
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, fields
 from typing import Any, Mapping, Sequence
@@ -25,26 +27,18 @@ from typing import Any, Mapping, Sequence
 import mujoco
 import numpy as np
 
+from gym_spacearm import kernels as K
 from gym_spacearm import rewards as R
 from gym_spacearm.backend import SimulationBackend
-from gym_spacearm.cabin_air import inertia_box, object_air_wrench, wrench_coefficients
-from gym_spacearm.control import (
-    CONTROL_MODES,
-    HOME_ARM_QPOS,
-    N_ARM_JOINTS,
-    ControlConfig,
-    finger_command,
-    finger_servo_targets,
-    joint_targets,
-)
+from gym_spacearm.cabin_air import inertia_box, wrench_coefficients
+from gym_spacearm.control import CONTROL_MODES, HOME_ARM_QPOS, N_ARM_JOINTS, ControlConfig
 from gym_spacearm.curriculum import DEFAULT_STAGE, DEFAULT_STAGES, SUCCESS_KEYS, Stage, check_stage, check_stages
+from gym_spacearm.launch import CudaLaunch, HostLaunch, launch_for
 from gym_spacearm.layout import LAYOUTS, MODALITIES, Layout
-from gym_spacearm.measure import Readings, measure
 from gym_spacearm.microgravity import DEFAULT_VARIANTS, Conditions, MicrogravityConfig, check_variants
 from gym_spacearm.objects import OBJECT_KINDS, object_kind_index
 from gym_spacearm.ops import NUMPY, namespace
 from gym_spacearm.start import PAD_TOP, ResetConfig, StartDraw, draw_start, half_height
-from gym_spacearm.vecmath import QUAT_TO_MATRIX, clip, cross
 
 #: Physics steps of 4 ms (the MJCF's timestep) per control step: 5, so the controller runs at 50 Hz
 #: (``dt = 0.02 s``). 4 ms halves the physics cost of 2 ms and held every scripted grasp.
@@ -203,53 +197,120 @@ class ModelIndex:
             raise ValueError(f"the gripper site's dof chain {sorted(chain)} is not the arm's dofs {self.arm_dadr}")
 
 
-@dataclass
 class StepResult:
-    """One engine step, every field ``(N, ...)``.
+    """One engine step, every field ``(N, ...)``: views of the compiled step's two result blocks
+    (:func:`gym_spacearm.kernels.settle_worlds`), made when read.
 
-    :param reward: the weighted sum of the stage's terms; 0 for a diverged world.
-    :param terminated: the object left the workspace.
-    :param diverged: the physics diverged in this step: the world is to be truncated and reset; its
+    :attr reward: the weighted sum of the stage's terms; 0 for a diverged world.
+    :attr terminated: the object left the workspace.
+    :attr diverged: the physics diverged in this step: the world is to be truncated and reset; its
         observation is its last good one.
-    :param errors: world -> what diverged (a MuJoCo warning or a non-finite state).
-    :param weighted: ``(N, n_terms)`` weighted terms, ``raw`` the unweighted ones (in the order of
+    :attr errors: world -> what diverged (a MuJoCo warning or a non-finite state).
+    :attr weighted: ``(N, n_terms)`` weighted terms, ``raw`` the unweighted ones (in the order of
         ``terms``).
-    :param flags: ``(N, 3)`` approached, grasped, lifted (order of ``SUCCESS_KEYS``).
+    :attr flags: ``(N, 3)`` approached, grasped, lifted (order of ``SUCCESS_KEYS``).
+    :attr is_success: the stage's success reached in this episode so far; ``stage`` each world's stage;
+        ``lift`` and ``carry`` (m) the frame's; ``peak_contact_speed`` (m/s), ``peak_pad_force`` and
+        ``peak_contact_force`` (N) the episode's peaks so far.
     """
 
-    reward: np.ndarray
-    terminated: np.ndarray
-    diverged: np.ndarray
-    errors: dict[int, str]
-    weighted: np.ndarray
-    raw: np.ndarray
-    flags: np.ndarray
-    is_success: np.ndarray
-    stage: np.ndarray
-    lift: np.ndarray
-    carry: np.ndarray
-    peak_contact_speed: np.ndarray
-    peak_pad_force: np.ndarray
-    peak_contact_force: np.ndarray
-    #: The reward terms' names, in the order of the columns of ``weighted`` and ``raw``.
-    terms: tuple[str, ...] = R.REWARD_TERMS
+    __slots__ = ("floats", "bits", "stage", "errors", "terms", "_public")
+
+    def __init__(self, floats: np.ndarray, bits: np.ndarray, stage: np.ndarray, errors: dict[int, str],
+                 terms: tuple[str, ...] = R.REWARD_TERMS, public: Any = None) -> None:
+        #: ``(N, 2 n_terms + 6)``: raw terms, weighted terms, then :data:`gym_spacearm.kernels.STEP_FLOATS`.
+        self.floats = floats
+        #: ``(N, 6)``: :data:`gym_spacearm.kernels.STEP_BITS`.
+        self.bits = bits
+        self.errors, self.terms = errors, terms
+        self._public = public
+        self.stage = self._show(stage)
+
+    def _show(self, values: np.ndarray):
+        return values if self._public is None else self._public(values)
+
+    def _float(self, column: int):
+        return self._show(self.floats[:, 2 * len(self.terms) + column])
+
+    @property
+    def raw(self):
+        return self._show(self.floats[:, :len(self.terms)])
+
+    @property
+    def weighted(self):
+        return self._show(self.floats[:, len(self.terms):2 * len(self.terms)])
+
+    @property
+    def reward(self):
+        return self._float(K.O_REWARD)
+
+    @property
+    def lift(self):
+        return self._float(K.O_LIFT)
+
+    @property
+    def carry(self):
+        return self._float(K.O_CARRY)
+
+    @property
+    def peak_contact_speed(self):
+        return self._float(K.O_PEAKS)
+
+    @property
+    def peak_pad_force(self):
+        return self._float(K.O_PEAKS + 1)
+
+    @property
+    def peak_contact_force(self):
+        return self._float(K.O_PEAKS + 2)
+
+    @property
+    def flags(self):
+        return self._show(self.bits[:, :len(SUCCESS_KEYS)])
+
+    @property
+    def terminated(self):
+        return self._show(self.bits[:, K.B_TERMINATED])
+
+    @property
+    def is_success(self):
+        return self._show(self.bits[:, K.B_SUCCESS])
+
+    @property
+    def diverged(self):
+        return self._show(self.bits[:, K.B_DIVERGED])
 
     def info_columns(self) -> dict[str, np.ndarray]:
         """The step's info keys (``reward_<term>``, ``raw_<term>``, the success flags, ``is_success``,
         ``stage``, ``lift``, ``carry``, the episode's peaks of contact-point speed, pad force and
         contact force), each an ``(N,)`` array; ``physics_error`` is in
-        :attr:`errors`. The single env takes row 0, the vector env the columns."""
-        columns: dict[str, np.ndarray] = {}
-        for j, term in enumerate(self.terms):
-            columns[f"reward_{term}"] = self.weighted[:, j]
-        for j, term in enumerate(self.terms):
-            columns[f"raw_{term}"] = self.raw[:, j]
+        :attr:`errors`. The single env takes row 0 (:meth:`world_info`), the vector env the columns."""
+        show, floats, bits, t = self._show, self.floats, self.bits, len(self.terms)
+        columns = {name: show(floats[:, t + j if j < t else j - t]) for j, name in enumerate(_info_names(self.terms))}
         for j, key in enumerate(SUCCESS_KEYS):
-            columns[key] = self.flags[:, j]
+            columns[key] = show(bits[:, j])
         columns.update(is_success=self.is_success, stage=self.stage, lift=self.lift, carry=self.carry,
                        peak_contact_speed=self.peak_contact_speed, peak_pad_force=self.peak_pad_force,
                        peak_contact_force=self.peak_contact_force)
         return columns
+
+    def world_info(self, world: int = 0) -> dict[str, Any]:
+        """World ``world``'s info keys (those of :meth:`info_columns`) as Python numbers."""
+        t = len(self.terms)
+        values, flags = self.floats[world].tolist(), self.bits[world].tolist()
+        info = dict(zip(_info_names(self.terms), values[t:2 * t] + values[:t], strict=True))
+        base = 2 * t
+        info.update(zip(SUCCESS_KEYS, flags, strict=False))
+        info.update(is_success=flags[K.B_SUCCESS], stage=int(self.stage[world]), lift=values[base + K.O_LIFT],
+                    carry=values[base + K.O_CARRY], peak_contact_speed=values[base + K.O_PEAKS],
+                    peak_pad_force=values[base + K.O_PEAKS + 1], peak_contact_force=values[base + K.O_PEAKS + 2])
+        return info
+
+
+@functools.lru_cache(maxsize=16)
+def _info_names(terms: tuple[str, ...]) -> tuple[str, ...]:
+    """The info keys of the weighted then the raw terms."""
+    return tuple(f"reward_{term}" for term in terms) + tuple(f"raw_{term}" for term in terms)
 
 
 class GraspEngine:
@@ -259,34 +320,33 @@ class GraspEngine:
         :class:`~gym_spacearm.backend.DataBackend`), made from a model the settings were applied to.
     :param settings: the task.
     :param layouts: the modality layouts (default :data:`gym_spacearm.layout.LAYOUTS`).
+    :param launch: where the compiled step runs (:mod:`gym_spacearm.launch`; default: where the
+        backend's arrays are).
 
     After :meth:`reset`, :attr:`observations` holds each modality's ``(N, dim)`` float32 array and
-    :attr:`frame` the last frame (:func:`gym_spacearm.measure.measure`, ``(N, ...)`` arrays).
+    :attr:`frame` the last frame (:func:`gym_spacearm.kernels.world_frame`, ``(N, ...)`` arrays).
 
-    The arrays are the backend's kind: numpy for the C backends, torch tensors on the backend's
-    device for a backend whose arrays are tensors (:class:`~gym_spacearm.warp_backend.WarpBackend`
-    with ``arrays="torch"``, :class:`~gym_spacearm.backend.TorchViews`); the step's arithmetic then
-    runs as torch ops there (:mod:`gym_spacearm.ops`), and only a reset's random draws are made on
-    the host and written in.
+    The arrays are the backend's kind: numpy for the C backends, torch tensors for a backend whose
+    arrays are tensors (:class:`~gym_spacearm.warp_backend.WarpBackend` with ``arrays="torch"``,
+    :class:`~gym_spacearm.backend.TorchViews`). A step is three compiled calls of
+    :mod:`gym_spacearm.kernels`' world functions around the physics: on the host for numpy arrays
+    and CPU tensors (read in place), one CUDA thread per world for tensors on a GPU
+    (:mod:`gym_spacearm.launch`); only a reset's random draws are made on the host and written in.
     """
 
     def __init__(self, backend: SimulationBackend, settings: TaskSettings,
-                 layouts: Mapping[str, Layout] = LAYOUTS) -> None:
+                 layouts: Mapping[str, Layout] = LAYOUTS, launch: HostLaunch | CudaLaunch | None = None) -> None:
         self.backend, self.settings = backend, settings
         self.layouts = dict(layouts)
-        self.index = ModelIndex(backend.model)
+        self.index = ix = ModelIndex(backend.model)
         self.num_worlds = n = backend.num_worlds
         self.control_dt = backend.model.opt.timestep * settings.frame_skip
         self.qpos0 = backend.model.qpos0.copy()
-        # Live arrays of the simulator.
+        # Live arrays of the simulator, as the backend gives them (for a reset's writes) ...
         self._qpos, self._qvel, self._ctrl = (backend.state(k) for k in ("qpos", "qvel", "ctrl"))
-        #: The arrays' namespace (numpy, or torch on the backend's device).
+        #: The arrays' namespace (numpy, or torch for a backend whose arrays are tensors).
         self.xp = namespace(self._qpos)
-        self._site_xpos, self._site_xquat = backend.output("site_xpos"), backend.output("site_xquat")
-        self._xpos, self._xquat, self._xipos = (backend.output(k) for k in ("xpos", "xquat", "xipos"))
-        self._xiquat, self._xfrc_applied = backend.output("xiquat"), backend.state("xfrc_applied")
-        self._cvel, self._cdof = backend.output("cvel"), backend.output("cdof")
-        self._subtree_com, self._sensordata = backend.output("subtree_com"), backend.output("sensordata")
+        self._xpos, self._xfrc_applied = backend.output("xpos"), backend.state("xfrc_applied")
         self._body_mass = backend.model_field("body_mass")
         self._body_inertia = backend.model_field("body_inertia")
         self._geom_size = backend.model_field("geom_size")
@@ -295,59 +355,95 @@ class GraspEngine:
         self._geom_rgba = backend.model_field("geom_rgba")
         self._geom_friction = backend.model_field("geom_friction")
         self._gainprm = backend.model_field("actuator_gainprm")
-        # Constants of the task, as arrays (on the backend's device); the object kinds' on the host,
-        # where a reset draws.
-        dev = self.device_array
+        # ... and as the compiled step reads and writes them: numpy views of the same memory on the
+        # host, the tensors themselves on a CUDA device.
+        self._launch = L = launch if launch is not None else launch_for(self._qpos)
+        sim = {name: L.view(backend.state(name)) for name in ("qpos", "qvel", "ctrl", "xfrc_applied")}
+        sim.update({name: L.view(backend.output(name)) for name in (
+            "site_xpos", "site_xquat", "xpos", "xquat", "xipos", "xiquat", "cvel", "cdof", "subtree_com", "sensordata")})
+        self._sim = sim
+        # Constants of the task, where the step runs.
         self._term_names = tuple(t.name for t in settings.reward_terms)
-        self._weights = dev(np.array([[s.weight(t) for t in self._term_names] for s in settings.stages]))
-        self._success_index = dev(np.array([SUCCESS_KEYS.index(s.success_key) for s in settings.stages]))
+        self._weights_host = np.array([[s.weight(t) for t in self._term_names] for s in settings.stages])
+        self._weights = L.array(self._weights_host)
+        self._success_index_host = np.array([SUCCESS_KEYS.index(s.success_key) for s in settings.stages])
+        self._success_index = L.array(self._success_index_host)
+        # Each term's column among the built-in ones (-1: a user's term, computed on the frame).
+        builtin = {t.name: k for k, t in enumerate(R.DEFAULT_REWARD_TERMS)}
+        term_columns = np.array([builtin[t.name] if t in R.DEFAULT_REWARD_TERMS else -1 for t in settings.reward_terms])
+        self._term_columns_host, self._term_columns = term_columns, L.array(term_columns)
+        self._user_terms = [(k, t) for k, t in enumerate(settings.reward_terms) if term_columns[k] < 0]
         self._kind_side = np.array([k.side for k in OBJECT_KINDS])
         self._kind_mass = np.array([k.mass for k in OBJECT_KINDS])
         self._kind_rgba = np.array([k.rgba for k in OBJECT_KINDS])
-        self._rows = dev(np.arange(n))
-        ix = self.index
-        self._arm_range, self._arm_low, self._qpos_scale = dev(ix.arm_range), dev(ix.arm_low), dev(ix.qpos_scale)
-        self._divergence_ids = dev(_DIVERGENCE_IDS)
-        # The index arrays a step reads with, on the device (the model's ids, :class:`ModelIndex`).
-        (self._arm_qadr, self._arm_dadr, self._pad_force_idx, self._arm_act, self._finger_act,
-         self._contact_sites, self._contact_bodies, self._finger_points, self._gripper_force_idx, self._finger_dadr) = (
-            dev(getattr(ix, name)) for name in ("arm_qadr", "arm_dadr", "pad_force_idx", "arm_act",
-                                                "finger_act", "contact_sites", "contact_bodies", "finger_points",
-                                                "gripper_force_idx", "finger_dadr"))
-        # The one episode state.
-        self.pending_stage = np.full(n, settings.stage)   # host: read only at a reset
-        self.stage = dev(np.full(n, settings.stage))
+        self._reward_vector = L.array(K.config_vector(settings.reward_config))
+        self._control_vector = L.array(K.config_vector(settings.control_config))
+        self._divergence_ids = L.array(_DIVERGENCE_IDS)
+        self._bodies = L.array([ix.grip_body, ix.grip_root, ix.obj_body, ix.obj_root, ix.cabin_sensor])
+        self._ix = {name: L.array(getattr(ix, name)) for name in (
+            "arm_qadr", "arm_dadr", "arm_act", "arm_range", "arm_low", "qpos_scale", "finger_act", "finger_dadr",
+            "finger_points", "contact_sites", "contact_bodies", "pad_force_idx", "gripper_force_idx")}
+        observation_columns = []
+        for m in ("geometry", "tactile"):
+            layout = self.layouts[m]
+            unknown = [name for name, *_ in layout.entries if name not in K.FRAME_COLUMNS]
+            if unknown:
+                raise ValueError(f"layouts[{m!r}] names {unknown}, which are not quantities of the frame; "
+                                 f"the frame's are {sorted(K.FRAME_COLUMNS)}")
+            columns = np.concatenate([K.FRAME_COLUMNS[name] + np.arange(size) for name, size, *_ in layout.entries])
+            observation_columns.append((L.array(columns), L.array(layout.low, float), L.array(layout.high, float)))
+        #: Each of the geometry and tactile observations' slots: its frame column and bounds.
+        self._observation_columns = tuple(observation_columns)
+        # The one episode state, where the step runs (a host tensor backend's users see it through
+        # tensors over the same memory).
+        self.pending_stage = np.full(n, settings.stage)   # read only at a reset, on the host
+        self._stage = L.array(np.full(n, settings.stage))
         self.conditions: list[Conditions] = [Conditions(settings.variant[0], 0)] * n
-        self.side = dev(np.zeros(n))
+        self._side = L.array(np.zeros(n))
         # The constants of the air's wrench on each world's object (cabin_air.wrench_coefficients).
-        self.air_coefficients = tuple(dev(c) for c in wrench_coefficients(np.ones((n, 3)), 0.0, 0.0))
-        self._quat_to_matrix = dev(QUAT_TO_MATRIX)
-        self.air_wrench = dev(np.zeros((n, 6)))  # the air's [force N, torque N m] in xfrc_applied now
-        self.object_start = dev(np.zeros((n, 3)))
-        self.hold_origin = dev(np.full(n, np.nan))
-        self.previous_action = dev(np.zeros((n, settings.action_dim)))
-        self.success_latched = dev(np.zeros(n, dtype=bool))
-        self.peak_contact_speed = dev(np.zeros(n))
-        self.peak_pad_force = dev(np.zeros(n))
-        self.peak_contact_force = dev(np.zeros(n))
-        self.observations = {m: dev(np.zeros((n, len(self.layouts[m])), dtype=np.float32)) for m in MODALITIES}
-        self.frame: dict[str, Any] = {}
+        self._air_coefficients = tuple(L.array(c) for c in wrench_coefficients(np.ones((n, 3)), 0.0, 0.0))
+        self._air_wrench = L.array(np.zeros((n, 6)))  # the air's [force N, torque N m] in xfrc_applied now
+        self._object_start = L.array(np.zeros((n, 3)))
+        self._hold_origin = L.array(np.full(n, np.nan))
+        self._previous_action = L.array(np.zeros((n, settings.action_dim)))
+        self._success_latched = L.array(np.zeros(n, dtype=bool))
+        self._peaks = L.array(np.zeros((n, 3)))      # the episode's peak contact speed, pad force, contact force
+        self._observations = {m: L.array(np.zeros((n, len(self.layouts[m])), dtype=np.float32)) for m in MODALITIES}
         # What each world's speed and separation monitor uses: the last frame's p_obj - p_mid (m) and
         # object velocity (m/s).
-        self._target_offset = dev(np.zeros((n, 3)))
-        self._target_velocity = dev(np.zeros((n, 3)))
+        self._target_offset = L.array(np.zeros((n, 3)))
+        self._target_velocity = L.array(np.zeros((n, 3)))
+        # The frame, and a step's results, in buffers the compiled step fills.
+        self._frame = L.array(np.zeros((n, K.FRAME_WIDTH)))
+        self._flags = L.array(np.zeros((n, len(K.FLAG_FIELDS)), dtype=bool))
+        self._builtin = L.array(np.zeros((n, len(R.DEFAULT_REWARD_TERMS))))
+        self._measured = False
+        public = L.public
+        self.observations = {m: public(v) for m, v in self._observations.items()}
+        self.frame: dict[str, Any] = {}
+        for name, width in K.FRAME_FIELDS:
+            c = K.FRAME_COLUMNS[name]
+            self.frame[name] = public(self._frame[:, c] if width == 1 else self._frame[:, c:c + width])
+        for k, name in enumerate(K.FLAG_FIELDS):
+            self.frame[name] = public(self._flags[:, k])
+        (self.stage, self.side, self.hold_origin, self.object_start, self.previous_action, self.success_latched,
+         self.air_wrench) = (public(a) for a in (self._stage, self._side, self._hold_origin, self._object_start,
+                                                 self._previous_action, self._success_latched, self._air_wrench))
+        self.air_coefficients = tuple(public(c) for c in self._air_coefficients)
 
     # ------------------------------------------------------------------ arrays
     def device_array(self, values: np.ndarray):
-        """A host array as one of the engine's (itself for numpy; a tensor on the backend's device)."""
+        """A host array as one of the backend's kind (itself for numpy; a tensor on its device)."""
         return values if self.xp is NUMPY else self.xp.asarray(values, self._qpos)
 
     def _put(self, target, index, values) -> None:
         """``target[index] = values`` for host ``values`` (converted to ``target``'s dtype and device)."""
-        if self.xp is NUMPY:
+        if type(target) is np.ndarray:
             target[index] = values
         else:
-            target[index] = self.xp.asarray(np.asarray(values), target).to(target.dtype)
+            import torch
+
+            target[index] = torch.as_tensor(np.asarray(values), device=target.device).to(target.dtype)
 
     # ------------------------------------------------------------------ curriculum
     def set_stage(self, stage: int, ids: np.ndarray | None = None) -> None:
@@ -413,70 +509,133 @@ class GraspEngine:
         ctrl[:, ix.adhesion_act] = attached
         put(self._ctrl, ids, ctrl)
         # The episode state.
-        put(self.stage, ids, self.pending_stage[ids])
+        put(self._stage, ids, self.pending_stage[ids])
         for i, c in zip(ids.tolist(), conditions, strict=True):
             self.conditions[i] = c
-        put(self.side, ids, side)
+        put(self._side, ids, side)
         air = s.microgravity_config
         box = inertia_box(mass, np.repeat(inertia[:, None], 3, axis=1))
-        for target, values in zip(self.air_coefficients, wrench_coefficients(box, air.air_density, air.air_viscosity),
-                                  strict=True):
+        for target, values in zip(self._air_coefficients,
+                                  wrench_coefficients(box, air.air_density, air.air_viscosity), strict=True):
             put(target, ids, values)
-        self.object_start[ids] = self._xpos[ids, body]
-        self.hold_origin[ids] = np.nan
-        self.air_wrench[ids] = 0.0                # the reset cleared xfrc_applied
-        self.previous_action[ids] = 0.0
-        self.success_latched[ids] = False
-        self.peak_contact_speed[ids] = 0.0
-        self.peak_pad_force[ids] = 0.0
-        self.peak_contact_force[ids] = 0.0
-        put(self.observations["semantic"], ids, self.layouts["semantic"].pack(
+        put(self._object_start, ids, self.xp.to_numpy(self._xpos[ids, body]))
+        for target, value in ((self._hold_origin, np.nan), (self._air_wrench, 0.0),   # the reset cleared xfrc_applied
+                              (self._previous_action, 0.0), (self._success_latched, False), (self._peaks, 0.0)):
+            put(target, ids, np.full((len(ids),) + tuple(target.shape[1:]), value))
+        put(self._observations["semantic"], ids, self.layouts["semantic"].pack(
             {"kind_onehot": np.eye(len(OBJECT_KINDS))[kind], "side": side, "mass": mass, "attached": attached},
             (len(ids),)))
-        # Every world's frame and observation, current (the others' are unchanged by a forward of ids).
-        frame = self._measure()
-        self.frame = frame
-        live = np.zeros(self.num_worlds, dtype=bool)
-        live[ids] = True
-        self._commit_frame(frame, self.device_array(live))
+        # The new episodes' frames and observations (the other worlds' are unchanged by a forward of ids).
+        worlds = np.zeros(self.num_worlds, dtype=bool)
+        worlds[ids] = True
+        self._observe(self._launch.array(worlds), commit=True)
 
     # ------------------------------------------------------------------ step
     def step(self, actions: np.ndarray) -> StepResult:
         """Advance every world by one control step with ``actions`` ``(N, action_dim)`` (checked, clipped)."""
-        s, xp = self.settings, self.xp
-        self.apply_controls(actions)
-        self.apply_cabin_air()
-        self.backend.step(s.frame_skip)
-        diverged, errors = self._divergence()
-        with xp.errstate(invalid="ignore", over="ignore"):  # a diverged world may hold NaN: it is masked
-            f = self._measure()
-            flags = xp.concatenate([f[k][:, None] for k in SUCCESS_KEYS], axis=-1)       # (N, 3)
-            success = flags[self._rows, self._success_index[self.stage - 1]]
-            context = R.RewardContext(f, actions, self.previous_action, success, s.reward_config)
-            raw_terms = xp.concatenate([self._term_column(term, context) for term in s.reward_terms], axis=-1)
-        weighted = raw_terms * self._weights[self.stage - 1]
-        live = ~diverged
-        if errors:  # a diverged world scores nothing and keeps its last observation and frame
-            weighted[diverged] = 0.0
-            raw_terms[diverged] = 0.0
-            flags[diverged] = False
-            success[diverged] = False
-            for key, value in self.frame.items():
-                f[key] = xp.where(diverged.reshape((-1,) + (1,) * (value.ndim - 1)), value, f[key])
-        self.success_latched |= success
-        self.previous_action[:] = actions
-        self.frame = f
-        self._commit_frame(f, live)
-        return StepResult(
-            # sequential, in the terms' order (``sum`` over the terms, as a reader adds them up)
-            reward=xp.cumsum(weighted, axis=-1)[:, -1], terminated=f["out_of_workspace"] & live, diverged=diverged,
-            errors=errors,
-            weighted=weighted, raw=raw_terms, flags=flags, is_success=self.success_latched & live,
-            stage=xp.copy(self.stage), lift=xp.where(diverged, 0.0, f["lift"]),
-            carry=xp.where(diverged, 0.0, f["carry"]),
-            peak_contact_speed=xp.copy(self.peak_contact_speed), peak_pad_force=xp.copy(self.peak_pad_force),
-            peak_contact_force=xp.copy(self.peak_contact_force),
-            terms=self._term_names)
+        actions = self._step_actions(actions)
+        self._control(actions, control=True, air=True)
+        self.backend.step(self.settings.frame_skip)
+        return self._settle(actions)
+
+    def _step_actions(self, actions):
+        """``actions`` as the compiled step reads them (float64, C-contiguous, where it runs)."""
+        actions = self._launch.actions(actions)
+        if tuple(actions.shape) != tuple(self._previous_action.shape):
+            raise ValueError(f"actions must have shape {tuple(self._previous_action.shape)} (worlds, action_dim), "
+                             f"got {tuple(actions.shape)}")
+        return actions
+
+    def _control(self, actions, control: bool, air: bool) -> None:
+        """With ``control``, the control law into every world's controls; with ``air``, the cabin air's
+        wrench (where ``air_drag="object"``, once a frame is measured)."""
+        sim, ix, c = self._sim, self.index, self._ix
+        air = air and self._measured and self.settings.microgravity_config.air_drag == "object"
+        if not (control or air):
+            return
+        self._launch.control(
+            actions, sim["qpos"], sim["qvel"], sim["ctrl"], sim["site_xpos"], sim["cdof"], sim["subtree_com"],
+            sim["xiquat"], sim["xfrc_applied"], self._target_offset, self._target_velocity, self._frame,
+            self._air_coefficients[0], self._air_coefficients[1], self._air_wrench, c["arm_qadr"], c["arm_dadr"],
+            c["arm_act"], c["arm_range"], c["finger_act"], c["finger_dadr"], c["finger_points"], c["contact_sites"],
+            ix.grip_root, ix.obj_body, self._control_vector, self.control_dt, self.settings.control_mode == "joint",
+            control, air)
+
+    def apply_controls(self, actions: np.ndarray) -> None:
+        """Write the servo targets of ``actions`` ``(N, action_dim)`` (clipped) into every world's
+        controls: the control law on the last frame and the current Jacobian; physics is not stepped."""
+        self._control(self._step_actions(actions), control=True, air=False)
+
+    def apply_cabin_air(self) -> None:
+        """Add the air's wrench on the object (at the last frame's velocity) to its ``xfrc_applied``, in
+        place of the last step's, where ``air_drag="object"``; held over the control step's substeps
+        (:mod:`gym_spacearm.cabin_air`). A force a user applies there is kept."""
+        self._control(self._previous_action, control=False, air=True)
+
+    def _observe(self, worlds, commit: bool) -> None:
+        """The frames of ``worlds`` (a boolean mask where the step runs) from the simulator's outputs;
+        with ``commit``, carried into their episode state and observations."""
+        sim, c = self._sim, self._ix
+        (geo_cols, geo_low, geo_high), (tac_cols, tac_low, tac_high) = self._observation_columns
+        self._launch.observe(
+            worlds, commit, sim["site_xpos"], sim["site_xquat"], sim["xpos"], sim["xquat"], sim["xipos"], sim["cvel"],
+            sim["subtree_com"], sim["sensordata"], sim["qpos"], c["contact_sites"], c["contact_bodies"],
+            c["pad_force_idx"], c["gripper_force_idx"], c["arm_qadr"], c["arm_low"], c["qpos_scale"], self._bodies,
+            self._object_start, self._hold_origin, self._side, self._reward_vector, self._frame, self._flags,
+            self._target_offset, self._target_velocity, self._peaks, self._observations["geometry"], geo_cols,
+            geo_low, geo_high, self._observations["tactile"], tac_cols, tac_low, tac_high)
+        self._measured = True
+
+    def _settle(self, actions) -> StepResult:
+        """After physics: divergence, frames, rewards, success and the commit (:func:`kernels.world_settle`)."""
+        sim, c, n, L = self._sim, self._ix, self.num_worlds, self._launch
+        n_terms = len(self._term_names)
+        floats = L.empty((n, 2 * n_terms + len(K.STEP_FLOATS)))
+        bits = L.empty((n, len(K.STEP_BITS)), dtype=np.bool_)
+        previous = L.copy(self._previous_action) if self._user_terms else None
+        (geo_cols, geo_low, geo_high), (tac_cols, tac_low, tac_high) = self._observation_columns
+        n_diverged = L.settle(
+            L.view(self.backend.warnings()), self._divergence_ids, sim["qpos"], sim["qvel"], actions,
+            self._previous_action, self._stage, self._success_index, self._weights, self._term_columns,
+            sim["site_xpos"], sim["site_xquat"], sim["xpos"], sim["xquat"], sim["xipos"], sim["cvel"],
+            sim["subtree_com"], sim["sensordata"], c["contact_sites"], c["contact_bodies"], c["pad_force_idx"],
+            c["gripper_force_idx"], c["arm_qadr"], c["arm_low"], c["qpos_scale"], self._bodies, self._object_start,
+            self._hold_origin, self._side, self._reward_vector, self._frame, self._flags, self._target_offset,
+            self._target_velocity, self._peaks, self._observations["geometry"], geo_cols, geo_low, geo_high,
+            self._observations["tactile"], tac_cols, tac_low, tac_high, self._builtin, self._success_latched,
+            not self._user_terms, floats, bits)
+        if self._user_terms:
+            floats = self._weigh_user_terms(actions, previous, bits, floats)
+        errors = self._divergence_messages(L.to_host(bits[:, K.B_DIVERGED])) if n_diverged else {}
+        public = L.public
+        return StepResult(floats, bits, L.copy(self._stage), errors, self._term_names,
+                          None if public(floats) is floats else public)
+
+    def _weigh_user_terms(self, actions, previous, bits, floats):
+        """The step's terms when a user's term is among them: the built-in ones from the compiled step,
+        the user's on the frame, then the stage's weights and the sum; returns ``floats`` filled."""
+        s, n_terms, L = self.settings, len(self._term_names), self._launch
+        bits_host, stage = L.to_host(bits), L.to_host(self._stage)
+        success = bits_host[np.arange(self.num_worlds), self._success_index_host[stage - 1]]
+        context = R.RewardContext(self.frame, L.public(actions), L.public(previous),
+                                  L.public(L.array(success)), s.reward_config)
+        host = L.to_host(floats)
+        raw, weighted = host[:, :n_terms], host[:, n_terms:2 * n_terms]
+        builtin = L.to_host(self._builtin)
+        with np.errstate(invalid="ignore", over="ignore"):
+            for k, column in enumerate(self._term_columns_host):
+                if column >= 0:
+                    raw[:, k] = builtin[:, column]
+                else:
+                    raw[:, k] = np.asarray(L.to_host(self._term_column(s.reward_terms[k], context)))[:, 0]
+        raw[bits_host[:, K.B_DIVERGED]] = 0.0
+        weighted[:] = raw * self._weights_host[stage - 1]
+        # sequential, in the terms' order (``sum`` over the terms, as a reader adds them up)
+        host[:, 2 * n_terms + K.O_REWARD] = np.cumsum(weighted, axis=-1)[:, -1]
+        if L.on_device:
+            floats.copy_(L.array(host))
+            return floats
+        return host
 
     def _term_column(self, term: R.RewardTerm, context: R.RewardContext) -> Any:
         """One term's values as an ``(N, 1)`` column; a ``ValueError`` names a term of another shape."""
@@ -486,119 +645,56 @@ class GraspEngine:
                              f"({self.num_worlds},), got {getattr(values, 'shape', type(values).__name__)}")
         return values[:, None]
 
-    def apply_controls(self, actions: np.ndarray) -> None:
-        """Write the servo targets of ``actions`` ``(N, action_dim)`` (clipped) into every world's
-        controls: the control law on the last frame and the current Jacobian; physics is not stepped."""
-        s, cc, xp = self.settings, self.settings.control_config, self.xp
-        fingers_now = self._ctrl[:, self._finger_act]
-        fingers = finger_servo_targets(fingers_now, finger_command(actions, cc), cc, self.control_dt)
-        # How far each contact point may slide with its finger this step: the commanded step or the
-        # finger's current speed (the servo's lag or catch-up), whichever is larger.
-        moving = xp.maximum(xp.abs(fingers - fingers_now), xp.abs(self._qvel[:, self._finger_dadr]) * self.control_dt)
-        slide = moving @ self._finger_points
-        points = self._site_xpos[:, self._contact_sites]
-        arm_target, _ = joint_targets(
-            actions, self._qpos[:, self._arm_qadr], self._ctrl[:, self._arm_act], self._jacobian(), cc,
-            self._arm_range, self.control_dt, s.control_mode, self._target_offset, self._target_velocity,
-            point_offsets=points - points[:, :1], point_motion=slide)
-        self._ctrl[:, self._arm_act] = arm_target
-        self._ctrl[:, self._finger_act] = fingers
-
-    def apply_cabin_air(self) -> None:
-        """Add the air's wrench on the object (at the last frame's velocity) to its ``xfrc_applied``, in
-        place of the last step's, where ``air_drag="object"``; held over the control step's substeps
-        (:mod:`gym_spacearm.cabin_air`). A force a user applies there is kept."""
-        air = self.settings.microgravity_config
-        if air.air_drag != "object" or not self.frame:
-            return
-        f, body = self.frame, self.index.obj_body
-        wrench = object_air_wrench(self._xiquat[:, body], f["obj_angvel"], f["obj_linvel"], self.air_coefficients,
-                                   self._quat_to_matrix)
-        self._xfrc_applied[:, body] += wrench - self.air_wrench
-        self.air_wrench[:] = wrench
-
-    def _commit_frame(self, f: dict[str, Any], live: np.ndarray) -> None:
-        """Carry frame ``f`` into the episode state and observations of the ``live`` worlds."""
-        xp = self.xp
-        rows = slice(None) if live.all() else live        # every world: views, not fancy-index copies
-        self.hold_origin[rows] = f["hold_origin"][rows]
-        self._target_offset[rows] = (f["p_obj"] - f["p_mid"])[rows]
-        self._target_velocity[rows] = f["obj_linvel"][rows]
-        self.peak_contact_speed[rows] = xp.maximum(self.peak_contact_speed, f["contact_speed"])[rows]
-        self.peak_pad_force[rows] = xp.maximum(self.peak_pad_force, f["pad_force_max"])[rows]
-        self.peak_contact_force[rows] = xp.maximum(self.peak_contact_force, f["contact_force_max"])[rows]
-        for m in ("geometry", "tactile"):
-            layout, observation = self.layouts[m], self.observations[m]
-            value = clip(f[m], layout.low, layout.high)[rows]
-            observation[rows] = value if xp is NUMPY else value.to(observation.dtype)
-
-    def _divergence(self) -> tuple[np.ndarray, dict[int, str]]:
-        """``(N,)`` whether each world diverged in the last step, and what happened, by world."""
-        counts = self.backend.warnings()[:, self._divergence_ids]
-        warned = counts.any(axis=1)
-        finite = self.xp.isfinite(self._qpos.sum(-1) + self._qvel.sum(-1))
-        diverged = warned | ~finite
-        if not diverged.any():
-            return diverged, {}
-        to_host = self.xp.to_numpy
-        time, counts, warned = to_host(self.backend.time()), to_host(counts), to_host(warned)
+    def _divergence_messages(self, diverged: np.ndarray) -> dict[int, str]:
+        """What diverged in each world of ``diverged`` (host booleans): the first MuJoCo warning, or a
+        non-finite state."""
+        to_host = self._launch.to_host
+        time = to_host(self.backend.time())
+        counts = to_host(self.backend.warnings())[:, _DIVERGENCE_IDS]
         errors = {}
-        for i in np.flatnonzero(to_host(diverged)).tolist():   # only the worlds that diverged, to name the cause
-            if warned[i]:
+        for i in np.flatnonzero(diverged).tolist():
+            if counts[i].any():
                 name = DIVERGENCE_WARNINGS[int(np.flatnonzero(counts[i])[0])].name
                 errors[i] = f"MuJoCo warning {name} at t={time[i]:.3f}s"
             else:
                 errors[i] = f"non-finite state at t={time[i]:.3f}s"
-        return diverged, errors
+        return errors
 
     # ------------------------------------------------------------------ read-out
-    def _jacobian(self) -> np.ndarray:
+    def jacobian(self) -> np.ndarray:
         """``(N, 6, 7)`` the gripper centre's Jacobian over the arm joints (translation rows first),
-        from the last forward pass: ``mj_jacSite``'s arithmetic on the batch."""
-        ix = self.index
-        cdof = self._cdof[:, self._arm_dadr]                                        # (N, 7, 6)
-        offset = self._site_xpos[:, ix.grip_site] - self._subtree_com[:, ix.grip_root]  # (N, 3)
-        jacp = cdof[..., 3:] + cross(cdof[..., :3], offset[:, None, :])
-        xp = self.xp
-        return xp.ascontiguousarray(xp.swapaxes(xp.concatenate([jacp, cdof[..., :3]], axis=-1), -1, -2))
-
-    def _velocity(self, body: int, root: int, point: np.ndarray) -> np.ndarray:
-        """``(N, 6)`` ``[angular, linear]`` world-frame velocity of ``point`` on ``body``: the
-        arithmetic of ``mj_objectVelocity`` (``flg_local = 0``) on the batch."""
-        cvel = self._cvel[:, body]
-        linear = cvel[:, 3:] - cross(point - self._subtree_com[:, root], cvel[:, :3])
-        return self.xp.concatenate([cvel[:, :3], linear], axis=-1)
-
-    def _read(self) -> Readings:
-        ix = self.index
-        obj = ix.obj_body
-        points, point_cvel = self._site_xpos[:, self._contact_sites], self._cvel[:, self._contact_bodies]
-        point_linvel = point_cvel[..., 3:] - cross(points - self._subtree_com[:, ix.grip_root][:, None],
-                                                   point_cvel[..., :3])
-        return Readings(
-            tips=points[:, :3], grip_quat=self._site_xquat[:, ix.grip_site],
-            obj_pos=self._xpos[:, obj], obj_quat=self._xquat[:, obj],
-            obj_vel=self._velocity(obj, ix.obj_root, self._xipos[:, obj]),
-            grip_vel=self._velocity(ix.grip_body, ix.grip_root, self._site_xpos[:, ix.grip_site]),
-            contact_point_vel=point_linvel, gripper_forces=self._sensordata[:, self._gripper_force_idx],
-            arm_qpos=self._qpos[:, self._arm_qadr], pad_forces=self._sensordata[:, self._pad_force_idx],
-            cabin_force=self._sensordata[:, ix.cabin_sensor])
-
-    def _measure(self) -> dict[str, Any]:
-        """The frame of every world's current outputs (nothing is committed)."""
-        return measure(self._read(), self.object_start, self.hold_origin, self.side, self._arm_low, self._qpos_scale,
-                       self.settings.reward_config, self.layouts)
+        from the last forward pass: ``mj_jacSite``'s arithmetic (:func:`kernels.world_jacobian`)."""
+        sim, ix, L = self._sim, self.index, self._launch
+        out = L.empty((self.num_worlds, 6, len(ix.arm_dadr)))
+        L.jacobian(sim["site_xpos"], sim["cdof"], sim["subtree_com"], self._ix["arm_dadr"], int(ix.contact_sites[0]),
+                   ix.grip_root, out)
+        return L.public(out)
 
     def remeasure(self) -> dict[str, Any]:
         """Recompute :attr:`frame` from the simulator's current outputs, for a caller that changed the
         state itself (and ran ``mj_forward``); the episode state is not advanced."""
-        self.frame = self._measure()
+        self._observe(self._launch.array(np.ones(self.num_worlds, dtype=bool)), commit=False)
         return self.frame
 
     @property
     def object_mass(self) -> np.ndarray:
         """``(N,)`` kg, each world's object mass (its kind's, times the reset's mass scale)."""
         return self.xp.copy(self._body_mass[:, self.index.obj_body])
+
+    @property
+    def peak_contact_speed(self):
+        """``(N,)`` m/s, each episode's fastest contact-point speed so far."""
+        return self._launch.public(self._peaks[:, 0])
+
+    @property
+    def peak_pad_force(self):
+        """``(N,)`` N, each episode's largest pad force so far."""
+        return self._launch.public(self._peaks[:, 1])
+
+    @property
+    def peak_contact_force(self):
+        """``(N,)`` N, each episode's largest force of a gripper part on the object so far."""
+        return self._launch.public(self._peaks[:, 2])
 
     def world_frame(self, world: int) -> dict[str, Any]:
         """World ``world``'s last frame: every entry of :attr:`frame` at that row, as copies."""

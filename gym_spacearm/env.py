@@ -19,11 +19,11 @@ from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from gym_spacearm.backend import DataBackend
 from gym_spacearm.engine import GraspEngine, ModelIndex, TaskSettings
+from gym_spacearm.kernels import clip_actions
 from gym_spacearm.layout import FEATURE_NAMES, TACTILE, modality_space
 from gym_spacearm.microgravity import Conditions
 from gym_spacearm.objects import OBJECT_KINDS
 from gym_spacearm.tactile import TACTILE_FEATURE_NAMES
-from gym_spacearm.vecmath import clip
 
 #: The scene, shipped inside the package.
 MODEL_PATH = Path(__file__).parent / "assets" / "spacearm_grasp.xml"
@@ -174,6 +174,12 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
     "dict") is applied by ``gymnasium.make``.
 
     ## Version History
+    * v1, package 0.7.0: the step's arithmetic compiled per world (:mod:`gym_spacearm.kernels`, numba),
+      the same source for the CPU loop and one CUDA thread per world. Same task, spaces and
+      semantics; every trajectory's last bits move (sums in the kernels' own order where numpy's
+      used BLAS, a Cholesky solve for the IK, libm's tanh): over 300 steps of six worlds the
+      observations stay within 7.7e-10 and the rewards within 2.8e-12 of 0.6.0's, and the recorded
+      digests are 0.7.0's.
     * v0, package 0.5.0: one vector env class for numpy arrays and torch tensors
       (``gymnasium.make_vec(..., device=...)``), with Gymnasium's info contract for both; reward
       terms as records (``reward_terms=``); :class:`~gym_spacearm.rewards.RewardConfig`'s fields
@@ -298,7 +304,7 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
 
     @property
     def last_frame(self) -> dict[str, Any]:
-        """The current frame (:func:`gym_spacearm.measure.measure`) without a batch axis: views of
+        """The current frame (:func:`gym_spacearm.kernels.world_frame`) without a batch axis: views of
         the engine's, current until the next step or reset."""
         return {key: value[0] for key, value in self.engine.frame.items()}
 
@@ -319,8 +325,8 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
         if not self._has_reset:
             raise RuntimeError("step() before reset(): call reset() first")
         self._check_model_timestep()
-        result = self.engine.step(self._check_action(action)[None])
-        info: dict[str, Any] = {key: column.item() for key, column in result.info_columns().items()}  # (1,) each
+        result = self.engine.step(self._check_action(action))
+        info: dict[str, Any] = result.world_info(0)
         if result.errors:
             info["physics_error"] = result.errors[0]
         if self.render_mode == "human":
@@ -338,9 +344,10 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
             raise ValueError(
                 f"action must have shape {self.action_space.shape} for control_mode="
                 f"{self.control_mode!r}, got shape {action.shape}")
-        if not np.isfinite(action).all():
+        clipped = np.empty((1,) + action.shape)
+        if not clip_actions(action, clipped):
             raise ValueError(f"action contains NaN or inf: {action.tolist()}")
-        return clip(action, -1.0, 1.0)
+        return clipped
 
     def _observation(self) -> dict[str, np.ndarray]:
         """The three modalities of the current frame (copies)."""
