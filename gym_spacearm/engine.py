@@ -372,7 +372,7 @@ class GraspEngine:
         builtin = {t.name: k for k, t in enumerate(R.DEFAULT_REWARD_TERMS)}
         term_columns = np.array([builtin[t.name] if t in R.DEFAULT_REWARD_TERMS else -1 for t in settings.reward_terms])
         self._term_columns_host, self._term_columns = term_columns, L.array(term_columns)
-        self._user_terms = [(k, t) for k, t in enumerate(settings.reward_terms) if term_columns[k] < 0]
+        self._user_terms = bool((term_columns < 0).any())   # a user's term is among them: weighed on the host
         self._kind_side = np.array([k.side for k in OBJECT_KINDS])
         self._kind_mass = np.array([k.mass for k in OBJECT_KINDS])
         self._kind_rgba = np.array([k.rgba for k in OBJECT_KINDS])
