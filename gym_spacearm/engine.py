@@ -430,6 +430,32 @@ class GraspEngine:
          self.air_wrench) = (public(a) for a in (self._stage, self._side, self._hold_origin, self._object_start,
                                                  self._previous_action, self._success_latched, self._air_wrench))
         self.air_coefficients = tuple(public(c) for c in self._air_coefficients)
+        self._bind_kernels()
+
+    def _bind_kernels(self) -> None:
+        """This engine's launchers, and the arrays each call passes them (the same objects for the
+        engine's life: every state array is written in place)."""
+        sim, ix, c = self._sim, self.index, self._ix
+        self._kernels = self._launch.kernels()
+        (geo_cols, geo_low, geo_high), (tac_cols, tac_low, tac_high) = self._observation_columns
+        self._control_args = (
+            sim["qpos"], sim["qvel"], sim["ctrl"], sim["site_xpos"], sim["cdof"], sim["subtree_com"], sim["xiquat"],
+            sim["xfrc_applied"], self._target_offset, self._target_velocity, self._frame, self._air_coefficients[0],
+            self._air_coefficients[1], self._air_wrench, c["arm_qadr"], c["arm_dadr"], c["arm_act"], c["arm_range"],
+            c["finger_act"], c["finger_dadr"], c["finger_points"], c["contact_sites"], ix.grip_root, ix.obj_body,
+            self._control_vector, self.control_dt, self.settings.control_mode == "joint")
+        readout = (c["contact_sites"], c["contact_bodies"], c["pad_force_idx"], c["gripper_force_idx"], c["arm_qadr"],
+                   c["arm_low"], c["qpos_scale"], self._bodies, self._object_start, self._hold_origin, self._side,
+                   self._reward_vector, self._frame, self._flags, self._target_offset, self._target_velocity,
+                   self._peaks, self._observations["geometry"], geo_cols, geo_low, geo_high,
+                   self._observations["tactile"], tac_cols, tac_low, tac_high)
+        outputs = (sim["site_xpos"], sim["site_xquat"], sim["xpos"], sim["xquat"], sim["xipos"], sim["cvel"],
+                   sim["subtree_com"], sim["sensordata"])
+        self._observe_args = outputs + (sim["qpos"],) + readout
+        self._settle_head = (self._divergence_ids, sim["qpos"], sim["qvel"])
+        self._settle_tail = ((self._previous_action, self._stage, self._success_index, self._weights,
+                              self._term_columns) + outputs + readout
+                             + (self._builtin, self._success_latched, not self._user_terms))
 
     # ------------------------------------------------------------------ arrays
     def device_array(self, values: np.ndarray):
@@ -549,17 +575,9 @@ class GraspEngine:
     def _control(self, actions, control: bool, air: bool) -> None:
         """With ``control``, the control law into every world's controls; with ``air``, the cabin air's
         wrench (where ``air_drag="object"``, once a frame is measured)."""
-        sim, ix, c = self._sim, self.index, self._ix
         air = air and self._measured and self.settings.microgravity_config.air_drag == "object"
-        if not (control or air):
-            return
-        self._launch.control(
-            actions, sim["qpos"], sim["qvel"], sim["ctrl"], sim["site_xpos"], sim["cdof"], sim["subtree_com"],
-            sim["xiquat"], sim["xfrc_applied"], self._target_offset, self._target_velocity, self._frame,
-            self._air_coefficients[0], self._air_coefficients[1], self._air_wrench, c["arm_qadr"], c["arm_dadr"],
-            c["arm_act"], c["arm_range"], c["finger_act"], c["finger_dadr"], c["finger_points"], c["contact_sites"],
-            ix.grip_root, ix.obj_body, self._control_vector, self.control_dt, self.settings.control_mode == "joint",
-            control, air)
+        if control or air:
+            self._kernels.control(actions, *self._control_args, control, air)
 
     def apply_controls(self, actions: np.ndarray) -> None:
         """Write the servo targets of ``actions`` ``(N, action_dim)`` (clipped) into every world's
@@ -575,35 +593,17 @@ class GraspEngine:
     def _observe(self, worlds, commit: bool) -> None:
         """The frames of ``worlds`` (a boolean mask where the step runs) from the simulator's outputs;
         with ``commit``, carried into their episode state and observations."""
-        sim, c = self._sim, self._ix
-        (geo_cols, geo_low, geo_high), (tac_cols, tac_low, tac_high) = self._observation_columns
-        self._launch.observe(
-            worlds, commit, sim["site_xpos"], sim["site_xquat"], sim["xpos"], sim["xquat"], sim["xipos"], sim["cvel"],
-            sim["subtree_com"], sim["sensordata"], sim["qpos"], c["contact_sites"], c["contact_bodies"],
-            c["pad_force_idx"], c["gripper_force_idx"], c["arm_qadr"], c["arm_low"], c["qpos_scale"], self._bodies,
-            self._object_start, self._hold_origin, self._side, self._reward_vector, self._frame, self._flags,
-            self._target_offset, self._target_velocity, self._peaks, self._observations["geometry"], geo_cols,
-            geo_low, geo_high, self._observations["tactile"], tac_cols, tac_low, tac_high)
+        self._kernels.observe(worlds, commit, *self._observe_args)
         self._measured = True
 
     def _settle(self, actions) -> StepResult:
         """After physics: divergence, frames, rewards, success and the commit (:func:`kernels.world_settle`)."""
-        sim, c, n, L = self._sim, self._ix, self.num_worlds, self._launch
-        n_terms = len(self._term_names)
-        floats = L.empty((n, 2 * n_terms + len(K.STEP_FLOATS)))
+        n, L = self.num_worlds, self._launch
+        floats = L.empty((n, 2 * len(self._term_names) + len(K.STEP_FLOATS)))
         bits = L.empty((n, len(K.STEP_BITS)), dtype=np.bool_)
         previous = L.copy(self._previous_action) if self._user_terms else None
-        (geo_cols, geo_low, geo_high), (tac_cols, tac_low, tac_high) = self._observation_columns
-        n_diverged = L.settle(
-            L.view(self.backend.warnings()), self._divergence_ids, sim["qpos"], sim["qvel"], actions,
-            self._previous_action, self._stage, self._success_index, self._weights, self._term_columns,
-            sim["site_xpos"], sim["site_xquat"], sim["xpos"], sim["xquat"], sim["xipos"], sim["cvel"],
-            sim["subtree_com"], sim["sensordata"], c["contact_sites"], c["contact_bodies"], c["pad_force_idx"],
-            c["gripper_force_idx"], c["arm_qadr"], c["arm_low"], c["qpos_scale"], self._bodies, self._object_start,
-            self._hold_origin, self._side, self._reward_vector, self._frame, self._flags, self._target_offset,
-            self._target_velocity, self._peaks, self._observations["geometry"], geo_cols, geo_low, geo_high,
-            self._observations["tactile"], tac_cols, tac_low, tac_high, self._builtin, self._success_latched,
-            not self._user_terms, floats, bits)
+        n_diverged = self._kernels.settle(L.view(self.backend.warnings()), *self._settle_head, actions,
+                                          *self._settle_tail, floats, bits)
         if self._user_terms:
             floats = self._weigh_user_terms(actions, previous, bits, floats)
         errors = self._divergence_messages(L.to_host(bits[:, K.B_DIVERGED])) if n_diverged else {}
@@ -666,8 +666,8 @@ class GraspEngine:
         from the last forward pass: ``mj_jacSite``'s arithmetic (:func:`kernels.world_jacobian`)."""
         sim, ix, L = self._sim, self.index, self._launch
         out = L.empty((self.num_worlds, 6, len(ix.arm_dadr)))
-        L.jacobian(sim["site_xpos"], sim["cdof"], sim["subtree_com"], self._ix["arm_dadr"], int(ix.contact_sites[0]),
-                   ix.grip_root, out)
+        self._kernels.jacobian(sim["site_xpos"], sim["cdof"], sim["subtree_com"], self._ix["arm_dadr"],
+                               int(ix.contact_sites[0]), ix.grip_root, out)
         return L.public(out)
 
     def remeasure(self) -> dict[str, Any]:

@@ -10,11 +10,39 @@ there.
 
 from __future__ import annotations
 
+from types import SimpleNamespace
 from typing import Any
 
+import numba
 import numpy as np
 
 from gym_spacearm import kernels as K
+
+
+class ResolvedKernel:
+    """A compiled launcher of :mod:`gym_spacearm.kernels` called through the overload its first call
+    chose.
+
+    numba's dispatcher types every argument of every call to choose the compiled overload: about
+    0.1 us per argument, 3-5 us for a step's 30-50 arrays. An engine's arrays keep their types for
+    its life (they are allocated once and written in place), so after the first call this calls
+    that overload's compiled entry point directly. One instance serves one engine's calls (an
+    engine makes its own through :meth:`HostLaunch.kernels`): a call with other types would be
+    read as the first call's.
+    """
+
+    def __init__(self, dispatcher) -> None:
+        self._dispatcher = dispatcher
+        self._entry = None
+
+    def __call__(self, *args):
+        if self._entry is not None:
+            return self._entry(*args)
+        result = self._dispatcher(*args)
+        overload = self._dispatcher.overloads.get(tuple(numba.typeof(a) for a in args))
+        if overload is not None:
+            self._entry = overload.entry_point
+        return result
 
 
 class HostLaunch:
@@ -70,10 +98,11 @@ class HostLaunch:
             actions = np.ascontiguousarray(actions, dtype=np.float64)
         return actions
 
-    control = staticmethod(K.control_worlds)
-    observe = staticmethod(K.observe_worlds)
-    settle = staticmethod(K.settle_worlds)
-    jacobian = staticmethod(K.jacobian_worlds)
+    def kernels(self) -> SimpleNamespace:
+        """One engine's launchers (``control``, ``observe``, ``settle``, ``jacobian``): the CPU
+        launchers of :mod:`gym_spacearm.kernels`, each a :class:`ResolvedKernel` of its own."""
+        return SimpleNamespace(control=ResolvedKernel(K.control_worlds), observe=ResolvedKernel(K.observe_worlds),
+                               settle=ResolvedKernel(K.settle_worlds), jacobian=ResolvedKernel(K.jacobian_worlds))
 
 
 class _CudaKernels:
@@ -101,6 +130,10 @@ class _CudaKernels:
 
     def jacobian(self, *args) -> None:
         self._launch(self._jacobian, args[-1].shape[0], args)
+
+    def kernels(self) -> SimpleNamespace:
+        """The launchers (``control``, ``observe``, ``settle``, ``jacobian``), one CUDA thread per world."""
+        return SimpleNamespace(control=self.control, observe=self.observe, settle=self.settle, jacobian=self.jacobian)
 
 
 class CudaLaunch(_CudaKernels):

@@ -101,6 +101,15 @@ def _check_policy_kwargs(observation_space: spaces.Space, kwargs: dict[str, Any]
         kwargs["features_extractor_class"] = CombinedExtractor
 
 
+def _default_optimizer(kwargs: dict[str, Any]) -> None:
+    """SB3's default optimizer (Adam, ``eps=1e-5``) on torch's multi-tensor ("foreach") Adam, unless
+    ``optimizer_kwargs`` or another ``optimizer_class`` is given: the same arithmetic, bit for bit
+    (checked over PPO updates of both policies), in a few kernels per step instead of a few per
+    parameter, which on a CPU is most of Adam's time for networks this small."""
+    if kwargs.get("optimizer_kwargs") is None and kwargs.get("optimizer_class", th.optim.Adam) is th.optim.Adam:
+        kwargs["optimizer_kwargs"] = {"eps": 1e-5, "foreach": True}
+
+
 def action_output_dim(action_space: spaces.Space) -> int:
     """Number of output neurons N2 the action distribution needs (means or logits)."""
     if isinstance(action_space, spaces.Box):
@@ -181,6 +190,7 @@ class SNNPolicy(_CheckedObservations):
         **kwargs: Any,
     ):
         _check_policy_kwargs(observation_space, kwargs, "SNNPolicy", log_std_init)
+        _default_optimizer(kwargs)
         self.nonfinite_obs = check_nonfinite_mode(nonfinite_obs)
         self.spike_penalty = check_spike_penalty(spike_penalty)
         #: sum and count of the penalised spike rates of the minibatches since :meth:`pop_penalized_rate`
@@ -454,6 +464,7 @@ class ANNPolicy(_CheckedObservations):
         **kwargs: Any,
     ):
         _check_policy_kwargs(observation_space, kwargs, "ANNPolicy", kwargs.get("log_std_init", 0.0))
+        _default_optimizer(kwargs)
         self.nonfinite_obs = check_nonfinite_mode(nonfinite_obs)
         self.hidden_sizes = _check_hidden_sizes(hidden_sizes)
         self.share_encoder = bool(share_encoder)

@@ -105,11 +105,14 @@ class VectorEnvAdapter(VecEnv):
         wanted = range(self.num_envs) if rows is None else [int(r) for r in rows]
         infos = {k: to_host(v) if k != "final_info" else v for k, v in infos.items() if k != "final_obs"}
         full, partial = [], []
+        whole: dict[int, bool] = {}   # whether a mask is all true, by mask (keys often share one)
         for key in infos:
             if key.startswith("_") or key == "final_info":
                 continue
             mask = infos.get("_" + key)
-            (full if mask is None or mask.all() else partial).append(key)
+            if mask is not None and id(mask) not in whole:
+                whole[id(mask)] = bool(mask.all())
+            (full if mask is None or whole[id(mask)] else partial).append(key)
         columns = [infos[k].tolist() if isinstance(infos[k], np.ndarray) else list(infos[k]) for k in full]
         if rows is None:   # every env: one row of the columns per env, transposed by zip
             out: list[dict[str, Any]] = [dict(zip(full, row, strict=True))

@@ -74,6 +74,21 @@ def test_ppo_learns_briefly_with_finite_losses(env_id, policy):
     assert logged["train/n_updates"] == 4  # two rollouts x two epochs
 
 
+@pytest.mark.parametrize("policy", ["SNNPolicy", "ANNPolicy"])
+def test_default_optimizer_is_sb3_adam_bit_for_bit(policy):
+    """The policies' default Adam runs multi-tensor; training equals SB3's own default, to the bit."""
+    trained = {}
+    for optimizer_kwargs in (None, {"eps": 1e-5}):   # the policies' default, SB3's default
+        kwargs = {} if optimizer_kwargs is None else {"policy_kwargs": {"optimizer_kwargs": optimizer_kwargs}}
+        model = PPO(policy, make_env(ENV_IDS[0]), seed=0, **TINY_PPO, **kwargs)
+        model.learn(128)
+        trained[optimizer_kwargs is None] = [p.detach().clone() for p in model.policy.parameters()]
+    default_model = PPO(policy, make_env(ENV_IDS[0]), seed=0, **TINY_PPO)
+    assert default_model.policy.optimizer.defaults["foreach"] is True
+    assert default_model.policy.optimizer.defaults["eps"] == 1e-5
+    assert all(th.equal(a, b) for a, b in zip(trained[True], trained[False], strict=True))
+
+
 def test_ppo_with_vecnormalize_observations():
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
