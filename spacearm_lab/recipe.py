@@ -117,16 +117,18 @@ def env_kwargs(obs_mode: str, variants: Sequence[str], stage: int) -> dict[str, 
     return {"obs_mode": obs_mode, "stage": stage, "variant": tuple(variants)}
 
 
-def make_venv(n_envs: int, vec_env: str, kwargs: Mapping[str, Any], seed: int) -> VecEnv:
+def make_venv(n_envs: int, vec_env: str, kwargs: Mapping[str, Any], seed: int,
+              num_threads: int | None = None) -> VecEnv:
     """``n_envs`` environments of ``kwargs`` (:func:`env_kwargs`) as an SB3 ``VecEnv``, seeded
     ``seed, seed + 1, ...``, with episode statistics.
 
     :param vec_env: one of :data:`VEC_ENVS`
+    :param num_threads: the batched env's physics threads (``None``: the machine's cores)
     """
     if vec_env not in VEC_ENVS:
         raise ValueError(f"vec_env must be one of {list(VEC_ENVS)}, got {vec_env!r}")
     if vec_env == "batched":
-        venv = VecMonitor(VectorEnvAdapter(SpaceArmGraspVectorEnv(n_envs, **kwargs)))
+        venv = VecMonitor(VectorEnvAdapter(SpaceArmGraspVectorEnv(n_envs, num_threads=num_threads, **kwargs)))
         venv.seed(seed)
         return venv
     vec_env_cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
@@ -134,18 +136,20 @@ def make_venv(n_envs: int, vec_env: str, kwargs: Mapping[str, Any], seed: int) -
 
 
 def collect_demonstrations(kwargs: Mapping[str, Any], n_envs: int, episodes: int, gamma: float, seed: int,
-                           batched: bool = True, progress: str = "off") -> demonstrations.Demonstrations:
+                           batched: bool = True, progress: str = "off",
+                           num_threads: int | None = None) -> demonstrations.Demonstrations:
     """``episodes`` episodes of the scripted expert in envs of ``kwargs`` (:func:`env_kwargs`),
     seeded from ``seed + DEMO_SEED_OFFSET``; prints one line with their count and time.
 
     :param batched: run the ``n_envs`` envs as one batched engine (world ``i`` = env ``i``, the same
         episodes bit for bit as single envs), else as a loop over single envs
     :param progress: the mode of the phase's progress (:mod:`spacearm_lab.progress`)
+    :param num_threads: the batched envs' physics threads (``None``: the machine's cores)
     """
     start = time.perf_counter()
     batch: dict[str, Any] = {}
     if batched:
-        worlds = SpaceArmGraspVectorEnv(n_envs, **kwargs)
+        worlds = SpaceArmGraspVectorEnv(n_envs, num_threads=num_threads, **kwargs)
         batch = {"vec_env": VectorEnvAdapter(worlds), "targets": worlds.worlds}
     with PhaseProgress("demonstrations", episodes, "episodes", progress) as report:
         demos = demonstrations.collect(lambda: gymnasium.make("SpaceArmGrasp-v1", **kwargs), ScriptedGraspPolicy,

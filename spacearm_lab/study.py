@@ -310,7 +310,8 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
             demo_episodes=args.demo_episodes, eval_episodes=1, progress=False,
             curriculum=args.curriculum, periodic_eval_every=args.periodic_eval_every,
             periodic_eval_episodes=args.periodic_eval_episodes,
-            torch_threads=args.cpus_per_run if args.address else 1, **fields))
+            torch_threads=args.cpus_per_run if args.address else 1,
+            physics_threads=args.cpus_per_run if args.address else 0, **fields))
         if code != 0:
             raise SystemExit(code)
     for name in EVAL_CONDITIONS:

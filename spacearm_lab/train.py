@@ -47,7 +47,8 @@ from spacearm_lab.recipe import HYPERPARAMS, POLICIES, VEC_ENVS
 SCRIPT = "examples/train.py"
 #: Arguments that do not change what is trained, so a resume may change them.
 NOT_IDENTITY = ("total_timesteps", "out", "checkpoint_every", "resume", "overwrite", "eval_episodes",
-                "periodic_eval_every", "periodic_eval_episodes", "hyperparams", "progress", "quiet", "torch_threads")
+                "periodic_eval_every", "periodic_eval_episodes", "hyperparams", "progress", "quiet", "torch_threads",
+                "physics_threads")
 
 
 @dataclass
@@ -100,6 +101,8 @@ class TrainArgs:
     quiet: bool = field(default=False, metadata={"help": "no progress output (the phases' closing lines stay)"})
     torch_threads: int = field(default=1, metadata={"help": "torch CPU threads (batch-1 inference is "
                                                             "fastest on one)"})
+    physics_threads: int = field(default=0, metadata={"help": "threads of the batched envs' physics (0: the "
+                                                              "machine's cores; the same steps at any count)"})
 
 
 def parse_args(argv: list[str] | None = None) -> TrainArgs:
@@ -136,7 +139,8 @@ def argument_problems(args: TrainArgs) -> list[str]:
     if args.vec_env not in VEC_ENVS:
         problems.append(f"--vec-env must be one of {list(VEC_ENVS)}, got {args.vec_env!r}")
     problems += [f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}"
-                 for name in ("seed", "demo_episodes", "demo_epochs", "demo_weight", "periodic_eval_every")
+                 for name in ("seed", "demo_episodes", "demo_epochs", "demo_weight", "periodic_eval_every",
+                              "physics_threads")
                  if not getattr(args, name) >= 0]  # (also refuses nan)
     problems += [f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}"
                  for name in ("total_timesteps", "n_envs", "checkpoint_every", "eval_episodes", "torch_threads",
@@ -149,7 +153,8 @@ def argument_problems(args: TrainArgs) -> list[str]:
 
 def make_venv(args: TrainArgs, stage: int, seed: int):
     """``args.n_envs`` environments of the run in ``stage``, seeded ``seed, seed + 1, ...`` (:func:`recipe.make_venv`)."""
-    return recipe.make_venv(args.n_envs, args.vec_env, run_env_kwargs(args, stage), seed)
+    return recipe.make_venv(args.n_envs, args.vec_env, run_env_kwargs(args, stage), seed,
+                            num_threads=args.physics_threads or None)
 
 
 def run_env_kwargs(args: TrainArgs, stage: int) -> dict:
@@ -420,7 +425,8 @@ def _demonstrations(args: TrainArgs, model: PPO, venv: VecNormalize, stage: int,
     if resumed:
         print(f"{kept} is missing: collecting the run's demonstrations again (the same episodes)")
     demos = recipe.collect_demonstrations(run_env_kwargs(args, stage), args.n_envs, args.demo_episodes,
-                                          model.gamma, args.seed, batched=args.vec_env == "batched", progress=mode)
+                                          model.gamma, args.seed, batched=args.vec_env == "batched", progress=mode,
+                                          num_threads=args.physics_threads or None)
     demos.save(kept)
     if resumed:   # as a resumed run reads them back (raw observations: the run's statistics normalise them)
         return dataclasses.replace(demos, obs=None, stats=None)

@@ -381,7 +381,8 @@ def _run_trial(spec: Mapping[str, Any], broker: Any, folder: Path) -> dict[str, 
                            checkpoint_every=protocol["checkpoint_every"], hyperparams=hyperparams,
                            periodic_eval_every=protocol["prune_eval_every"],
                            periodic_eval_episodes=protocol["prune_eval_episodes"],
-                           progress=False, quiet=True, torch_threads=int(spec.get("cpus", 1)), **train_fields)
+                           progress=False, quiet=True, torch_threads=int(spec.get("cpus", 1)),
+                           physics_threads=int(spec.get("cpus", 1)), **train_fields)
     last: dict[str, int] = {}
 
     def report(steps: int, rates: dict[str, float]) -> None:

@@ -7,6 +7,7 @@ import dataclasses
 import io
 import itertools
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -111,6 +112,7 @@ def test_train_then_resume(tmp_path):
     (["--variant", "velcro,glued"], "--variant must be one of ['velcro', 'floating', 'drifting']"),
     (["--demo-weight", "-1"], "--demo-weight must be >= 0"),
     (["--demo-half-life", "0"], "--demo-half-life must be >= 1"),
+    (["--physics-threads", "-1"], "--physics-threads must be >= 0"),
 ])
 def test_bad_arguments_exit_non_zero_with_a_message(args, message, capsys):
     from spacearm_lab import train
@@ -119,6 +121,25 @@ def test_bad_arguments_exit_non_zero_with_a_message(args, message, capsys):
         train.main(["--no-progress", *args])
     assert exit_.value.code == 2
     assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("physics_threads", [0, 1])
+def test_physics_threads_reach_every_batched_env_of_a_run(physics_threads, monkeypatch):
+    from spacearm_lab import recipe, train
+
+    made = []
+
+    class Recorded(recipe.SpaceArmGraspVectorEnv):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            made.append(self.num_threads)
+
+    monkeypatch.setattr(recipe, "SpaceArmGraspVectorEnv", Recorded)
+    args = train.TrainArgs(n_envs=2, physics_threads=physics_threads)
+    train.make_venv(args, stage=1, seed=0).close()        # training's, and each evaluation's
+    recipe.collect_demonstrations(train.run_env_kwargs(args, 1), 2, 1, 0.98, 0,
+                                  num_threads=args.physics_threads or None)
+    assert made == [physics_threads or os.cpu_count()] * 2
 
 
 @pytest.mark.parametrize("vec_env", ["dummy", pytest.param("subproc", marks=pytest.mark.slow)])

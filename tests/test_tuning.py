@@ -169,6 +169,7 @@ def test_a_sweep_tunes_every_model_with_the_same_trials_and_continues_without_re
         assert block["learning_rate"] == float(r["param/learning_rate"])
         assert block["policy_kwargs"]["hidden_sizes"] == [int(r["param/hidden_width"])]
         assert trained["demo_weight"] == float(r["param/demo_weight"]) and trained["eval_episodes"] == 1
+        assert trained["torch_threads"] == trained["physics_threads"] == 1   # the one CPU Ray gave the trial
         assert ("num_steps" in block["policy_kwargs"]) == r["model"].startswith("snn")
     tuned = yaml.safe_load((out / "tuned.yml").read_text())
     assert set(tuned) == {"snn_multimodal", "ann_multimodal"}
