@@ -17,6 +17,7 @@ import numpy as np
 
 from gym_spacearm.ik import rotation_error
 from gym_spacearm.rewards import LIFT_AXIS
+from gym_spacearm.vecmath import cross3
 
 PHASES: tuple[str, ...] = ("pre_grasp", "descend", "close", "lift", "hold")
 
@@ -28,13 +29,13 @@ def grasp_frame(closing: np.ndarray, obj_x: np.ndarray, obj_z: np.ndarray) -> np
     axis (a tilted cube is squared by the squeeze itself)."""
     approach = np.zeros(3)
     approach[LIFT_AXIS] = -1.0
-    normals = np.array([obj_x, np.cross(obj_z, obj_x), obj_z])          # (3, 3): rows are cube axes
+    normals = np.array([obj_x, cross3(obj_z, obj_x), obj_z])          # (3, 3): rows are cube axes
     flat = normals - np.outer(normals @ approach, approach)               # their horizontal parts
     length = np.linalg.norm(flat, axis=1)
     score = np.abs(flat @ closing) / np.maximum(length, 1e-9) * (length > 0.3)
     j = int(np.argmax(score))
     target_closing = np.sign(flat[j] @ closing) * flat[j] / max(length[j], 1e-9)
-    return np.column_stack([target_closing, np.cross(approach, target_closing), approach])
+    return np.column_stack([target_closing, cross3(approach, target_closing), approach])
 
 
 @dataclass
@@ -75,7 +76,7 @@ class ScriptedGraspPolicy:
         f = self.base.last_frame
         cc, dt = self.base.control_config, self.base.control_dt
         approach, closing = f["approach_axis"], f["closing_axis"]
-        current = np.column_stack([closing, np.cross(approach, closing), approach])
+        current = np.column_stack([closing, cross3(approach, closing), approach])
         target_frame = grasp_frame(closing, f["obj_x_axis"], f["obj_z_axis"])
         target = f["p_obj"] + self.lead * f["obj_linvel"]
         grip = 1.0

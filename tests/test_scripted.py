@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from gym_spacearm import diagnostics
@@ -10,6 +11,15 @@ from gym_spacearm.microgravity import VARIANTS
 from gym_spacearm.objects import OBJECT_KIND_NAMES
 from gym_spacearm.rewards import GRASP_GAP_OFFSET
 from gym_spacearm.scripted import ScriptedGraspPolicy
+from gym_spacearm.vecmath import cross3
+
+
+def test_the_experts_cross_product_is_numpys_bit_for_bit():
+    rng = np.random.default_rng(0)
+    vectors = [rng.normal(size=3) * scale for scale in (1e-12, 1e-3, 1.0, 1e3, 1e12) for _ in range(200)]
+    vectors += [np.zeros(3), -np.zeros(3), np.array([1.0, -0.0, 0.0]), np.array([0.0, 0.0, -1.0])]
+    for a, b in zip(vectors, vectors[1:] + vectors[:1], strict=True):
+        assert cross3(a, b).tobytes() == np.cross(a, b).tobytes()
 
 
 def run_scripted(env, seed, options=None):
