@@ -149,7 +149,7 @@ def pretrain(policy, demos: Demonstrations, epochs: int, batch_size: int = 256, 
     actions = th.as_tensor(demos.actions, device=policy.device)
     returns = th.as_tensor(demos.returns, device=policy.device)
     params = [p for name, p in policy.named_parameters() if name != "log_std"]
-    optimizer = th.optim.Adam(params, lr=lr)
+    optimizer = th.optim.Adam(params, lr=lr, foreach=True)   # multi-tensor: the same steps, fewer kernels
     policy.set_training_mode(True)
     losses = {}
     for epoch in range(epochs):
@@ -214,7 +214,7 @@ class DemonstrationRegularizer(BaseCallback):
 
     def _on_training_start(self) -> None:
         params = [p for name, p in self.model.policy.named_parameters() if name != "log_std"]
-        self._optimizer = th.optim.Adam(params, lr=self.lr)
+        self._optimizer = th.optim.Adam(params, lr=self.lr, foreach=True)
 
     def _on_rollout_start(self) -> None:
         weight = self.current_weight()
