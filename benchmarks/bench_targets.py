@@ -21,7 +21,10 @@ measured in this run:
 * **PPO**: ``PPO("SNNPolicy")`` and ``PPO("ANNPolicy")`` with the blocks of
   ``spacearm_lab/hyperparams.yml`` on ``VecNormalize(VecMonitor(VectorEnvAdapter(
   SpaceArmGraspVectorEnv(N))))`` (``examples/train.py``'s stack), env steps/s of ``learn`` over
-  ``--ppo-rollouts`` rollouts after a warm-up one, and the physics rate inside it.
+  ``--ppo-rollouts`` rollouts after a warm-up one, the physics rate inside it and the epochs each
+  update ran; once as the blocks are (``target_kl`` ends an update early where the policy moved
+  far, which differs between the two policies), once with every update running all its epochs
+  (the same work for both).
 """
 
 from __future__ import annotations
@@ -163,10 +166,13 @@ def fetch_rate(python: str, seconds: float, seed: int) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
-def ppo_rates(policy: str, n_envs: int, rollouts: int, threads: int) -> dict[str, float]:
+def ppo_rates(policy: str, n_envs: int, rollouts: int, threads: int, early_stop: bool = True) -> dict[str, float]:
     """``PPO(policy)`` with its block of ``spacearm_lab/hyperparams.yml`` on ``n_envs`` worlds:
-    env steps/s of ``learn`` over ``rollouts`` rollouts after a warm-up one, and the physics rate
-    (env steps per second spent in ``Batch.step``) inside it."""
+    env steps/s of ``learn`` over ``rollouts`` rollouts after a warm-up one, the physics rate
+    (env steps per second spent in ``Batch.step``) inside it, and the epochs each update ran.
+
+    :param early_stop: keep the block's ``target_kl`` (else every update runs all its epochs: the
+        same work for both policies)"""
     import torch as th
     import yaml
     from stable_baselines3 import PPO
@@ -177,6 +183,8 @@ def ppo_rates(policy: str, n_envs: int, rollouts: int, threads: int) -> dict[str
     from spacearm_lab.recipe import HYPERPARAMS
 
     config = yaml.safe_load(HYPERPARAMS.read_text())["snn" if policy == "SNNPolicy" else "ann"]
+    if not early_stop:
+        config["target_kl"] = None
     th.set_num_threads(1)
     worlds = SpaceArmGraspVectorEnv(n_envs, stage=1, num_threads=threads)
     venv = VecNormalize(VecMonitor(VectorEnvAdapter(worlds)), gamma=config["gamma"])
@@ -194,12 +202,14 @@ def ppo_rates(policy: str, n_envs: int, rollouts: int, threads: int) -> dict[str
         physics[0] += time.perf_counter() - start
 
     batch.step = timed
+    epochs_before = model._n_updates
     start = time.perf_counter()
     model.learn(per_rollout * rollouts, reset_num_timesteps=False)
     wall = time.perf_counter() - start
     venv.close()
     steps = per_rollout * rollouts
-    return {"rate": steps / wall, "physics_rate": steps / physics[0]}
+    return {"rate": steps / wall, "physics_rate": steps / physics[0],
+            "epochs": (model._n_updates - epochs_before) / rollouts}
 
 
 def measure_envs(args: argparse.Namespace) -> tuple[dict, float | None, float]:
@@ -245,16 +255,22 @@ def print_envs(res: dict, fetch: float | None, pusher_dt: float, worlds: int) ->
 
 
 def measure_and_print_ppo(args: argparse.Namespace) -> None:
-    ppo: dict[str, list] = {"SNNPolicy": [], "ANNPolicy": []}
+    settings = {True: "hyperparams.yml's blocks (`target_kl` 0.05)", False: "every update all its epochs (`target_kl` off)"}
+    ppo: dict[tuple[bool, str], list] = {(e, p): [] for e in settings for p in ("SNNPolicy", "ANNPolicy")}
     for _ in range(args.ppo_repeats):
-        for policy in ppo:
-            ppo[policy].append(ppo_rates(policy, args.ppo_envs, args.ppo_rollouts, threads=2))
-    top = {p: max(v, key=lambda x: x["rate"]) for p, v in ppo.items()}
-    print(f"\nPPO end to end, N = {args.ppo_envs}, physics on 2 threads, torch on 1; hyperparams.yml's blocks\n")
-    print("| policy | env steps/s | physics env steps/s inside | PPO / physics |\n|---|---|---|---|")
-    for policy, t in top.items():
-        print(f"| {policy} | {t['rate']:,.0f} | {t['physics_rate']:,.0f} | {t['rate'] / t['physics_rate']:.2f}x |")
-    print(f"\nSNN / ANN throughput: {top['SNNPolicy']['rate'] / top['ANNPolicy']['rate']:.2f}x")
+        for early_stop, policy in ppo:
+            ppo[early_stop, policy].append(ppo_rates(policy, args.ppo_envs, args.ppo_rollouts, threads=2,
+                                                     early_stop=early_stop))
+    top = {key: max(v, key=lambda x: x["rate"]) for key, v in ppo.items()}
+    print(f"\nPPO end to end, N = {args.ppo_envs}, physics on 2 threads, torch on 1\n")
+    print("| settings | policy | env steps/s | physics env steps/s inside | PPO / physics | epochs per update |\n"
+          "|---|---|---|---|---|---|")
+    for (early_stop, policy), t in top.items():
+        print(f"| {settings[early_stop]} | {policy} | {t['rate']:,.0f} | {t['physics_rate']:,.0f} | "
+              f"{t['rate'] / t['physics_rate']:.2f}x | {t['epochs']:.1f} |")
+    for early_stop, name in settings.items():
+        ratio = top[early_stop, "SNNPolicy"]["rate"] / top[early_stop, "ANNPolicy"]["rate"]
+        print(f"\nSNN / ANN throughput, {name}: {ratio:.2f}x")
 
 
 def main(argv: list[str] | None = None) -> None:
