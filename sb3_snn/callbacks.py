@@ -58,6 +58,9 @@ class CurriculumCallback(BaseCallback):
         self.tracker = CurriculumTracker(self.schedule, start_stage)
         self._episode_terms: list[dict[str, float]] = []
         self._finished_terms: dict[str, list[float]] = defaultdict(list)
+        #: The ``(reward_<term> key, term)`` pairs of an info dict, by its keys (infos of one env
+        #: keep their keys from step to step, so each step looks them up instead of scanning).
+        self._reward_keys: dict[tuple[str, ...], list[tuple[str, str]]] = {}
 
     @property
     def stage(self) -> int:
@@ -97,9 +100,12 @@ class CurriculumCallback(BaseCallback):
         dones = self.locals["dones"]
         for i, (info, done) in enumerate(zip(infos, dones, strict=True)):
             terms = self._episode_terms[i]
-            for key, value in info.items():
-                if key.startswith("reward_"):
-                    terms[key[len("reward_"):]] += float(value)
+            keys = tuple(info)
+            pairs = self._reward_keys.get(keys)
+            if pairs is None:
+                pairs = self._reward_keys[keys] = [(k, k[len("reward_"):]) for k in keys if k.startswith("reward_")]
+            for key, term in pairs:
+                terms[term] += float(info[key])
             if done:
                 if "is_success" in info:
                     self.tracker.record(info["is_success"], info.get("stage", -1))
