@@ -58,6 +58,7 @@ from sb3_snn.vec_env import VectorEnvAdapter  # noqa: E402
 from spacearm_lab.energy_report import ENERGY_EPISODES, benchmark_figures, energy_sentence, scripted_energy_table  # noqa: E402
 from spacearm_lab.evaluation import evaluate_success  # noqa: E402
 from spacearm_lab.progress import PhaseProgress  # noqa: E402
+from spacearm_lab.recipe import load_compiled_step  # noqa: E402
 
 OBS_MODE_BY_SIZE = {58: "multimodal", 39: "unimodal"}
 #: Video frame widths (pixels) the scene renders: its offscreen buffer is 640 x 480 (the MJCF's ``offwidth``).
@@ -342,6 +343,7 @@ def evaluate(args: EvalArgs) -> int:
             return 2
 
     # --- K trials of N envs
+    load_compiled_step({"obs_mode": obs_mode, "stage": 3}, progress="off" if args.quiet else "auto")
     rows, peak_forces, contact_forces = run_trials(model, obs_mode, args, held)
     with open(args.out / "success.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))

@@ -6,7 +6,8 @@ One definition of each step of the main job, so that ``spacearm_lab.train`` (SB3
 * the hyperparameters: :data:`HYPERPARAMS` (``hyperparams.yml``: one PPO block per network, and
   the curriculum's schedule), read by :func:`load_hyperparams`, :func:`ppo_kwargs` and
   :func:`curriculum_schedule`;
-* the environments: :func:`env_kwargs` and :func:`make_venv` (SB3 ``VecEnv`` of the chosen kind);
+* the environments: :func:`env_kwargs` and :func:`make_venv` (SB3 ``VecEnv`` of the chosen kind),
+  and :func:`load_compiled_step` (the engine's compiled step, loaded before a run's phases start);
 * the warm start: :func:`collect_demonstrations` (the scripted expert's episodes, from one batched
   engine) and :func:`warm_start` (behaviour cloning, then the exploration noise);
 * the seeds: training envs at ``seed``, evaluation envs at ``seed + EVAL_SEED_OFFSET``, the
@@ -16,12 +17,14 @@ One definition of each step of the main job, so that ``spacearm_lab.train`` (SB3
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import gymnasium
+import numpy as np
 import torch as th
 import yaml
 from stable_baselines3.common.env_util import make_vec_env
@@ -60,6 +63,8 @@ FULL_TASK_STAGE = 3
 DEMO_SUCCESS_KEY = "lifted"
 #: The lift rate the main job aims at over its final evaluation (the README's target).
 LIFT_TARGET = 0.8
+#: Seconds after which loading the compiled step says that it is compiling (a cached load takes 1-2 s).
+COMPILE_NOTICE_S = 3.0
 
 
 def load_hyperparams(path: str | Path = HYPERPARAMS) -> dict[str, Any]:
@@ -133,6 +138,40 @@ def make_venv(n_envs: int, vec_env: str, kwargs: Mapping[str, Any], seed: int,
         return venv
     vec_env_cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
     return make_vec_env("SpaceArmGrasp-v1", n_envs=n_envs, seed=seed, vec_env_cls=vec_env_cls, env_kwargs=dict(kwargs))
+
+
+def load_compiled_step(kwargs: Mapping[str, Any], progress: str = "auto") -> float:
+    """Step ``kwargs``'s batched env (two worlds) and single env once each, so that the engine's
+    compiled step (:mod:`gym_spacearm.kernels`) is loaded before a run's phases start and time
+    themselves. numba compiles it for this machine in the first process after an install (half a
+    minute on two cores: the batched env's arrays and the single env's have types of their own) and
+    loads it from its cache in every process after it (1-2 s); a load that takes longer than
+    :data:`COMPILE_NOTICE_S` says so as it goes, and how long it took.
+
+    :param progress: a mode of :mod:`spacearm_lab.progress`; ``"off"`` prints nothing
+    :return: the seconds it took
+    """
+    quiet = progress == "off"
+    notice = threading.Timer(COMPILE_NOTICE_S, print, args=(
+        "compiling the environment's step for this machine (numba: once after an install, about half a "
+        "minute; kept for the next runs)",), kwargs={"flush": True})
+    notice.daemon = True
+    start = time.perf_counter()
+    if not quiet:
+        notice.start()
+    try:
+        # Two worlds: with one, numpy calls the batch's strided per-world arrays contiguous, and
+        # numba would compile for that layout, which no run of more worlds uses.
+        for env in (SpaceArmGraspVectorEnv(2, **kwargs), gymnasium.make("SpaceArmGrasp-v1", **kwargs)):
+            env.reset(seed=0)
+            env.step(np.zeros(env.action_space.shape, dtype=env.action_space.dtype))
+            env.close()
+    finally:
+        notice.cancel()
+    seconds = time.perf_counter() - start
+    if not quiet and seconds > COMPILE_NOTICE_S:
+        print(f"compiled the environment's step in {seconds:.0f} s")
+    return seconds
 
 
 def collect_demonstrations(kwargs: Mapping[str, Any], n_envs: int, episodes: int, gamma: float, seed: int,

@@ -306,6 +306,7 @@ def _train_in_held_folder(args: TrainArgs, argv: list[str] | None, on_outcomes: 
     stage = recipe.first_stage(args.curriculum)
 
     # --- environments and model (fresh, or resumed from the newest complete checkpoint)
+    recipe.load_compiled_step(run_env_kwargs(args, stage), progress=progress.mode_of(args.progress, args.quiet))
     venv = make_venv(args, stage=stage, seed=args.seed)
     if resumed:
         venv = VecNormalize.load(str(resumed.vecnormalize), venv)

@@ -68,3 +68,20 @@ def test_a_bar_goes_to_stderr_and_is_closed(capsys):
             progress(done)
     err = capsys.readouterr().err
     assert "evaluation: 100%" in err and "4/4 episodes" in err
+
+
+def test_loading_the_compiled_step_says_so_when_it_takes_long(capsys, monkeypatch):
+    from spacearm_lab import recipe
+
+    kwargs = recipe.env_kwargs("multimodal", ("floating",), 1)
+    recipe.load_compiled_step(kwargs)                                # compiled or loaded: in this process now
+    capsys.readouterr()
+    assert 0 < recipe.load_compiled_step(kwargs) < recipe.COMPILE_NOTICE_S
+    assert capsys.readouterr().out == ""                             # quick, and silent
+    monkeypatch.setattr(recipe, "COMPILE_NOTICE_S", 0.0)             # as the first process after an install
+    recipe.load_compiled_step(kwargs, progress="off")
+    assert capsys.readouterr().out == ""
+    recipe.load_compiled_step(kwargs)
+    printed = capsys.readouterr().out.splitlines()
+    assert printed[0].startswith("compiling the environment's step for this machine (numba")
+    assert printed[1].startswith("compiled the environment's step in ")
