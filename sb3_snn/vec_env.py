@@ -35,6 +35,8 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 def to_host(value: Any) -> Any:
     """A torch tensor (or a dict of them) as numpy; anything else as it is."""
+    if type(value) is np.ndarray:     # the common case, first: this runs for every info key of every step
+        return value
     if isinstance(value, dict):
         return {k: to_host(v) for k, v in value.items()}
     return value.detach().cpu().numpy() if hasattr(value, "detach") and hasattr(value, "cpu") else value
