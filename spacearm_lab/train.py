@@ -154,7 +154,12 @@ def argument_problems(args: TrainArgs) -> list[str]:
 def make_venv(args: TrainArgs, stage: int, seed: int):
     """``args.n_envs`` environments of the run in ``stage``, seeded ``seed, seed + 1, ...`` (:func:`recipe.make_venv`)."""
     return recipe.make_venv(args.n_envs, args.vec_env, run_env_kwargs(args, stage), seed,
-                            num_threads=args.physics_threads or None)
+                            num_threads=physics_threads(args))
+
+
+def physics_threads(args: TrainArgs) -> int | None:
+    """The batched envs' ``num_threads`` of ``args.physics_threads`` (0: ``None``, the machine's cores)."""
+    return args.physics_threads or None
 
 
 def run_env_kwargs(args: TrainArgs, stage: int) -> dict:
@@ -427,7 +432,7 @@ def _demonstrations(args: TrainArgs, model: PPO, venv: VecNormalize, stage: int,
         print(f"{kept} is missing: collecting the run's demonstrations again (the same episodes)")
     demos = recipe.collect_demonstrations(run_env_kwargs(args, stage), args.n_envs, args.demo_episodes,
                                           model.gamma, args.seed, batched=args.vec_env == "batched", progress=mode,
-                                          num_threads=args.physics_threads or None)
+                                          num_threads=physics_threads(args))
     demos.save(kept)
     if resumed:   # as a resumed run reads them back (raw observations: the run's statistics normalise them)
         return dataclasses.replace(demos, obs=None, stats=None)

@@ -138,7 +138,7 @@ def test_physics_threads_reach_every_batched_env_of_a_run(physics_threads, monke
     args = train.TrainArgs(n_envs=2, physics_threads=physics_threads)
     train.make_venv(args, stage=1, seed=0).close()        # training's, and each evaluation's
     recipe.collect_demonstrations(train.run_env_kwargs(args, 1), 2, 1, 0.98, 0,
-                                  num_threads=args.physics_threads or None)
+                                  num_threads=train.physics_threads(args))
     assert made == [physics_threads or os.cpu_count()] * 2
 
 
