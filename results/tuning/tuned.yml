@@ -164,6 +164,41 @@ ann_multimodal:
     command: python examples/train.py --policy ann --obs-mode multimodal --hyperparams
       results/tuning/ann_multimodal/trial_005/hyperparams.yml --demo-half-life 1584373
       --demo-log-std -0.9280302278012917 --demo-weight 1.15967562037909
+  - trial: 33
+    objective: 0.93
+    values:
+      learning_rate: 0.0003962435897561445
+      target_kl: null
+      n_epochs: 4
+      batch_size: 256
+      gamma: 0.97
+      ent_coef: 2.2125310762946422e-07
+      log_std: -1.3576362800232271
+      demo_weight: 1.8998881729027635
+      demo_half_life: 643983
+      hidden_width: 64
+    hyperparams:
+      learning_rate: 0.0003962435897561445
+      n_steps: 256
+      batch_size: 256
+      n_epochs: 4
+      gamma: 0.97
+      gae_lambda: 0.95
+      clip_range: 0.2
+      target_kl: null
+      ent_coef: 2.2125310762946422e-07
+      max_grad_norm: 0.5
+      policy_kwargs:
+        hidden_sizes:
+        - 64
+        log_std_init: -1.3576362800232271
+    train:
+      demo_half_life: 643983
+      demo_log_std: -1.3576362800232271
+      demo_weight: 1.8998881729027635
+    command: python examples/train.py --policy ann --obs-mode multimodal --hyperparams
+      results/tuning/ann_multimodal/trial_033/hyperparams.yml --demo-half-life 643983
+      --demo-log-std -1.3576362800232271 --demo-weight 1.8998881729027635
   - trial: 9
     objective: 0.9
     values:
@@ -199,58 +234,23 @@ ann_multimodal:
     command: python examples/train.py --policy ann --obs-mode multimodal --hyperparams
       results/tuning/ann_multimodal/trial_009/hyperparams.yml --demo-half-life 592861
       --demo-log-std -1.1304055423837962 --demo-weight 1.4048548481361105
-  - trial: 4
-    objective: 0.89
-    values:
-      learning_rate: 0.0008591315698733484
-      target_kl: null
-      n_epochs: 3
-      batch_size: 256
-      gamma: 0.97
-      ent_coef: 8.567545375428215e-06
-      log_std: -2.389599855171251
-      demo_weight: 1.9133059354284718
-      demo_half_life: 745233
-      hidden_width: 64
-    hyperparams:
-      learning_rate: 0.0008591315698733484
-      n_steps: 256
-      batch_size: 256
-      n_epochs: 3
-      gamma: 0.97
-      gae_lambda: 0.95
-      clip_range: 0.2
-      target_kl: null
-      ent_coef: 8.567545375428215e-06
-      max_grad_norm: 0.5
-      policy_kwargs:
-        hidden_sizes:
-        - 64
-        log_std_init: -2.389599855171251
-    train:
-      demo_half_life: 745233
-      demo_log_std: -2.389599855171251
-      demo_weight: 1.9133059354284718
-    command: python examples/train.py --policy ann --obs-mode multimodal --hyperparams
-      results/tuning/ann_multimodal/trial_004/hyperparams.yml --demo-half-life 745233
-      --demo-log-std -2.389599855171251 --demo-weight 1.9133059354284718
 snn_unimodal:
-  trial: 11
-  objective: 0.95
+  trial: 17
+  objective: 0.98
   values: &id007
-    learning_rate: 2.8354370589293648e-05
+    learning_rate: 0.00010727107254853559
     target_kl: 0.01
     n_epochs: 5
     batch_size: 512
     gamma: 0.95
-    ent_coef: 0.0049383147474072
-    log_std: -1.22191721911426
-    demo_weight: 1.9355169734400572
-    demo_half_life: 921029
+    ent_coef: 0.006663234250277321
+    log_std: -1.3075111235030286
+    demo_weight: 1.990320651618969
+    demo_half_life: 630277
     hidden_width: 512
     num_steps: 5
   hyperparams: &id008
-    learning_rate: 2.8354370589293648e-05
+    learning_rate: 0.00010727107254853559
     n_steps: 256
     batch_size: 512
     n_epochs: 5
@@ -258,103 +258,103 @@ snn_unimodal:
     gae_lambda: 0.95
     clip_range: 0.2
     target_kl: 0.01
-    ent_coef: 0.0049383147474072
+    ent_coef: 0.006663234250277321
     max_grad_norm: 0.5
     policy_kwargs:
       hidden_sizes:
       - 512
       num_steps: 5
-      log_std_init: -1.22191721911426
+      log_std_init: -1.3075111235030286
   train: &id009
-    demo_half_life: 921029
-    demo_log_std: -1.22191721911426
-    demo_weight: 1.9355169734400572
+    demo_half_life: 630277
+    demo_log_std: -1.3075111235030286
+    demo_weight: 1.990320651618969
   command: python examples/train.py --policy snn --obs-mode unimodal --hyperparams
-    results/tuning/snn_unimodal/trial_011/hyperparams.yml --demo-half-life 921029
-    --demo-log-std -1.22191721911426 --demo-weight 1.9355169734400572
+    results/tuning/snn_unimodal/trial_017/hyperparams.yml --demo-half-life 630277
+    --demo-log-std -1.3075111235030286 --demo-weight 1.990320651618969
   top:
-  - trial: 11
-    objective: 0.95
+  - trial: 17
+    objective: 0.98
     values: *id007
     hyperparams: *id008
     train: *id009
     command: python examples/train.py --policy snn --obs-mode unimodal --hyperparams
-      results/tuning/snn_unimodal/trial_011/hyperparams.yml --demo-half-life 921029
-      --demo-log-std -1.22191721911426 --demo-weight 1.9355169734400572
-  - trial: 9
-    objective: 0.94
+      results/tuning/snn_unimodal/trial_017/hyperparams.yml --demo-half-life 630277
+      --demo-log-std -1.3075111235030286 --demo-weight 1.990320651618969
+  - trial: 20
+    objective: 0.97
     values:
-      learning_rate: 1.0489343501429863e-05
+      learning_rate: 0.00010111569713868178
       target_kl: 0.01
-      n_epochs: 4
-      batch_size: 512
+      n_epochs: 5
+      batch_size: 256
       gamma: 0.95
-      ent_coef: 0.0002160204490854392
-      log_std: -1.1304055423837962
-      demo_weight: 1.4048548481361105
-      demo_half_life: 592861
+      ent_coef: 0.0031127108313852157
+      log_std: -1.5437462817730636
+      demo_weight: 1.927287449320731
+      demo_half_life: 113193
       hidden_width: 512
-      num_steps: 5
+      num_steps: 4
     hyperparams:
-      learning_rate: 1.0489343501429863e-05
+      learning_rate: 0.00010111569713868178
       n_steps: 256
-      batch_size: 512
-      n_epochs: 4
+      batch_size: 256
+      n_epochs: 5
       gamma: 0.95
       gae_lambda: 0.95
       clip_range: 0.2
       target_kl: 0.01
-      ent_coef: 0.0002160204490854392
+      ent_coef: 0.0031127108313852157
       max_grad_norm: 0.5
       policy_kwargs:
         hidden_sizes:
         - 512
-        num_steps: 5
-        log_std_init: -1.1304055423837962
+        num_steps: 4
+        log_std_init: -1.5437462817730636
     train:
-      demo_half_life: 592861
-      demo_log_std: -1.1304055423837962
-      demo_weight: 1.4048548481361105
+      demo_half_life: 113193
+      demo_log_std: -1.5437462817730636
+      demo_weight: 1.927287449320731
     command: python examples/train.py --policy snn --obs-mode unimodal --hyperparams
-      results/tuning/snn_unimodal/trial_009/hyperparams.yml --demo-half-life 592861
-      --demo-log-std -1.1304055423837962 --demo-weight 1.4048548481361105
-  - trial: 1
-    objective: 0.93
+      results/tuning/snn_unimodal/trial_020/hyperparams.yml --demo-half-life 113193
+      --demo-log-std -1.5437462817730636 --demo-weight 1.927287449320731
+  - trial: 23
+    objective: 0.96
     values:
-      learning_rate: 6.82407842709883e-05
+      learning_rate: 0.00010233130605942659
       target_kl: 0.01
-      n_epochs: 5
-      batch_size: 512
-      gamma: 0.97
-      ent_coef: 6.215114617976122e-05
-      log_std: -2.1490326535119157
-      demo_weight: 0.3962029781697576
-      demo_half_life: 3994742
-      hidden_width: 64
-      num_steps: 5
+      n_epochs: 4
+      batch_size: 256
+      gamma: 0.95
+      ent_coef: 0.0006140396955792137
+      log_std: -1.34344697359364
+      demo_weight: 1.8868723025395613
+      demo_half_life: 532127
+      hidden_width: 512
+      num_steps: 4
     hyperparams:
-      learning_rate: 6.82407842709883e-05
+      learning_rate: 0.00010233130605942659
       n_steps: 256
-      batch_size: 512
-      n_epochs: 5
-      gamma: 0.97
+      batch_size: 256
+      n_epochs: 4
+      gamma: 0.95
       gae_lambda: 0.95
       clip_range: 0.2
       target_kl: 0.01
-      ent_coef: 6.215114617976122e-05
+      ent_coef: 0.0006140396955792137
       max_grad_norm: 0.5
       policy_kwargs:
         hidden_sizes:
-        - 64
-        num_steps: 5
-        log_std_init: -2.1490326535119157
+        - 512
+        num_steps: 4
+        log_std_init: -1.34344697359364
     train:
-      demo_half_life: 3994742
-      demo_log_std: -2.1490326535119157
-      demo_weight: 0.3962029781697576
+      demo_half_life: 532127
+      demo_log_std: -1.34344697359364
+      demo_weight: 1.8868723025395613
     command: python examples/train.py --policy snn --obs-mode unimodal --hyperparams
-      results/tuning/snn_unimodal/trial_001/hyperparams.yml --demo-half-life 3994742
-      --demo-log-std -2.1490326535119157 --demo-weight 0.3962029781697576
+      results/tuning/snn_unimodal/trial_023/hyperparams.yml --demo-half-life 532127
+      --demo-log-std -1.34344697359364 --demo-weight 1.8868723025395613
 ann_unimodal:
   trial: 0
   objective: 0.94
@@ -400,21 +400,21 @@ ann_unimodal:
     command: python examples/train.py --policy ann --obs-mode unimodal --hyperparams
       results/tuning/ann_unimodal/trial_000/hyperparams.yml --demo-half-life 9062263
       --demo-log-std -0.5546081226253738 --demo-weight 1.7400242964936383
-  - trial: 9
-    objective: 0.91
+  - trial: 22
+    objective: 0.94
     values:
-      learning_rate: 1.0489343501429863e-05
+      learning_rate: 1.7088331074276826e-05
       target_kl: 0.01
       n_epochs: 4
       batch_size: 512
       gamma: 0.95
-      ent_coef: 0.0002160204490854392
-      log_std: -1.1304055423837962
-      demo_weight: 1.4048548481361105
-      demo_half_life: 592861
+      ent_coef: 2.4805508244538148e-05
+      log_std: -1.2792684843685016
+      demo_weight: 1.3784361667401348
+      demo_half_life: 3069069
       hidden_width: 512
     hyperparams:
-      learning_rate: 1.0489343501429863e-05
+      learning_rate: 1.7088331074276826e-05
       n_steps: 256
       batch_size: 512
       n_epochs: 4
@@ -422,51 +422,51 @@ ann_unimodal:
       gae_lambda: 0.95
       clip_range: 0.2
       target_kl: 0.01
-      ent_coef: 0.0002160204490854392
+      ent_coef: 2.4805508244538148e-05
       max_grad_norm: 0.5
       policy_kwargs:
         hidden_sizes:
         - 512
-        log_std_init: -1.1304055423837962
+        log_std_init: -1.2792684843685016
     train:
-      demo_half_life: 592861
-      demo_log_std: -1.1304055423837962
-      demo_weight: 1.4048548481361105
+      demo_half_life: 3069069
+      demo_log_std: -1.2792684843685016
+      demo_weight: 1.3784361667401348
     command: python examples/train.py --policy ann --obs-mode unimodal --hyperparams
-      results/tuning/ann_unimodal/trial_009/hyperparams.yml --demo-half-life 592861
-      --demo-log-std -1.1304055423837962 --demo-weight 1.4048548481361105
-  - trial: 2
-    objective: 0.87
+      results/tuning/ann_unimodal/trial_022/hyperparams.yml --demo-half-life 3069069
+      --demo-log-std -1.2792684843685016 --demo-weight 1.3784361667401348
+  - trial: 25
+    objective: 0.92
     values:
-      learning_rate: 7.44714490408307e-05
-      target_kl: 0.02
+      learning_rate: 1.2362600568526787e-05
+      target_kl: 0.01
       n_epochs: 7
-      batch_size: 256
-      gamma: 0.995
-      ent_coef: 2.959267243543139e-05
-      log_std: -0.38359628660633005
-      demo_weight: 0.159290954018122
-      demo_half_life: 1024451
-      hidden_width: 128
+      batch_size: 512
+      gamma: 0.95
+      ent_coef: 8.92682744790459e-05
+      log_std: -1.115543828241786
+      demo_weight: 0.911642203497776
+      demo_half_life: 4975548
+      hidden_width: 512
     hyperparams:
-      learning_rate: 7.44714490408307e-05
+      learning_rate: 1.2362600568526787e-05
       n_steps: 256
-      batch_size: 256
+      batch_size: 512
       n_epochs: 7
-      gamma: 0.995
+      gamma: 0.95
       gae_lambda: 0.95
       clip_range: 0.2
-      target_kl: 0.02
-      ent_coef: 2.959267243543139e-05
+      target_kl: 0.01
+      ent_coef: 8.92682744790459e-05
       max_grad_norm: 0.5
       policy_kwargs:
         hidden_sizes:
-        - 128
-        log_std_init: -0.38359628660633005
+        - 512
+        log_std_init: -1.115543828241786
     train:
-      demo_half_life: 1024451
-      demo_log_std: -0.38359628660633005
-      demo_weight: 0.159290954018122
+      demo_half_life: 4975548
+      demo_log_std: -1.115543828241786
+      demo_weight: 0.911642203497776
     command: python examples/train.py --policy ann --obs-mode unimodal --hyperparams
-      results/tuning/ann_unimodal/trial_002/hyperparams.yml --demo-half-life 1024451
-      --demo-log-std -0.38359628660633005 --demo-weight 0.159290954018122
+      results/tuning/ann_unimodal/trial_025/hyperparams.yml --demo-half-life 4975548
+      --demo-log-std -1.115543828241786 --demo-weight 0.911642203497776
