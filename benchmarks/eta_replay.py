@@ -22,15 +22,21 @@ from spacearm_lab.progress import PhaseProgress
 
 
 def rollout_ends(run: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(seconds since the first rollout's end, env steps) of each rollout of ``run``'s TensorBoard log."""
+    """(seconds since the first rollout's end, env steps) of each rollout of ``run``'s TensorBoard log.
+
+    A resumed run writes one events file per attempt: the attempt that wrote the last rollout is
+    the one replayed (an earlier attempt's pace belongs to another process)."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    files = sorted((run / "tb").rglob("events.out.tfevents.*"))
-    if not files:
-        raise SystemExit(f"{run}: no TensorBoard log under {run / 'tb'}")
-    accumulator = EventAccumulator(str(files[-1]), size_guidance={"scalars": 0})
-    accumulator.Reload()
-    events = accumulator.Scalars("time/fps")
+    attempts = []
+    for path in sorted((run / "tb").rglob("events.out.tfevents.*")):
+        accumulator = EventAccumulator(str(path), size_guidance={"scalars": 0})
+        accumulator.Reload()
+        if "time/fps" in accumulator.Tags()["scalars"]:
+            attempts.append(accumulator.Scalars("time/fps"))
+    if not attempts:
+        raise SystemExit(f"{run}: no PPO rollout in the TensorBoard log under {run / 'tb'}")
+    events = max(attempts, key=lambda e: e[-1].step)
     wall = np.array([e.wall_time for e in events])
     return wall - wall[0], np.array([e.step for e in events])
 

@@ -167,6 +167,7 @@ class DataBackend(ViewedArrays):
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         self.model, self.data = model, data
         self._data_source, self._model_source = data, model
+        self._warnings = data.warning.number[None]
 
     def _make_view(self, owner: object, name: str) -> np.ndarray:
         return getattr(owner, name)[None]
@@ -175,7 +176,7 @@ class DataBackend(ViewedArrays):
         return np.array([self.data.time])
 
     def warnings(self) -> np.ndarray:
-        return self.data.warning.number[None]
+        return self._warnings
 
     def step(self, nstep: int) -> None:
         mujoco.mj_step(self.model, self.data, nstep=nstep)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import functools
 import math
+import operator
 from dataclasses import dataclass, fields
 from typing import Any, Mapping, Sequence
 
@@ -296,15 +297,31 @@ class StepResult:
 
     def world_info(self, world: int = 0) -> dict[str, Any]:
         """World ``world``'s info keys (those of :meth:`info_columns`) as Python numbers."""
-        t = len(self.terms)
-        values, flags = self.floats[world].tolist(), self.bits[world].tolist()
-        info = dict(zip(_info_names(self.terms), values[t:2 * t] + values[:t], strict=True))
-        base = 2 * t
-        info.update(zip(SUCCESS_KEYS, flags, strict=False))
-        info.update(is_success=flags[K.B_SUCCESS], stage=int(self.stage[world]), lift=values[base + K.O_LIFT],
-                    carry=values[base + K.O_CARRY], peak_contact_speed=values[base + K.O_PEAKS],
-                    peak_pad_force=values[base + K.O_PEAKS + 1], peak_contact_force=values[base + K.O_PEAKS + 2])
-        return info
+        return self.world_step(world)[3]
+
+    def world_step(self, world: int = 0) -> tuple[float, bool, bool, dict[str, Any]]:
+        """World ``world``'s reward, terminated, diverged and info (:meth:`world_info`) as Python
+        numbers, from one read of its row (what a single env returns each step)."""
+        keys, columns, reward, terminated, diverged = _world_layout(self.terms)
+        row = self.floats[world].tolist() + self.bits[world].tolist()
+        row.append(int(self.stage[world]))
+        return row[reward], row[terminated], row[diverged], dict(zip(keys, columns(row), strict=True))
+
+
+@functools.lru_cache(maxsize=16)
+def _world_layout(terms: tuple[str, ...]) -> tuple[tuple[str, ...], Any, int, int, int]:
+    """Where one world's row (its floats, then its bits, then its stage) holds each info key, in
+    :meth:`StepResult.info_columns`'s order: the keys, a getter of their values from the row, and
+    the row's positions of the reward, the terminated and the diverged bit."""
+    t = len(terms)
+    base, bits = 2 * t, 2 * t + len(K.STEP_FLOATS)
+    position = {name: (t + j if j < t else j - t) for j, name in enumerate(_info_names(terms))}
+    position.update({key: bits + j for j, key in enumerate(SUCCESS_KEYS)})
+    position.update(is_success=bits + K.B_SUCCESS, stage=bits + len(K.STEP_BITS), lift=base + K.O_LIFT,
+                    carry=base + K.O_CARRY, peak_contact_speed=base + K.O_PEAKS,
+                    peak_pad_force=base + K.O_PEAKS + 1, peak_contact_force=base + K.O_PEAKS + 2)
+    return (tuple(position), operator.itemgetter(*position.values()), base + K.O_REWARD,
+            bits + K.B_TERMINATED, bits + K.B_DIVERGED)
 
 
 @functools.lru_cache(maxsize=16)

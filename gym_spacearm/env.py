@@ -326,13 +326,12 @@ class SpaceArmGraspEnv(MujocoEnv, utils.EzPickle):
             raise RuntimeError("step() before reset(): call reset() first")
         self._check_model_timestep()
         result = self.engine.step(self._check_action(action))
-        info: dict[str, Any] = result.world_info(0)
+        reward, terminated, diverged, info = result.world_step(0)
         if result.errors:
             info["physics_error"] = result.errors[0]
         if self.render_mode == "human":
             self.render()
-        return (self._observation(), float(result.reward[0]), bool(result.terminated[0]),
-                bool(result.diverged[0]), info)
+        return self._observation(), reward, terminated, diverged, info
 
     def _check_action(self, action) -> np.ndarray:
         try:
