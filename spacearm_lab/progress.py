@@ -27,9 +27,10 @@ MODES = ("auto", "bar", "lines", "off")
 #: Seconds between two plain progress lines.
 LINE_EVERY_S = 30.0
 #: Seconds of recent progress the rate (and so the ETA) is measured over. Replayed through
-#: ``benchmarks/eta_replay.py``, two minutes kept the ETA of three 1M-step trainings on a quiet
-#: machine within 22 % after their first minute, where one minute let it stray 24-25 %
-#: (docs/getting-started.md).
+#: ``benchmarks/eta_replay.py --windows 60,120,240``, the main job from a fresh clone on a quiet
+#: machine: after the first minute the ETA was 17 % early to 5 % late over one minute, 15 % early to
+#: 3 % late over two, 13 % early to 3 % late over four (docs/getting-started.md); two minutes
+#: follows a pace that changes sooner than four.
 RATE_WINDOW_S = 120.0
 
 
