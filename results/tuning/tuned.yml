@@ -120,47 +120,82 @@ snn_multimodal:
       results/tuning/snn_multimodal/trial_002/hyperparams.yml --demo-half-life 1024451
       --demo-log-std -0.38359628660633005 --demo-weight 0.159290954018122
 ann_multimodal:
-  trial: 5
-  objective: 0.93
+  trial: 37
+  objective: 0.95
   values: &id004
-    learning_rate: 2.7796258518939362e-05
-    target_kl: 0.05
-    n_epochs: 7
-    batch_size: 512
-    gamma: 0.98
-    ent_coef: 3.0227321391357477e-06
-    log_std: -0.9280302278012917
-    demo_weight: 1.15967562037909
-    demo_half_life: 1584373
-    hidden_width: 512
+    learning_rate: 0.0002763319232277246
+    target_kl: null
+    n_epochs: 4
+    batch_size: 256
+    gamma: 0.97
+    ent_coef: 3.2082238084733543e-07
+    log_std: -1.3593795011962748
+    demo_weight: 1.374084846588028
+    demo_half_life: 352759
+    hidden_width: 64
   hyperparams: &id005
-    learning_rate: 2.7796258518939362e-05
+    learning_rate: 0.0002763319232277246
     n_steps: 256
-    batch_size: 512
-    n_epochs: 7
-    gamma: 0.98
+    batch_size: 256
+    n_epochs: 4
+    gamma: 0.97
     gae_lambda: 0.95
     clip_range: 0.2
-    target_kl: 0.05
-    ent_coef: 3.0227321391357477e-06
+    target_kl: null
+    ent_coef: 3.2082238084733543e-07
     max_grad_norm: 0.5
     policy_kwargs:
       hidden_sizes:
-      - 512
-      log_std_init: -0.9280302278012917
+      - 64
+      log_std_init: -1.3593795011962748
   train: &id006
-    demo_half_life: 1584373
-    demo_log_std: -0.9280302278012917
-    demo_weight: 1.15967562037909
+    demo_half_life: 352759
+    demo_log_std: -1.3593795011962748
+    demo_weight: 1.374084846588028
   command: python examples/train.py --policy ann --obs-mode multimodal --hyperparams
-    results/tuning/ann_multimodal/trial_005/hyperparams.yml --demo-half-life 1584373
-    --demo-log-std -0.9280302278012917 --demo-weight 1.15967562037909
+    results/tuning/ann_multimodal/trial_037/hyperparams.yml --demo-half-life 352759
+    --demo-log-std -1.3593795011962748 --demo-weight 1.374084846588028
   top:
-  - trial: 5
-    objective: 0.93
+  - trial: 37
+    objective: 0.95
     values: *id004
     hyperparams: *id005
     train: *id006
+    command: python examples/train.py --policy ann --obs-mode multimodal --hyperparams
+      results/tuning/ann_multimodal/trial_037/hyperparams.yml --demo-half-life 352759
+      --demo-log-std -1.3593795011962748 --demo-weight 1.374084846588028
+  - trial: 5
+    objective: 0.93
+    values:
+      learning_rate: 2.7796258518939362e-05
+      target_kl: 0.05
+      n_epochs: 7
+      batch_size: 512
+      gamma: 0.98
+      ent_coef: 3.0227321391357477e-06
+      log_std: -0.9280302278012917
+      demo_weight: 1.15967562037909
+      demo_half_life: 1584373
+      hidden_width: 512
+    hyperparams:
+      learning_rate: 2.7796258518939362e-05
+      n_steps: 256
+      batch_size: 512
+      n_epochs: 7
+      gamma: 0.98
+      gae_lambda: 0.95
+      clip_range: 0.2
+      target_kl: 0.05
+      ent_coef: 3.0227321391357477e-06
+      max_grad_norm: 0.5
+      policy_kwargs:
+        hidden_sizes:
+        - 512
+        log_std_init: -0.9280302278012917
+    train:
+      demo_half_life: 1584373
+      demo_log_std: -0.9280302278012917
+      demo_weight: 1.15967562037909
     command: python examples/train.py --policy ann --obs-mode multimodal --hyperparams
       results/tuning/ann_multimodal/trial_005/hyperparams.yml --demo-half-life 1584373
       --demo-log-std -0.9280302278012917 --demo-weight 1.15967562037909
@@ -199,41 +234,6 @@ ann_multimodal:
     command: python examples/train.py --policy ann --obs-mode multimodal --hyperparams
       results/tuning/ann_multimodal/trial_033/hyperparams.yml --demo-half-life 643983
       --demo-log-std -1.3576362800232271 --demo-weight 1.8998881729027635
-  - trial: 9
-    objective: 0.9
-    values:
-      learning_rate: 1.0489343501429863e-05
-      target_kl: 0.01
-      n_epochs: 4
-      batch_size: 512
-      gamma: 0.95
-      ent_coef: 0.0002160204490854392
-      log_std: -1.1304055423837962
-      demo_weight: 1.4048548481361105
-      demo_half_life: 592861
-      hidden_width: 512
-    hyperparams:
-      learning_rate: 1.0489343501429863e-05
-      n_steps: 256
-      batch_size: 512
-      n_epochs: 4
-      gamma: 0.95
-      gae_lambda: 0.95
-      clip_range: 0.2
-      target_kl: 0.01
-      ent_coef: 0.0002160204490854392
-      max_grad_norm: 0.5
-      policy_kwargs:
-        hidden_sizes:
-        - 512
-        log_std_init: -1.1304055423837962
-    train:
-      demo_half_life: 592861
-      demo_log_std: -1.1304055423837962
-      demo_weight: 1.4048548481361105
-    command: python examples/train.py --policy ann --obs-mode multimodal --hyperparams
-      results/tuning/ann_multimodal/trial_009/hyperparams.yml --demo-half-life 592861
-      --demo-log-std -1.1304055423837962 --demo-weight 1.4048548481361105
 snn_unimodal:
   trial: 17
   objective: 0.98
