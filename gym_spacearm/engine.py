@@ -286,14 +286,10 @@ class StepResult:
         ``stage``, ``lift``, ``carry``, the episode's peaks of contact-point speed, pad force and
         contact force), each an ``(N,)`` array; ``physics_error`` is in
         :attr:`errors`. The single env takes row 0 (:meth:`world_info`), the vector env the columns."""
-        show, floats, bits, t = self._show, self.floats, self.bits, len(self.terms)
-        columns = {name: show(floats[:, t + j if j < t else j - t]) for j, name in enumerate(_info_names(self.terms))}
-        for j, key in enumerate(SUCCESS_KEYS):
-            columns[key] = show(bits[:, j])
-        columns.update(is_success=self.is_success, stage=self.stage, lift=self.lift, carry=self.carry,
-                       peak_contact_speed=self.peak_contact_speed, peak_pad_force=self.peak_pad_force,
-                       peak_contact_force=self.peak_contact_force)
-        return columns
+        positions, at_bits = _row_positions(self.terms), self.floats.shape[1]
+        return {key: self.stage if key == "stage" else
+                self._show(self.floats[:, at] if at < at_bits else self.bits[:, at - at_bits])
+                for key, at in positions.items()}
 
     def world_info(self, world: int = 0) -> dict[str, Any]:
         """World ``world``'s info keys (those of :meth:`info_columns`) as Python numbers."""
@@ -309,10 +305,10 @@ class StepResult:
 
 
 @functools.lru_cache(maxsize=16)
-def _world_layout(terms: tuple[str, ...]) -> tuple[tuple[str, ...], Any, int, int, int]:
-    """Where one world's row (its floats, then its bits, then its stage) holds each info key, in
-    :meth:`StepResult.info_columns`'s order: the keys, a getter of their values from the row, and
-    the row's positions of the reward, the terminated and the diverged bit."""
+def _row_positions(terms: tuple[str, ...]) -> dict[str, int]:
+    """Each info key's position in one world's row (its floats, then its bits, then its stage), in
+    :meth:`StepResult.info_columns`'s order (the weighted terms, the raw terms, the success flags,
+    ``is_success``, ``stage``, ``lift``, ``carry``, the peaks)."""
     t = len(terms)
     base, bits = 2 * t, 2 * t + len(K.STEP_FLOATS)
     position = {name: (t + j if j < t else j - t) for j, name in enumerate(_info_names(terms))}
@@ -320,6 +316,16 @@ def _world_layout(terms: tuple[str, ...]) -> tuple[tuple[str, ...], Any, int, in
     position.update(is_success=bits + K.B_SUCCESS, stage=bits + len(K.STEP_BITS), lift=base + K.O_LIFT,
                     carry=base + K.O_CARRY, peak_contact_speed=base + K.O_PEAKS,
                     peak_pad_force=base + K.O_PEAKS + 1, peak_contact_force=base + K.O_PEAKS + 2)
+    return position
+
+
+@functools.lru_cache(maxsize=16)
+def _world_layout(terms: tuple[str, ...]) -> tuple[tuple[str, ...], Any, int, int, int]:
+    """For :meth:`StepResult.world_step`: the info keys, a getter of their values from one world's
+    row (:func:`_row_positions`), and the row's positions of the reward, the terminated and the
+    diverged bit."""
+    position = _row_positions(terms)
+    base, bits = 2 * len(terms), 2 * len(terms) + len(K.STEP_FLOATS)
     return (tuple(position), operator.itemgetter(*position.values()), base + K.O_REWARD,
             bits + K.B_TERMINATED, bits + K.B_DIVERGED)
 
