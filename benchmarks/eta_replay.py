@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 
-from spacearm_lab import progress as progress_module
 from spacearm_lab.progress import RATE_WINDOW_S, PhaseProgress
 
 
@@ -42,10 +41,12 @@ def rollout_ends(run: Path) -> tuple[np.ndarray, np.ndarray]:
     return wall - wall[0], np.array([e.step for e in events])
 
 
-def replay(times: np.ndarray, steps: np.ndarray) -> np.ndarray:
-    """Relative ETA errors after the first minute and before the last 30 s."""
+def replay(times: np.ndarray, steps: np.ndarray, window_s: float = RATE_WINDOW_S) -> np.ndarray:
+    """Relative ETA errors after the first minute and before the last 30 s, the rate measured over
+    ``window_s`` seconds."""
     clock = [0.0]
-    progress = PhaseProgress("PPO", int(steps[-1]), "env steps", mode="off", initial=int(steps[0]), clock=lambda: clock[0])
+    progress = PhaseProgress("PPO", int(steps[-1]), "env steps", mode="off", initial=int(steps[0]),
+                             clock=lambda: clock[0], rate_window_s=window_s)
     errors = []
     for t, done in zip(times[1:], steps[1:], strict=True):
         clock[0] = float(t)
@@ -65,20 +66,21 @@ def main(argv: list[str] | None = None) -> int:
                              "%(default)s)")
     args = parser.parse_args(argv)
     windows = [float(w) for w in args.windows.split(",")]
-    for run, window in ((run, window) for run in args.runs for window in windows):
+    for run in args.runs:
         times, steps = rollout_ends(run)
-        progress_module.RATE_WINDOW_S = window
-        errors = replay(times, steps)
-        if not errors.size:
-            print(f"{run}: {steps[-1]:,} env steps in {times[-1]:.0f} s: too short to judge an ETA (it is "
-                  f"judged after the first minute and before the last 30 s)")
-            continue
-        minutes = [float(np.ptp(steps[(times >= m) & (times < m + 60)]) / 60) for m in range(0, int(times[-1]) - 59, 60)]
-        print(f"{run} (rate over {window:.0f} s): {steps[-1]:,} env steps in {times[-1] / 60:.1f} min; "
-              f"ETA error after the first minute {errors.min():+.0%} to {errors.max():+.0%}, "
-              f"off by more than 20 % at {np.mean(np.abs(errors) > 0.2):.0%} "
-              f"of {len(errors)} updates")
-        print("  pace per minute (env steps/s): " + ", ".join(f"{m:,.0f}" for m in minutes))
+        for window in windows:
+            errors = replay(times, steps, window)
+            if not errors.size:
+                print(f"{run}: {steps[-1]:,} env steps in {times[-1]:.0f} s: too short to judge an ETA (it is "
+                      f"judged after the first minute and before the last 30 s)")
+                break
+            print(f"{run} (rate over {window:.0f} s): {steps[-1]:,} env steps in {times[-1] / 60:.1f} min; "
+                  f"ETA error after the first minute {errors.min():+.0%} to {errors.max():+.0%}, "
+                  f"off by more than 20 % at {np.mean(np.abs(errors) > 0.2):.0%} of {len(errors)} updates")
+        else:
+            minutes = [float(np.ptp(steps[(times >= m) & (times < m + 60)]) / 60)
+                       for m in range(0, int(times[-1]) - 59, 60)]
+            print("  pace per minute (env steps/s): " + ", ".join(f"{m:,.0f}" for m in minutes))
     return 0
 
 

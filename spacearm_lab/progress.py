@@ -56,10 +56,13 @@ class PhaseProgress:
     :param initial: work already done before this process (a resumed run), counted in the lines
         but not in the rate.
     :param clock: seconds (``time.perf_counter``; a test passes its own).
+    :param rate_window_s: seconds of recent progress the rate is measured over
+        (:data:`RATE_WINDOW_S`; ``benchmarks/eta_replay.py`` replays others).
     """
 
     def __init__(self, phase: str, total: int, unit: str, mode: str = "auto", initial: int = 0,
-                 stream: TextIO | None = None, clock: Callable[[], float] = time.perf_counter) -> None:
+                 stream: TextIO | None = None, clock: Callable[[], float] = time.perf_counter,
+                 rate_window_s: float = RATE_WINDOW_S) -> None:
         if mode not in MODES:
             raise ValueError(f"mode must be one of {list(MODES)}, got {mode!r}")
         if mode == "auto":
@@ -67,6 +70,7 @@ class PhaseProgress:
         self.phase, self.total, self.unit, self.mode = phase, int(total), unit, mode
         self.done = int(initial)
         self._clock = clock
+        self._rate_window_s = rate_window_s
         self._start = clock()
         self._samples: deque[tuple[float, int]] = deque([(self._start, self.done)])
         self._last_line = self._start
@@ -81,7 +85,7 @@ class PhaseProgress:
 
     # ------------------------------------------------------------------ estimates
     def rate(self) -> float | None:
-        """Work per second over the last :data:`RATE_WINDOW_S` seconds (``None`` before any)."""
+        """Work per second over the last ``rate_window_s`` seconds (``None`` before any)."""
         (t0, d0), (t1, d1) = self._samples[0], self._samples[-1]
         return (d1 - d0) / (t1 - t0) if t1 > t0 and d1 > d0 else None
 
@@ -106,7 +110,7 @@ class PhaseProgress:
         now = self._clock()
         previous, self.done = self.done, int(done)
         self._samples.append((now, self.done))
-        while len(self._samples) > 2 and now - self._samples[1][0] >= RATE_WINDOW_S:
+        while len(self._samples) > 2 and now - self._samples[1][0] >= self._rate_window_s:
             self._samples.popleft()
         if self._bar is not None:
             self._bar.update(self.done - previous)
