@@ -63,6 +63,10 @@ def main(argv: list[str] | None = None) -> int:
     for run in args.runs:
         times, steps = rollout_ends(run)
         errors = replay(times, steps)
+        if not errors.size:
+            print(f"{run}: {steps[-1]:,} env steps in {times[-1]:.0f} s: too short to judge an ETA (it is "
+                  f"judged after the first minute and before the last 30 s)")
+            continue
         minutes = [float(np.ptp(steps[(times >= m) & (times < m + 60)]) / 60) for m in range(0, int(times[-1]) - 59, 60)]
         print(f"{run}: {steps[-1]:,} env steps in {times[-1] / 60:.1f} min; ETA error after the first minute "
               f"{errors.min():+.0%} to {errors.max():+.0%}, off by more than 20 % at {np.mean(np.abs(errors) > 0.2):.0%} "

@@ -2,6 +2,10 @@
 
 The paper's protocol: K independent trials, each a batch of N environments with randomised object
 positions; a trial's success rate is the fraction of its envs whose episode grasped (lifted) the cube.
+Each env counts its first episode, the one its seed starts (trial ``k``'s envs are seeded
+``--seed + k * N`` on). With deterministic actions all K trials' envs step at once in one vector env
+(K x N worlds): a world steps exactly as alone, and the policy's batch holds every trial's rows, so
+the evaluation costs one batch of episodes instead of K.
 Episodes are drawn from a named condition of :mod:`gym_spacearm.conditions` (``--condition``: the
 training distribution ``default``, one end of a training range, or beyond training).
 
@@ -271,26 +275,42 @@ def main(argv: list[str] | None = None) -> int:
 def run_trials(model, obs_mode: str, args: EvalArgs, held: dict[str, float]) -> tuple[list, list, list]:
     """``args.trials`` trials of ``args.n_envs`` episodes in ``args.condition``: one row per trial
     (:meth:`~spacearm_lab.evaluation.SuccessReport.as_dict`), every episode's peak pad force and
-    peak contact force (N)."""
-    rows, peak_forces, contact_forces = [], [], []
+    peak contact force (N).
+
+    Trial ``k``'s envs are seeded ``args.seed + k * args.n_envs`` on, each counted for its first
+    episode. Deterministic actions: every trial's envs step at once in one vector env (world ``i``
+    of a batch steps exactly as alone, and the policy acts on each row of its batch as on that row
+    alone), so the trials cost one batch of episodes. Sampled actions: trial by trial, each from
+    its own seed."""
     phase = PhaseProgress(f"evaluation, {args.condition}", args.trials * args.n_envs, "episodes",
                           "off" if args.quiet else "auto")
-    for k in range(args.trials):
-        venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, args.vecnormalize, held,
+    if args.stochastic:
+        reports = [_sampled_trial(model, obs_mode, args, held, k, lambda done, k=k: phase(k * args.n_envs + done))
+                   for k in range(args.trials)]
+    else:
+        venv = make_venv(obs_mode, args.trials * args.n_envs, args.seed, args.vecnormalize, held,
                          **CONDITIONS[args.condition].env_kwargs())
-        # sampled actions: each trial's from its own seed (it repeats alone, in any order), the caller's
-        # torch random state left as it was
-        with th.random.fork_rng(devices=[], enabled=args.stochastic):
-            if args.stochastic:
-                th.manual_seed(args.seed + k * args.n_envs)
-            report = evaluate_success(lambda obs: model.predict(obs, deterministic=not args.stochastic)[0], venv,
-                                      args.n_envs, progress=lambda done, k=k: phase(k * args.n_envs + done))
+        every = evaluate_success(lambda obs: model.predict(obs, deterministic=True)[0], venv,
+                                 args.trials * args.n_envs, progress=phase)
         venv.close()
-        rows.append({"trial": k + 1, **report.as_dict()})
-        peak_forces += report.peak_forces
-        contact_forces += report.peak_contact_forces
+        reports = [every.of_envs(range(k * args.n_envs, (k + 1) * args.n_envs)) for k in range(args.trials)]
     phase.close()
-    return rows, peak_forces, contact_forces
+    rows = [{"trial": k + 1, **report.as_dict()} for k, report in enumerate(reports)]
+    return (rows, [f for report in reports for f in report.peak_forces],
+            [f for report in reports for f in report.peak_contact_forces])
+
+
+def _sampled_trial(model, obs_mode: str, args: EvalArgs, held: dict[str, float], k: int, progress):
+    """Trial ``k`` with sampled actions, from its own seed (it repeats alone, in any order), the
+    caller's torch random state left as it was."""
+    venv = make_venv(obs_mode, args.n_envs, args.seed + k * args.n_envs, args.vecnormalize, held,
+                     **CONDITIONS[args.condition].env_kwargs())
+    with th.random.fork_rng(devices=[]):
+        th.manual_seed(args.seed + k * args.n_envs)
+        report = evaluate_success(lambda obs: model.predict(obs, deterministic=False)[0], venv, args.n_envs,
+                                  progress=progress)
+    venv.close()
+    return report
 
 
 def load_checked_model(model_path: Path, vecnormalize: Path | None) -> tuple[PPO, str]:
