@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from spacearm_lab.progress import PhaseProgress
+from spacearm_lab import progress as progress_module
+from spacearm_lab.progress import RATE_WINDOW_S, PhaseProgress
 
 
 def rollout_ends(run: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -59,16 +60,21 @@ def replay(times: np.ndarray, steps: np.ndarray) -> np.ndarray:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", type=Path, help="finished run folders (train.py --out)")
+    parser.add_argument("--windows", default=str(int(RATE_WINDOW_S)),
+                        help="rate windows (s) to replay, comma-separated (default: the progress lines' own, "
+                             "%(default)s)")
     args = parser.parse_args(argv)
-    for run in args.runs:
+    windows = [float(w) for w in args.windows.split(",")]
+    for run, window in ((run, window) for run in args.runs for window in windows):
         times, steps = rollout_ends(run)
+        progress_module.RATE_WINDOW_S = window
         errors = replay(times, steps)
         if not errors.size:
             print(f"{run}: {steps[-1]:,} env steps in {times[-1]:.0f} s: too short to judge an ETA (it is "
                   f"judged after the first minute and before the last 30 s)")
             continue
         minutes = [float(np.ptp(steps[(times >= m) & (times < m + 60)]) / 60) for m in range(0, int(times[-1]) - 59, 60)]
-        print(f"{run}: {steps[-1]:,} env steps in {times[-1] / 60:.1f} min; ETA error after the first minute "
+        print(f"{run} (rate over {window:.0f} s): {steps[-1]:,} env steps in {times[-1] / 60:.1f} min; ETA error after the first minute "
               f"{errors.min():+.0%} to {errors.max():+.0%}, off by more than 20 % at {np.mean(np.abs(errors) > 0.2):.0%} "
               f"of {len(errors)} updates")
         print("  pace per minute (env steps/s): " + ", ".join(f"{m:,.0f}" for m in minutes))
