@@ -74,8 +74,9 @@ def main(argv: list[str] | None = None) -> int:
                   f"judged after the first minute and before the last 30 s)")
             continue
         minutes = [float(np.ptp(steps[(times >= m) & (times < m + 60)]) / 60) for m in range(0, int(times[-1]) - 59, 60)]
-        print(f"{run} (rate over {window:.0f} s): {steps[-1]:,} env steps in {times[-1] / 60:.1f} min; ETA error after the first minute "
-              f"{errors.min():+.0%} to {errors.max():+.0%}, off by more than 20 % at {np.mean(np.abs(errors) > 0.2):.0%} "
+        print(f"{run} (rate over {window:.0f} s): {steps[-1]:,} env steps in {times[-1] / 60:.1f} min; "
+              f"ETA error after the first minute {errors.min():+.0%} to {errors.max():+.0%}, "
+              f"off by more than 20 % at {np.mean(np.abs(errors) > 0.2):.0%} "
               f"of {len(errors)} updates")
         print("  pace per minute (env steps/s): " + ", ".join(f"{m:,.0f}" for m in minutes))
     return 0
