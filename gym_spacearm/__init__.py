@@ -18,7 +18,7 @@ from gym_spacearm.objects import OBJECT_KINDS, ObjectKind
 from gym_spacearm.rewards import DEFAULT_REWARD_TERMS, REWARD_TERMS, RewardConfig, RewardContext, RewardTerm
 from gym_spacearm.wrappers import OBS_MODES, FlattenModalities, HoldFeatures, apply_obs_mode
 
-__version__ = "0.7.1"
+__version__ = "0.7.2"
 
 ENV_ID = "SpaceArmGrasp-v1"
 
