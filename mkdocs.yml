@@ -205,6 +205,7 @@ nav:
           - study: api/spacearm_lab.study.md
           - ablation: api/spacearm_lab.ablation.md
           - stats: api/spacearm_lab.stats.md
+          - sensitivity: api/spacearm_lab.sensitivity.md
           - search_space: api/spacearm_lab.search_space.md
           - tuning: api/spacearm_lab.tuning.md
           - ray_engine: api/spacearm_lab.ray_engine.md

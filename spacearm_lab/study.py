@@ -474,6 +474,26 @@ STUDY_FILES = ("curves.csv", "stats.json", "stats.md", "learning_curves.png", "e
                "energy_unimodal.md", "energy_unimodal.csv")
 EXPORTED_RUN_FILES = ("args.json", "run.json", "summary.json", "final_model.zip", "final_vecnormalize.pkl",
                       RUN_CURVES)
+#: A run's files the export copies where the run has them: a ``--tuned`` run's own recipe, which its
+#: ``args.json`` names (an untuned run trains from ``--hyperparams``, outside its folder).
+EXPORTED_RUN_FILES_IF_PRESENT = ("hyperparams.yml",)
+
+
+def _copy_run(source: Path, copy: Path) -> None:
+    """One run's committed files (:data:`EXPORTED_RUN_FILES`, its evaluations) from ``source`` into ``copy``."""
+    import shutil
+
+    copy.mkdir(parents=True, exist_ok=True)
+    for name in EXPORTED_RUN_FILES:
+        shutil.copyfile(source / name, copy / name)
+    for name in EXPORTED_RUN_FILES_IF_PRESENT:
+        if (source / name).is_file():
+            shutil.copyfile(source / name, copy / name)
+    for condition in EVAL_CONDITIONS:
+        (copy / f"eval_{condition}").mkdir(parents=True, exist_ok=True)
+        for path in (source / f"eval_{condition}").glob("*.*"):
+            if path.is_file():
+                shutil.copyfile(path, copy / f"eval_{condition}" / path.name)
 
 
 def export(out: Path, target: Path) -> int:
@@ -489,14 +509,7 @@ def export(out: Path, target: Path) -> int:
     target.mkdir(parents=True, exist_ok=True)
     for row in rows:
         source, copy = Path(row["run_dir"]), target / Path(row["run_dir"]).name
-        copy.mkdir(parents=True, exist_ok=True)
-        for name in EXPORTED_RUN_FILES:
-            shutil.copyfile(source / name, copy / name)
-        for condition in EVAL_CONDITIONS:
-            (copy / f"eval_{condition}").mkdir(parents=True, exist_ok=True)
-            for path in (source / f"eval_{condition}").glob("*.*"):
-                if path.is_file():
-                    shutil.copyfile(path, copy / f"eval_{condition}" / path.name)
+        _copy_run(source, copy)
         row["run_dir"] = str(copy)
     for name in STUDY_FILES:
         if (out / name).is_file():

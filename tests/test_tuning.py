@@ -364,6 +364,14 @@ def test_the_study_trains_the_tuned_configuration_as_ray_tasks(tmp_path, local_r
 
     with open(out / "runs.csv") as f:
         assert [r["seed"] for r in csv.DictReader(f)] == ["0", "1"]
+    # the committed form keeps each run's own recipe, and each run says which configuration it trained
+    from spacearm_lab import sensitivity
+
+    assert study.main(["--out", str(out), "--export", str(tmp_path / "exported")]) == 0
+    for seed in (0, 1):
+        copy = tmp_path / "exported" / f"ann_multimodal_seed{seed}"
+        assert (copy / "hyperparams.yml").read_text() == (out / copy.name / "hyperparams.yml").read_text()
+        assert sensitivity.configuration_rank(copy, "ann_multimodal", tuning.load_tuned(tuned)) == 1
 
 
 @pytest.mark.parametrize("on_ray", [False, True])
