@@ -35,6 +35,17 @@ CHECKPOINTS = "checkpoints"
 TENSORBOARD = "tb"
 
 
+def add_times(path: Path, **seconds: float) -> dict[str, float]:
+    """Add ``seconds`` (name -> seconds, e.g. ``wall_s=...``) to the totals kept in the JSON file at
+    ``path`` (written atomically; a missing file or name starts at 0) and return the new totals: the
+    time a run's or trial's attempts took, in all, over the sessions and retries that made it."""
+    totals = {k: float(v) for k, v in checkpoints.load_json(path).items()} if path.is_file() else {}
+    for name, value in seconds.items():
+        totals[name] = totals.get(name, 0.0) + float(value)
+    checkpoints.save_json(totals, path)
+    return totals
+
+
 def identity(args: Any, not_identity: Iterable[str], hyperparams: Mapping[str, Any]) -> dict:
     """What a checkpoint must have been trained with to be resumed: every field of the dataclass
     ``args`` that changes what is trained (not those in ``not_identity``: the budget, the output

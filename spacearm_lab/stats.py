@@ -383,7 +383,7 @@ def to_markdown(stats: Mapping[str, object]) -> str:
     Each table is a named snippet section (``<!-- --8<-- [start:claims] -->`` ... ``[end:claims]``,
     HTML comments that neither GitHub nor the site shows), so that a docs page includes the one it
     needs, ``--8<-- "results/<study>/stats.md:claims"``, and never quotes a stale copy:
-    ``success-<variant>``, ``claims``, ``energy``, ``energy-by-model``, ``time-to-80``.
+    ``success-<variant>``, ``claims``, ``energy``, ``energy-by-model``, ``time-to-80``, ``compute``.
     """
     lines = [f"# Study statistics ({stats['reps']} bootstrap replications, {CONFIDENCE:.0%} intervals)", ""]
     made = []
@@ -445,7 +445,30 @@ def to_markdown(stats: Mapping[str, object]) -> str:
         lines.append(f"| {model} | {len(reached)} of {len(t)} | "
                      f"{f'{np.median(reached):,.0f}' if reached else '-'} |")
     lines.append(_section("end", "time-to-80"))
+    lines += _compute_lines(stats.get("compute"))
     return "\n".join(lines) + "\n"
+
+
+def compute_summary(rows: Sequence[Mapping[str, object]]) -> dict:
+    """The runs' cost: every run's PPO wall time (``wall_s``) and, of the runs that recorded it
+    (``run_wall_s``, ``run_core_s``: demonstrations, warm start, PPO and evaluations over all their
+    attempts), the whole runs' wall hours and core-hours."""
+    timed = [r for r in rows if r.get("run_wall_s") not in ("", None)]
+    return {"runs": len(rows), "runs_timed": len(timed),
+            "run_wall_h": round(sum(float(r["run_wall_s"]) for r in timed) / 3600, 3),
+            "core_hours": round(sum(float(r["run_core_s"]) for r in timed) / 3600, 3),
+            "ppo_wall_h": round(sum(float(r["wall_s"]) for r in rows if r.get("wall_s") not in ("", None)) / 3600, 3)}
+
+
+def _compute_lines(compute: Mapping[str, float] | None) -> list[str]:
+    """The ``compute`` section of ``stats.md`` (none for statistics written without it)."""
+    if not compute:
+        return []
+    whole = (f"{compute['runs_timed']} of {compute['runs']} runs recorded their whole time: "
+             f"{compute['core_hours']:.2f} core-hours, {compute['run_wall_h']:.2f} h of run wall time "
+             "(demonstrations, warm start, PPO, evaluations in every condition)")
+    line = f"{whole}; PPO alone, over all {compute['runs']} runs: {compute['ppo_wall_h']:.2f} h."
+    return ["", "## Compute", "", _section("start", "compute"), line, _section("end", "compute")]
 
 
 def analyze(rows: Sequence[Mapping[str, object]], variants: Sequence[str], claims_variant: str,
@@ -475,6 +498,7 @@ def analyze(rows: Sequence[Mapping[str, object]], variants: Sequence[str], claim
         "energy_by_model": energy_by_model(rows, conventions),
         "time_to_threshold": {m: [float(r["time_to_80"]) for r in rows if r["model"] == m]
                               for m in dict.fromkeys(r["model"] for r in rows)},
+        "compute": compute_summary(rows),
     }
 
 

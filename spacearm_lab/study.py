@@ -58,6 +58,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import csv
+import os
 import sys
 import time
 from pathlib import Path
@@ -73,7 +74,7 @@ from gym_spacearm.conditions import CONDITIONS, TRAINING_CONDITION  # noqa: E402
 from sb3_snn import checkpoints  # noqa: E402
 from sb3_snn.energy_report import load_model, to_csv, to_markdown  # noqa: E402
 from sb3_snn.outcomes import OUTCOME_WINDOW  # noqa: E402
-from spacearm_lab import evaluate, progress, ray_engine, recipe, train  # noqa: E402
+from spacearm_lab import evaluate, progress, ray_engine, recipe, run_folder, train  # noqa: E402
 from spacearm_lab import stats as study_stats  # noqa: E402
 from spacearm_lab.energy_report import ENERGY_EPISODES, scripted_energy_table  # noqa: E402
 from spacearm_lab.evaluation import SUCCESS_FLAGS  # noqa: E402
@@ -206,6 +207,9 @@ def planned_runs(args: argparse.Namespace) -> list[tuple[str, str, int]]:
 #: so a run needs no TensorBoard files once it is finished: what ``--export`` commits and what a study
 #: continued from an export reads.
 RUN_CURVES = "training_curves.csv"
+#: A run's own file of the time its attempts took, in all: ``wall_s`` and ``core_s`` (wall seconds
+#: times the CPUs the run occupied), the demonstrations, warm start, PPO and evaluations included.
+RUN_TIME = "run_time.json"
 #: The TensorBoard scalars of a run that the report reads: the curves, the reward terms, the stage.
 RUN_CURVES_TAGS = (*CURVES_TAGS, *(f"reward/{term}" for term in TERMS), "curriculum/stage")
 
@@ -296,9 +300,32 @@ def model_recipe(args: argparse.Namespace, policy: str, obs_mode: str, run_dir: 
     return recipe.save_hyperparams(config, run_dir / "hyperparams.yml"), dict(chosen["train"])
 
 
+def run_cpus(args: argparse.Namespace) -> int:
+    """The CPUs one run of this study occupies: ``--cpus-per-run`` on Ray, else the machine's (its
+    physics' threads)."""
+    return args.cpus_per_run if args.address else (os.cpu_count() or 1)
+
+
 def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> dict:
-    """Train (or continue, or reuse) one run, evaluate it in every condition (or reuse), return its row."""
+    """Train (or continue, or reuse) one run, evaluate it in every condition (or reuse), return its
+    row. The time of an attempt that trained or evaluated anything is added to the run's
+    :data:`RUN_TIME` (wall seconds, and core-seconds at :func:`run_cpus`)."""
     run_dir = args.out / f"{policy}_{obs_mode}_seed{seed}"
+    to_do = not all((run_dir / name / "summary.json").is_file()
+                    for name in (".", *(f"eval_{c}" for c in EVAL_CONDITIONS)))
+    start = time.perf_counter()
+    try:
+        if to_do:
+            _train_and_evaluate(args, policy, obs_mode, seed, run_dir)
+    finally:   # an attempt that raised took its time too; a killed one's is lost
+        if to_do and run_dir.is_dir():
+            spent = time.perf_counter() - start
+            run_folder.add_times(run_dir / RUN_TIME, wall_s=spent, core_s=spent * run_cpus(args))
+    return run_row(run_dir, policy, obs_mode, seed)
+
+
+def _train_and_evaluate(args: argparse.Namespace, policy: str, obs_mode: str, seed: int, run_dir: Path) -> None:
+    """Train the run, unless it is trained, and evaluate it in every condition it is not evaluated in."""
     if not (run_dir / "summary.json").is_file():
         (run_dir / RUN_CURVES).unlink(missing_ok=True)  # the curves of an earlier finish, if any: stale now
         # A run cut short continues from its newest complete checkpoint; one cut short before its
@@ -326,14 +353,21 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
                 energy_episodes=ENERGY_EPISODES if name == TRAIN_CONDITION else 0))
             if code != 0:
                 raise SystemExit(code)
+
+
+def run_row(run_dir: Path, policy: str, obs_mode: str, seed: int) -> dict:
+    """A finished, evaluated run's row of ``runs.csv``, from its files."""
     trained = checkpoints.load_json(run_dir / "summary.json")
     trained_args = checkpoints.load_json(run_dir / "args.json")
     evaluated = {v: checkpoints.load_json(run_dir / f"eval_{v}" / "summary.json") for v in EVAL_CONDITIONS}
     own = evaluated[TRAIN_CONDITION]
     steps, lifted = scalars(run_dir, CURVE_TAG)
+    timed = checkpoints.load_json(run_dir / RUN_TIME) if (run_dir / RUN_TIME).is_file() else {}
     row = {
         "model": f"{policy}_{obs_mode}", "policy": policy, "obs_mode": obs_mode, "seed": seed,
         "env_steps": trained["env_steps"], "wall_s": trained["wall_s"], "final_stage": trained["final_stage"],
+        # the whole run (demonstrations, warm start, PPO, evaluations) over its attempts; empty if not recorded
+        **{f"run_{k}": round(timed[k], 1) if k in timed else "" for k in ("wall_s", "core_s")},
         # the simulator's release: another one changes every trajectory's bits (sb3_snn.provenance)
         "mujoco": trained.get("versions", {}).get("mujoco", "not recorded"),
         # and the CPU it trained on: the same release on two machines gave two outcomes
@@ -476,7 +510,7 @@ EXPORTED_RUN_FILES = ("args.json", "run.json", "summary.json", "final_model.zip"
                       RUN_CURVES)
 #: A run's files the export copies where the run has them: a ``--tuned`` run's own recipe, which its
 #: ``args.json`` names (an untuned run trains from ``--hyperparams``, outside its folder).
-EXPORTED_RUN_FILES_IF_PRESENT = ("hyperparams.yml",)
+EXPORTED_RUN_FILES_IF_PRESENT = ("hyperparams.yml", RUN_TIME)
 
 
 def _copy_run(source: Path, copy: Path) -> None:

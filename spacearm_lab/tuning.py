@@ -63,7 +63,7 @@ import numpy as np
 import yaml
 
 from sb3_snn import checkpoints
-from spacearm_lab import progress, ray_engine, recipe, train
+from spacearm_lab import progress, ray_engine, recipe, run_folder, train
 from spacearm_lab.recipe import HYPERPARAMS
 from spacearm_lab.search_space import SEARCH_SPACE, SearchSpace, load_search_space
 
@@ -347,19 +347,12 @@ def run_trial(spec: Mapping[str, Any], broker: Any) -> dict[str, Any]:
     try:
         result = _run_trial(spec, broker, folder)
     finally:   # every attempt's time, the demonstrations and evaluations included (a killed attempt's is lost)
-        spent = _add_trial_time(folder, time.perf_counter() - start)
+        spent = run_folder.add_times(folder / TRIAL_TIME, wall_s=time.perf_counter() - start)["wall_s"]
     return {**result, "trial_wall_s": round(spent, 1)}
 
 
 #: A trial's own file of the wall time its attempts took, in all.
 TRIAL_TIME = "trial_time.json"
-
-
-def _add_trial_time(folder: Path, seconds: float) -> float:
-    path = folder / TRIAL_TIME
-    total = float(checkpoints.load_json(path)["wall_s"]) if path.is_file() else 0.0
-    checkpoints.save_json({"wall_s": total + seconds}, path)
-    return total + seconds
 
 
 def _run_trial(spec: Mapping[str, Any], broker: Any, folder: Path) -> dict[str, Any]:

@@ -130,6 +130,18 @@ def test_the_statistics_name_the_simulator_and_flag_mixed_releases():
     assert cpus["cpu"] == {"AMD EPYC": 1, "not recorded": 3} and "**Mixed CPUs**" in stats.to_markdown(cpus)
 
 
+def test_the_statistics_say_what_the_runs_cost_and_how_many_recorded_it():
+    rows = [{"model": m, "episodes": 100, "drifting/grasped_rate": 0.5, "drifting/lifted_rate": 0.5,
+             "time_to_80": "nan", "wall_s": 1800.0, "run_wall_s": 2700.0, "run_core_s": 5400.0}
+            for m in ("snn_multimodal", "ann_multimodal") for _ in range(2)]
+    rows[0]["run_wall_s"] = rows[0]["run_core_s"] = ""        # a run made before its time was recorded
+    analyzed = stats.analyze(rows, ["drifting"], "drifting", reps=REPS)
+    assert analyzed["compute"] == {"runs": 4, "runs_timed": 3, "run_wall_h": 2.25, "core_hours": 4.5, "ppo_wall_h": 2.0}
+    assert ("3 of 4 runs recorded their whole time: 4.50 core-hours, 2.25 h of run wall time"
+            in stats.to_markdown(analyzed))
+    assert "PPO alone, over all 4 runs: 2.00 h." in stats.to_markdown(analyzed)
+
+
 def test_energy_per_model_averages_joules_counts_and_rates_of_its_runs_both_ways():
     """Per trained model: nJ, MACs, ACs and the rates they come from, under each convention."""
     rows = [{"model": "snn_multimodal", "energy/executed_nJ": nj, "energy/executed_macs": 100, "energy/executed_acs": ac,

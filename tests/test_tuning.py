@@ -360,10 +360,14 @@ def test_the_study_trains_the_tuned_configuration_as_ray_tasks(tmp_path, local_r
         assert {k: trained[k] for k in chosen["train"]} == chosen["train"] and trained["seed"] == seed
         assert trained["curriculum"] is False
         assert "demonstrations: 1 expert episodes" in (run_dir / "train.log").read_text()
+        spent = checkpoints.load_json(run_dir / study.RUN_TIME)   # the whole run, on the CPU Ray gave it
+        assert spent["core_s"] == spent["wall_s"] > checkpoints.load_json(run_dir / "summary.json")["wall_s"]
     import csv
 
     with open(out / "runs.csv") as f:
-        assert [r["seed"] for r in csv.DictReader(f)] == ["0", "1"]
+        rows = list(csv.DictReader(f))
+    assert [r["seed"] for r in rows] == ["0", "1"] and all(float(r["run_wall_s"]) > 0 for r in rows)
+    assert "2 of 2 runs recorded their whole time" in (out / "stats.md").read_text()
     # the committed form keeps each run's own recipe, and each run says which configuration it trained
     from spacearm_lab import sensitivity
 
@@ -372,6 +376,7 @@ def test_the_study_trains_the_tuned_configuration_as_ray_tasks(tmp_path, local_r
         copy = tmp_path / "exported" / f"ann_multimodal_seed{seed}"
         assert (copy / "hyperparams.yml").read_text() == (out / copy.name / "hyperparams.yml").read_text()
         assert sensitivity.configuration_rank(copy, "ann_multimodal", tuning.load_tuned(tuned)) == 1
+        assert (copy / study.RUN_TIME).read_text() == (out / copy.name / study.RUN_TIME).read_text()
 
 
 @pytest.mark.parametrize("on_ray", [False, True])
