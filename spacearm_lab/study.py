@@ -8,13 +8,15 @@ deterministic actions, the primary protocol fixed before the runs, and once more
 condition with sampled actions (``default_stochastic``, the secondary: the behaviour training saw),
 then writes, in ``--out``:
 
-* ``runs.csv``: one row per run (env steps, wall time, per condition approach / grasp / lift / held
+* ``runs.csv``: one row per run (env steps, PPO wall time and the whole run's wall and core seconds
+  over its attempts, from its ``run_time.json``, per condition approach / grasp / lift / held
   rates, one inference's energy both ways with its operation counts and rates, time to 80 %);
 * ``curves.csv``: every run's training-time curves (approach / grasp / lift rates over the last 100
   episodes and the mean return, at each rollout end), what the learning curves are drawn from;
 * ``stats.json`` / ``stats.md`` (:mod:`spacearm_lab.stats`): per model mean and IQM with 95 % bootstrap
   intervals, the probability of improvement for each of the paper's claims and the verdict, the
-  energy saving both ways with its interval, the time to 80 % training-time lift success;
+  energy saving both ways with its interval, the time to 80 % training-time lift success, the
+  runs' compute (core-hours);
 * ``learning_curves.png``: training-time lift rate per model, IQM across runs with 95 % bands;
 * ``eval_curves.png``: the same of the deterministic evaluations during training (every
   ``--periodic-eval-every`` env steps, the same unseen episodes each time; the primary protocol's curve);
