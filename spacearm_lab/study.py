@@ -708,7 +708,10 @@ def stats_main(argv: list[str] | None = None) -> int:
                         help="the evaluations (column prefixes of runs.csv), joined by commas (default: the named "
                              f"conditions of gym_spacearm.conditions and {STOCHASTIC_EVALUATION})")
     parser.add_argument("--claims-condition", default=TRAIN_CONDITION,
-                        help="the condition the paper's claims are judged in (default: %(default)s)")
+                        help="the condition the paper's claims are judged in (default: %(default)s; "
+                             f"{STOCHASTIC_EVALUATION}: the claims under the secondary protocol, sampled actions)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="where stats.json, stats.md and learning_curves.png go (default: the study folder)")
     args = parser.parse_args(argv)
     if not (args.study / "runs.csv").is_file():
         parser.error(f"study: no runs.csv in {args.study}")
@@ -720,7 +723,9 @@ def stats_main(argv: list[str] | None = None) -> int:
         parser.error(f"--conditions / --claims-condition: runs.csv has no columns for {sorted(missing)}")
     curves = (read_lift_curves(args.study / "curves.csv") if (args.study / "curves.csv").is_file()
               else lift_curves(rows))    # a study written before curves.csv: its TensorBoard files
-    stats = study_stats.write(args.study, rows, curves, conditions, args.claims_condition, args.reps)
+    out = args.out if args.out is not None else args.study
+    out.mkdir(parents=True, exist_ok=True)
+    stats = study_stats.write(out, rows, curves, conditions, args.claims_condition, args.reps)
     print(study_stats.to_markdown(stats))
     return 0
 

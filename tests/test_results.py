@@ -195,6 +195,59 @@ def test_the_microgravity_studys_statistics_are_recomputed_from_its_committed_cs
     assert (tmp_path / "stats.md").read_text() == (STUDY_MICROGRAVITY / "stats.md").read_text()
 
 
+STUDY_TUNED = ROOT / "results" / "study_tuned"
+TUNED = ROOT / "results" / "tuning" / "tuned.yml"
+
+
+def _tuned_rows() -> list[dict]:
+    with open(STUDY_TUNED / "runs.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def test_the_tuned_study_commits_every_reported_run_with_its_chosen_configuration():
+    """Every run of the study on the tuned configurations is a run of its plan, in its order, trained
+    with its model's chosen configuration (rank 1 of the sweep's tuned.yml, read from the run's own
+    identity) on the training distribution, and evaluated in every named condition and with sampled
+    actions, 100 episodes each, each the row's figure; the README says how many of the plan are in."""
+    from spacearm_lab import sensitivity, tuning
+
+    planned = study.planned_runs(study.parse_args(["--tuned", str(TUNED)]))
+    rows = _tuned_rows()
+    keys = [(r["policy"], r["obs_mode"], int(r["seed"])) for r in rows]
+    assert keys == [run for run in planned if run in keys], "rows out of the plan's order or not in it"
+    assert f"{len(rows)} of the {len(planned)} planned runs" in (STUDY_TUNED / "README.md").read_text()
+    tuned = tuning.load_tuned(TUNED)
+    for row, (policy, obs_mode, seed) in zip(rows, keys, strict=True):
+        run = ROOT / row["run_dir"]
+        assert run.parent == STUDY_TUNED, row["run_dir"]
+        for name in (*study.EXPORTED_RUN_FILES, "hyperparams.yml"):
+            assert (run / name).is_file(), (run.name, name)
+        assert sensitivity.configuration_rank(run, row["model"], tuned) == 1, run.name
+        args = json.loads((run / "args.json").read_text())
+        assert (args["policy"], args["obs_mode"], args["seed"]) == (policy, obs_mode, seed)
+        assert args["variant"] == ",".join(DEFAULT_VARIANTS) and args["total_timesteps"] == 1_000_000
+        assert args["curriculum"] is True and args["demo_episodes"] == 200
+        for name in study.EVAL_CONDITIONS:
+            evaluated = json.loads((run / f"eval_{name}" / "summary.json").read_text())
+            stochastic = name == study.STOCHASTIC_EVALUATION
+            assert evaluated["condition"] == (study.TRAIN_CONDITION if stochastic else name), (run.name, name)
+            assert evaluated["actions"] == ("stochastic" if stochastic else "deterministic")
+            assert evaluated["episodes"] == 100
+            assert evaluated["lifted_rate"] == pytest.approx(float(row[f"{name}/lifted_rate"]))
+
+
+@pytest.mark.slow
+def test_the_tuned_studys_statistics_are_recomputed_from_its_committed_csvs(tmp_path):
+    """``python examples/study_stats.py`` on a copy of the tuned study's runs.csv and curves.csv gives
+    its committed stats.json and stats.md to the last bootstrap draw."""
+    for name in ("runs.csv", "curves.csv"):
+        (tmp_path / name).write_bytes((STUDY_TUNED / name).read_bytes())
+    committed = json.loads((STUDY_TUNED / "stats.json").read_text())
+    assert study.stats_main([str(tmp_path), "--reps", str(committed["reps"])]) == 0
+    assert json.loads((tmp_path / "stats.json").read_text()) == committed
+    assert (tmp_path / "stats.md").read_text() == (STUDY_TUNED / "stats.md").read_text()
+
+
 def test_the_velcro_ablation_is_committed_for_every_multimodal_run_and_quoted():
     """The multimodal models' velcro lift with ``semantic/attached`` held at 0 (what training on the
     drifting cube saw): one 100-episode evaluation per multimodal run, its means quoted in results.md."""

@@ -95,6 +95,13 @@ def test_study_writes_csv_statistics_figures_and_energy_tables(tmp_path):
     assert recomputed.returncode == 0, recomputed.stderr
     assert json.loads((alone / "stats.json").read_text())["success"] == stats["success"]
     assert (alone / "learning_curves.png").stat().st_size > 5_000
+    # the claims under the secondary protocol (sampled actions), beside the primary's, which stay
+    secondary = subprocess.run([sys.executable, str(ROOT / "examples" / "study_stats.py"), str(alone), "--reps", "200",
+                                "--claims-condition", study.STOCHASTIC_EVALUATION, "--out", str(alone / "secondary")],
+                               capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert secondary.returncode == 0, secondary.stderr
+    assert json.loads((alone / "secondary" / "stats.json").read_text())["claims_variant"] == study.STOCHASTIC_EVALUATION
+    assert json.loads((alone / "stats.json").read_text())["claims_variant"] == study.TRAIN_CONDITION
     # --export: the committed form (no TensorBoard files, no checkpoints), runs.csv naming the copies
     exported = subprocess.run([*command, "--export", str(tmp_path / "exported")], capture_output=True, text=True,
                               timeout=300, cwd=ROOT)
