@@ -324,9 +324,11 @@ def judge_claims(rows: Sequence[Mapping[str, object]], variant: str, reps: int =
 
 def energy_claims(rows: Sequence[Mapping[str, object]], conventions: Sequence[str], reps: int = BOOTSTRAP_REPS,
                   family: int | None = None) -> list[dict]:
-    """The saving of each SNN model against its ANN twin (same input), per convention: its 95 %
-    interval ``ci`` and its interval at the family's coverage ``ci_family``, whose place against
-    the paper's saving is ``vs_paper`` (``family``: as for :func:`judge_claims`)."""
+    """The saving of each SNN model against the ANN model of the same input, as trained, per
+    convention: its 95 % interval ``ci`` and its interval at the family's coverage ``ci_family``,
+    whose place against the paper's saving is ``vs_paper`` (``family``: as for :func:`judge_claims`).
+    The two models share an architecture only where the study gave them one (the untuned recipe);
+    :func:`twin_energy` compares each SNN with an ANN of its own size."""
     pairs = _energy_pairs(rows, conventions)
     confidence = family_confidence(family if family is not None else max(len(pairs), 1))
     out = []
@@ -339,6 +341,43 @@ def energy_claims(rows: Sequence[Mapping[str, object]], conventions: Sequence[st
                     "ann_nJ": float(np.mean(ann)), "saving": result["value"], "ci": result["ci"],
                     "ci_family": result["ci_family"], "confidence_family": confidence,
                     "vs_paper": verdict([low - PAPER_SAVING, high - PAPER_SAVING], 0.0)})
+    return out
+
+
+#: Per convention, the column of an SNN run's row that holds the energy of one inference of an ANN of
+#: the SNN's own size on the same observations (:func:`sb3_snn.energy.comparison_figures`: the dense
+#: bound, ``r_in = r_out = 1``, unless ``energy/ann_measured`` says a twin's activity was measured).
+TWIN_COLUMNS = {"executed": "energy/ann_nJ_per_inference", "executed_int8": "energy/ann_int8_nJ_per_inference",
+                "paper": "energy/paper_ann_nJ"}
+
+
+def twin_energy(rows: Sequence[Mapping[str, object]], reps: int = BOOTSTRAP_REPS) -> list[dict]:
+    """Each SNN model's energy against an ANN of its own size (the paper's comparison: one
+    architecture, two neuron models), per convention of :data:`TWIN_COLUMNS` its runs record: the
+    means, the saving ``1 - mean(E_SNN) / mean(E_ANN)`` and its 95 % interval from a bootstrap that
+    resamples runs (each run's SNN and its ANN figure together). Not a claim of the family: where the
+    study's ANN models have another size than its SNNs, :func:`energy_claims` compares the trained
+    models and this the architectures.
+
+    :return: ``[{"model", "convention", "runs", "snn_nJ", "ann_nJ", "saving", "ci", "ann_measured"}]``
+    """
+    out = []
+    for model in dict.fromkeys(str(r["model"]) for r in rows if str(r["model"]).startswith("snn_")):
+        runs = [r for r in rows if r["model"] == model]
+        for convention, column in TWIN_COLUMNS.items():
+            own = f"energy/{convention}_nJ"
+            paired = [r for r in runs if r.get(own) not in ("", None) and r.get(column) not in ("", None)]
+            if len(paired) < 2:
+                continue
+            snn = np.array([float(r[own]) for r in paired])
+            ann = np.array([float(r[column]) for r in paired])
+            picks = np.random.default_rng(BOOTSTRAP_SEED).integers(0, len(paired), (reps, len(paired)))
+            draws = 1.0 - snn[picks].mean(axis=1) / ann[picks].mean(axis=1)
+            low, high = np.percentile(draws, [50 * (1 - CONFIDENCE), 50 * (1 + CONFIDENCE)])
+            out.append({"model": model, "convention": convention, "runs": len(paired), "snn_nJ": float(snn.mean()),
+                        "ann_nJ": float(ann.mean()), "saving": float(1.0 - snn.mean() / ann.mean()),
+                        "ci": [float(low), float(high)],
+                        "ann_measured": all(float(r.get("energy/ann_measured") or 0.0) > 0 for r in paired)})
     return out
 
 
@@ -383,7 +422,8 @@ def to_markdown(stats: Mapping[str, object]) -> str:
     Each table is a named snippet section (``<!-- --8<-- [start:claims] -->`` ... ``[end:claims]``,
     HTML comments that neither GitHub nor the site shows), so that a docs page includes the one it
     needs, ``--8<-- "results/<study>/stats.md:claims"``, and never quotes a stale copy:
-    ``success-<variant>``, ``claims``, ``energy``, ``energy-by-model``, ``time-to-80``, ``compute``.
+    ``success-<variant>``, ``claims``, ``energy``, ``energy-by-model``, ``energy-twin``, ``time-to-80``,
+    ``compute``.
     """
     lines = [f"# Study statistics ({stats['reps']} bootstrap replications, {CONFIDENCE:.0%} intervals)", ""]
     made = []
@@ -437,7 +477,8 @@ def to_markdown(stats: Mapping[str, object]) -> str:
         rates = ", ".join(f"{name} {value:.3g}" for name, value in e["rates"].items())
         lines.append(f"| {e['model']} | {e['runs']} | {e['convention']} | {e['nJ']:.1f} | {e['macs']:,.0f} | "
                      f"{e['acs']:,.0f} | {rates} |")
-    lines += [_section("end", "energy-by-model"), "", f"## Time to {TIME_TO_THRESHOLD:.0%} training-time lift success",
+    lines += [_section("end", "energy-by-model"), *_twin_lines(stats.get("energy_twin")),
+              "", f"## Time to {TIME_TO_THRESHOLD:.0%} training-time lift success",
               "", _section("start", "time-to-80"),
               "| model | runs that reached it | median env steps (those runs) |", "|---|---|---|"]
     for model, t in stats["time_to_threshold"].items():
@@ -460,13 +501,29 @@ def compute_summary(rows: Sequence[Mapping[str, object]]) -> dict:
             "ppo_wall_h": round(sum(float(r["wall_s"]) for r in rows if r.get("wall_s") not in ("", None)) / 3600, 3)}
 
 
+def _twin_lines(twin: Sequence[Mapping[str, object]] | None) -> list[str]:
+    """The ``energy-twin`` section of ``stats.md`` (none for statistics written without it)."""
+    if not twin:
+        return []
+    lines = ["", "## Energy per inference against an ANN of the SNN's own size (not a claim of the family)", "",
+             _section("start", "energy-twin"),
+             "| model | runs | convention | SNN nJ | ANN of its size nJ | saving [95 % CI] | the ANN's figure |",
+             "|---|---|---|---|---|---|---|"]
+    for e in twin:
+        figure = "a twin's measured activity" if e["ann_measured"] else "dense bound (every input and unit active)"
+        lines.append(f"| {e['model']} | {e['runs']} | {e['convention']} | {e['snn_nJ']:.1f} | {e['ann_nJ']:.1f} | "
+                     f"{e['saving']:.1%} {_fmt_ci(e['ci'])} | {figure} |")
+    return [*lines, _section("end", "energy-twin")]
+
+
 def _compute_lines(compute: Mapping[str, float] | None) -> list[str]:
     """The ``compute`` section of ``stats.md`` (none for statistics written without it)."""
     if not compute:
         return []
     whole = (f"{compute['runs_timed']} of {compute['runs']} runs recorded their whole time: "
              f"{compute['core_hours']:.2f} core-hours, {compute['run_wall_h']:.2f} h of run wall time "
-             "(demonstrations, warm start, PPO, evaluations in every condition)")
+             "(demonstrations, warm start, PPO, evaluations in every condition)" if compute["runs_timed"] else
+             "No run recorded its whole time (the runs were made before runs kept their run_time.json)")
     line = f"{whole}; PPO alone, over all {compute['runs']} runs: {compute['ppo_wall_h']:.2f} h."
     return ["", "## Compute", "", _section("start", "compute"), line, _section("end", "compute")]
 
@@ -499,6 +556,8 @@ def analyze(rows: Sequence[Mapping[str, object]], variants: Sequence[str], claim
         "time_to_threshold": {m: [float(r["time_to_80"]) for r in rows if r["model"] == m]
                               for m in dict.fromkeys(r["model"] for r in rows)},
         "compute": compute_summary(rows),
+        # a study whose rows predate the SNN runs' own-size figures has no such table
+        **({"energy_twin": twin} if (twin := twin_energy(rows, reps)) else {}),
     }
 
 

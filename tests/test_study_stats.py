@@ -142,6 +142,26 @@ def test_the_statistics_say_what_the_runs_cost_and_how_many_recorded_it():
     assert "PPO alone, over all 4 runs: 2.00 h." in stats.to_markdown(analyzed)
 
 
+def test_each_snn_is_compared_with_an_ann_of_its_own_size_outside_the_family():
+    """The tuned models differ in size: beside the trained models' comparison, each SNN run's own-size
+    ANN figure gives the paper's comparison, a table that adds no claim to the family."""
+    rows = [{"model": m, "episodes": 100, "drifting/grasped_rate": 0.5, "drifting/lifted_rate": 0.5, "time_to_80": "nan",
+             "energy/executed_nJ": e, "energy/executed_macs": 1.0, "energy/executed_acs": 0.0} for m, e in
+            (("snn_multimodal", 700.0), ("snn_multimodal", 760.0), ("ann_multimodal", 47.0), ("ann_multimodal", 49.0))]
+    without = stats.analyze(rows, ["drifting"], "drifting", reps=REPS)
+    assert "energy_twin" not in without and "energy-twin" not in stats.to_markdown(without)
+    for row, twin in zip(rows[:2], (800.0, 810.0), strict=True):
+        row.update({"energy/ann_nJ_per_inference": twin, "energy/ann_measured": 0.0})
+    analyzed = stats.analyze(rows, ["drifting"], "drifting", reps=REPS)
+    assert analyzed["family"] == without["family"] and analyzed["energy"] == without["energy"]
+    (twin,) = analyzed["energy_twin"]
+    assert (twin["model"], twin["convention"], twin["runs"]) == ("snn_multimodal", "executed", 2)
+    assert twin["saving"] == pytest.approx(1 - 730.0 / 805.0) and twin["ci"][0] <= twin["saving"] <= twin["ci"][1]
+    assert without["energy"][0]["saving"] == pytest.approx(1 - 730.0 / 48.0)   # the trained models: 14x the ANN's
+    markdown = stats.to_markdown(analyzed)
+    assert "| snn_multimodal | 2 | executed | 730.0 | 805.0 | 9.3% " in markdown and "dense bound" in markdown
+
+
 def test_energy_per_model_averages_joules_counts_and_rates_of_its_runs_both_ways():
     """Per trained model: nJ, MACs, ACs and the rates they come from, under each convention."""
     rows = [{"model": "snn_multimodal", "energy/executed_nJ": nj, "energy/executed_macs": 100, "energy/executed_acs": ac,
