@@ -10,7 +10,8 @@ then writes, in ``--out``:
 
 * ``runs.csv``: one row per run (env steps, PPO wall time and the whole run's wall and core seconds
   over its attempts, from its ``run_time.json``, per condition approach / grasp / lift / held
-  rates, one inference's energy both ways with its operation counts and rates, time to 80 %);
+  rates, one inference's energy both ways with its operation counts and rates, time to 80 %, the
+  final policy's action noise ``action_std``);
 * ``curves.csv``: every run's training-time curves (approach / grasp / lift rates over the last 100
   episodes and the mean return, at each rollout end), what the learning curves are drawn from;
 * ``stats.json`` / ``stats.md`` (:mod:`spacearm_lab.stats`): per model mean and IQM with 95 % bootstrap
@@ -357,6 +358,20 @@ def _train_and_evaluate(args: argparse.Namespace, policy: str, obs_mode: str, se
                 raise SystemExit(code)
 
 
+def final_action_std(run_dir: Path) -> float:
+    """The mean standard deviation of the final policy's Gaussian actions, ``exp(log_std)`` averaged
+    over the action's entries (in normalised action units): the noise that sampled actions add to
+    the deterministic ones (the secondary protocol's evaluation)."""
+    import io
+    import zipfile
+
+    import torch as th
+
+    with zipfile.ZipFile(run_dir / "final_model.zip") as saved:
+        state = th.load(io.BytesIO(saved.read("policy.pth")), map_location="cpu", weights_only=True)
+    return float(state["log_std"].exp().mean())
+
+
 def run_row(run_dir: Path, policy: str, obs_mode: str, seed: int) -> dict:
     """A finished, evaluated run's row of ``runs.csv``, from its files."""
     trained = checkpoints.load_json(run_dir / "summary.json")
@@ -378,6 +393,7 @@ def run_row(run_dir: Path, policy: str, obs_mode: str, seed: int) -> dict:
         **{f"{v}/{flag}_rate": evaluated[v][f"{flag}_rate"]
            for v in EVAL_CONDITIONS for flag in (*SUCCESS_FLAGS, "held_at_end")},
         "time_to_80": study_stats.time_to_threshold(steps, lifted, from_step=full_window_step(trained_args)),
+        "action_std": final_action_std(run_dir),
         # one inference both ways, with its rates (energy/r is the SNN's spike rate, energy/r_out the ANN's active rate)
         **{k: v for k, v in own.items() if k.startswith("energy/")},
         "run_dir": str(run_dir),

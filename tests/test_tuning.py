@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import signal
 import subprocess
@@ -367,6 +368,9 @@ def test_the_study_trains_the_tuned_configuration_as_ray_tasks(tmp_path, local_r
     with open(out / "runs.csv") as f:
         rows = list(csv.DictReader(f))
     assert [r["seed"] for r in rows] == ["0", "1"] and all(float(r["run_wall_s"]) > 0 for r in rows)
+    # the final policy's action noise: the warm start's log-std, moved by at most what 128 steps of PPO move it
+    assert all(float(r["action_std"]) == pytest.approx(math.exp(chosen["train"]["demo_log_std"]), rel=0.05)
+               for r in rows)
     assert "2 of 2 runs recorded their whole time" in (out / "stats.md").read_text()
     # the committed form keeps each run's own recipe, and each run says which configuration it trained
     from spacearm_lab import sensitivity
