@@ -650,7 +650,7 @@ def train_on_ray(args: argparse.Namespace, jobs: list[Job]) -> int:
                                           retry_exceptions=False)
     workers = args.workers or max(1, ray_engine.cluster_cpus() // args.cpus_per_run)
     print(f"{len(jobs)} runs on Ray ({args.address}), {workers} at once; each run's output in its train.log", flush=True)
-    queue, pending, skipped, overall = list(jobs), {}, 0, study_progress(len(jobs))
+    queue, pending, skipped, overall, finished_runs = list(jobs), {}, 0, study_progress(len(jobs)), 0
     while queue or pending:
         if queue and _timed_out(args, start):
             _say_timed_out(args, len(queue))
@@ -665,7 +665,8 @@ def train_on_ray(args: argparse.Namespace, jobs: list[Job]) -> int:
         row = ray.get(done)
         _report_run(job, row)
         skipped += row is None
-        overall(len(jobs) - len(queue) - len(pending))
+        finished_runs += 1   # not len(jobs) - queue - pending: after --timeout the queue is dropped
+        overall(finished_runs)
         print(overall.line(), flush=True)
     return skipped
 

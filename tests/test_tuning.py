@@ -383,6 +383,23 @@ def test_the_study_trains_the_tuned_configuration_as_ray_tasks(tmp_path, local_r
         assert (copy / study.RUN_TIME).read_text() == (out / copy.name / study.RUN_TIME).read_text()
 
 
+@pytest.mark.slow   # half a minute: two tiny runs on a local Ray
+def test_the_study_counts_only_finished_runs_after_its_timeout(tmp_path, local_ray, monkeypatch, capsys):
+    """The timeout passes while two runs train: the progress lines count the runs that finished, not
+    the one the timeout dropped from the queue."""
+    from spacearm_lab import study
+
+    late = iter([0.0, 0.0, *[100.0] * 100])
+    monkeypatch.setattr(study, "_clock", lambda: next(late))
+    argv = ["--models", "ann_multimodal", "--seeds", "0", "1", "2", "--timeout", "1", "--address", "local", "--workers", "2",
+            "--no-curriculum", "--total-timesteps", "128", "--n-envs", "1", "--trials", "1", "--eval-envs", "1",
+            "--demo-episodes", "1", "--checkpoint-every", "64", "--reps", "100", "--out", str(tmp_path / "study")]
+    assert study.main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "1 still to run" in printed and "study: 1/3 runs (33%)" in printed and "study: 2/3 runs (67%)" in printed
+    assert "3/3" not in printed
+
+
 @pytest.mark.parametrize("on_ray", [False, True])
 def test_the_study_starts_no_run_after_its_timeout(tmp_path, request, monkeypatch, capsys, on_ray):
     """A study in a session of limited length: no run starts once ``--timeout`` has passed (here at
