@@ -665,7 +665,7 @@ def train_on_ray(args: argparse.Namespace, jobs: list[Job]) -> int:
         row = ray.get(done)
         _report_run(job, row)
         skipped += row is None
-        finished_runs += 1   # not len(jobs) - queue - pending: after --timeout the queue is dropped
+        finished_runs += 1   # the runs done so far (a --timeout drops the queue, not the runs in flight)
         overall(finished_runs)
         print(overall.line(), flush=True)
     return skipped
