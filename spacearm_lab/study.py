@@ -314,8 +314,7 @@ def run_one(args: argparse.Namespace, policy: str, obs_mode: str, seed: int) -> 
     row. The time of an attempt that trained or evaluated anything is added to the run's
     :data:`RUN_TIME` (wall seconds, and core-seconds at :func:`run_cpus`)."""
     run_dir = args.out / f"{policy}_{obs_mode}_seed{seed}"
-    to_do = not all((run_dir / name / "summary.json").is_file()
-                    for name in (".", *(f"eval_{c}" for c in EVAL_CONDITIONS)))
+    to_do = not finished(run_dir)
     start = time.perf_counter()
     try:
         if to_do:
@@ -527,7 +526,8 @@ STUDY_FILES = ("curves.csv", "stats.json", "stats.md", "learning_curves.png", "e
 EXPORTED_RUN_FILES = ("args.json", "run.json", "summary.json", "final_model.zip", "final_vecnormalize.pkl",
                       RUN_CURVES)
 #: A run's files the export copies where the run has them: a ``--tuned`` run's own recipe, which its
-#: ``args.json`` names (an untuned run trains from ``--hyperparams``, outside its folder).
+#: ``args.json`` names (an untuned run trains from ``--hyperparams``, outside its folder), and its
+#: :data:`RUN_TIME` (a run made before runs kept it has none).
 EXPORTED_RUN_FILES_IF_PRESENT = ("hyperparams.yml", RUN_TIME)
 
 
