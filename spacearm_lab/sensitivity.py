@@ -104,10 +104,6 @@ def group_by_rank(studies: Sequence[Path], tuned: Mapping[str, Any]) -> dict[str
     return groups
 
 
-def _scores(rows: Sequence[Mapping[str, str]], column: str) -> list[float]:
-    return [float(r[column]) for r in rows if r.get(column) not in ("", None)]
-
-
 def judge(groups: Mapping[str, Mapping[int, Sequence[Mapping[str, str]]]], family: int,
           condition: str = TRAINING_CONDITION, reps: int = stats.BOOTSTRAP_REPS) -> list[dict]:
     """Every claim of :data:`spacearm_lab.stats.CLAIMS` on each metric, under every combination of
@@ -121,7 +117,8 @@ def judge(groups: Mapping[str, Mapping[int, Sequence[Mapping[str, str]]]], famil
     for name, kind, models in stats.CLAIMS:
         for metric in METRICS:
             column = f"{condition}/{metric}"
-            scores = {m: {r: _scores(rows, column) for r, rows in groups.get(m, {}).items()} for m in models}
+            scores = {m: {r: stats.scores_by_model(rows, column).get(m, []) for r, rows in groups.get(m, {}).items()}
+                      for m in models}
             scores = {m: {r: s for r, s in by_rank.items() if len(s) >= 2} for m, by_rank in scores.items()}
             if kind == "improves":
                 x, y = models
