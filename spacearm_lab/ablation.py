@@ -67,6 +67,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="env steps per run, every cell (default: %(default)s)")
     parser.add_argument("--out", type=Path, default=Path("runs/ablation"), help="output directory")
     parser.add_argument("--report-only", action="store_true", help="train nothing: the report of the runs finished")
+    parser.add_argument("--export", type=Path, metavar="DIR",
+                        help="copy the reported ablation (each cell's runs.csv and what it names, the report and "
+                             "its figures) into DIR, without TensorBoard files or checkpoints; trains nothing")
     parser.add_argument("--reps", type=int, default=study_stats.BOOTSTRAP_REPS, help="bootstrap replications")
     for flag, default, text in (("--trials", 10, "evaluation trials K per condition"),
                                 ("--eval-envs", 10, "evaluation envs per trial N"),
@@ -113,8 +116,29 @@ def _finished(job: study.Job) -> bool:
     return study.finished(cell_args.out / f"{policy}_{obs_mode}_seed{seed}")
 
 
+#: The ablation's own files beside its cells' folders.
+ABLATION_FILES = ("ablation.json", "ablation.md", "learning_curves.png", "eval_curves.png")
+
+
+def export(out: Path, target: Path) -> int:
+    """Copy the reported ablation in ``out`` into ``target``: each cell as :func:`spacearm_lab.study.export`
+    copies a study, and the report's files. The number of runs copied."""
+    import shutil
+
+    if not (out / "ablation.json").is_file():
+        raise SystemExit(f"--export: no ablation.json in {out}: run the ablation (or --report-only) first")
+    copied = sum(study.export(out / cell, target / cell) for cell in CELLS if (out / cell / "runs.csv").is_file())
+    for name in ABLATION_FILES:
+        if (out / name).is_file():
+            shutil.copyfile(out / name, target / name)
+    return copied
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    if args.export is not None:
+        print(f"exported {export(args.out, args.export)} runs of {args.out} to {args.export}")
+        return 0
     jobs = planned_jobs(args)
     if not args.report_only:
         to_run = [job for job in jobs if not _finished(job)]

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import math
+from pathlib import Path
 
 import pytest
 
@@ -72,3 +74,12 @@ def test_an_ablation_trains_its_cells_and_continues_without_retraining(tmp_path,
     before = {p: p.stat().st_mtime_ns for p in out.rglob("summary.json")}
     assert ablation.main(argv) == 0                       # the same command: everything reported, nothing trained
     assert {p: p.stat().st_mtime_ns for p in out.rglob("summary.json")} == before
+    committed = tmp_path / "committed"
+    assert ablation.main(["--out", str(out), "--export", str(committed)]) == 0
+    assert "exported 4 runs" in capsys.readouterr().out
+    assert (committed / "ablation.md").read_text() == (out / "ablation.md").read_text()
+    for cell in ("recipe", "ppo_alone"):
+        with open(committed / cell / "runs.csv") as f:
+            assert [Path(r["run_dir"]).parent for r in csv.DictReader(f)] == [committed / cell] * 2
+        assert (committed / cell / "snn_multimodal_seed1" / "final_model.zip").is_file()
+        assert not list((committed / cell).rglob("checkpoints")) and not list((committed / cell).rglob("tb"))
