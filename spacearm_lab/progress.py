@@ -12,6 +12,10 @@ Every phase that takes longer than a few seconds reports through one :class:`Pha
 The ETA is the work left over the rate of the last :data:`RATE_WINDOW_S` seconds (the whole
 phase until that much time has passed): a phase whose pace changes (PPO's rollouts slow down as
 episodes get longer) is estimated from its present pace, not its start's.
+
+A study's runs or a sweep's trials, several at once and minutes each, report through
+:class:`JobsProgress` instead: they finish in bunches, so a rate over recent finishes swings
+with them; its ETA charges each job the mean duration of those finished.
 """
 
 from __future__ import annotations
@@ -131,6 +135,75 @@ class PhaseProgress:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+class JobsProgress:
+    """Progress of ``total`` jobs run up to ``workers`` at once (a study's runs, a sweep's trials).
+
+    The ETA charges every job the mean duration ``D`` of the jobs finished in this process: a
+    running job has ``D`` minus its age left (none when older), a queued one ``D``, and the work
+    left is shared by the workers. Durations are measured from :meth:`started` to :meth:`finished`,
+    so a job that waited for a worker is not charged its wait.
+
+    :param phase: the start of each line (``"study"``).
+    :param total: the jobs of the whole phase, those done before this process included.
+    :param unit: the jobs' name in the lines (``"runs"``).
+    :param workers: jobs at once.
+    :param initial: jobs done before this process.
+    :param clock: seconds (``time.perf_counter``; a test passes its own).
+    """
+
+    def __init__(self, phase: str, total: int, unit: str, workers: int, initial: int = 0,
+                 clock: Callable[[], float] = time.perf_counter) -> None:
+        if workers < 1:
+            raise ValueError(f"workers must be at least 1, got {workers}")
+        self.phase, self.total, self.unit, self.workers = phase, int(total), unit, int(workers)
+        self.done = int(initial)
+        self._clock = clock
+        self._start = clock()
+        self._running: dict[object, float] = {}
+        self._durations: list[float] = []
+        self._starting = True
+
+    def started(self, key: object) -> None:
+        """Job ``key`` started now."""
+        self._running[key] = self._clock()
+
+    def finished(self, key: object, done: int | None = None) -> None:
+        """Job ``key`` finished now (a key never :meth:`started` counts as done, with no duration).
+
+        :param done: the jobs done now, when the caller counts them (one more than before if ``None``)
+        """
+        began = self._running.pop(key, None)
+        if began is not None:
+            self._durations.append(self._clock() - began)
+        self.done = self.done + 1 if done is None else int(done)
+
+    def failed(self, key: object) -> None:
+        """Job ``key`` ended without counting as done (it failed and is to be run again)."""
+        self._running.pop(key, None)
+
+    def stop_starting(self) -> None:
+        """No queued job will start (a ``--timeout`` passed): the ETA is that of the running ones."""
+        self._starting = False
+
+    def eta_s(self) -> float | None:
+        """Seconds until the jobs that will run are done (``None`` before a job has finished here)."""
+        if not self._durations or not (self._starting or self._running):
+            return None
+        mean = sum(self._durations) / len(self._durations)
+        now = self._clock()
+        queued = max(self.total - self.done - len(self._running), 0) if self._starting else 0
+        left = queued * mean + sum(max(mean - (now - began), 0.0) for began in self._running.values())
+        return left / self.workers
+
+    def line(self) -> str:
+        """The progress line of now: ``study: 4/12 runs (33%), 16:32 elapsed, ETA 30:10``."""
+        elapsed = self._clock() - self._start
+        eta = self.eta_s()
+        share = f" ({self.done / self.total:.0%})" if self.total else ""
+        return (f"{self.phase}: {self.done:,}/{self.total:,} {self.unit}{share}, {_clock_text(elapsed)} elapsed"
+                + (f", ETA {_clock_text(eta)}" if eta is not None and self.done < self.total else ""))
 
 
 def sb3_progress_callback(total_timesteps: int, mode: str):

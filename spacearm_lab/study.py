@@ -603,10 +603,10 @@ def _report_run(job: Job, row: dict | None) -> None:
               f"lift {row[f'{TRAIN_CONDITION}/lifted_rate']:.0%} on {TRAIN_CONDITION}", flush=True)
 
 
-def study_progress(runs: int) -> progress.PhaseProgress:
-    """The study's own progress over its ``runs``: :meth:`~spacearm_lab.progress.PhaseProgress.line`
-    printed after each run (its ETA from the pace of the last runs)."""
-    return progress.PhaseProgress("study", runs, "runs", mode="off")
+def study_progress(runs: int, workers: int) -> progress.JobsProgress:
+    """The study's own progress over its ``runs``, ``workers`` at once: its
+    :meth:`~spacearm_lab.progress.JobsProgress.line` printed after each run."""
+    return progress.JobsProgress("study", runs, "runs", workers)
 
 
 #: The study's clock (seconds) for ``--timeout`` (a test gives its own).
@@ -626,15 +626,16 @@ def _say_timed_out(args: argparse.Namespace, left: int) -> None:
 def train_here(args: argparse.Namespace, jobs: list[Job]) -> int:
     """Train and evaluate ``jobs`` one by one in this process (none started after ``args.timeout``);
     how many another process holds."""
-    skipped, overall, start = 0, study_progress(len(jobs)), _clock()
+    skipped, overall, start = 0, study_progress(len(jobs), 1), _clock()
     for done, job in enumerate(jobs, 1):
         if _timed_out(args, start):
             _say_timed_out(args, len(jobs) - done + 1)
             break
+        overall.started(done)
         row = run_held(job[0], *job[1])
         _report_run(job, row)
         skipped += row is None
-        overall(done)
+        overall.finished(done)
         print(overall.line(), flush=True)
     return skipped
 
@@ -650,14 +651,17 @@ def train_on_ray(args: argparse.Namespace, jobs: list[Job]) -> int:
                                           retry_exceptions=False)
     workers = args.workers or max(1, ray_engine.cluster_cpus() // args.cpus_per_run)
     print(f"{len(jobs)} runs on Ray ({args.address}), {workers} at once; each run's output in its train.log", flush=True)
-    queue, pending, skipped, overall, finished_runs = list(jobs), {}, 0, study_progress(len(jobs)), 0
+    queue, pending, skipped, overall = list(jobs), {}, 0, study_progress(len(jobs), workers)
     while queue or pending:
         if queue and _timed_out(args, start):
             _say_timed_out(args, len(queue))
+            overall.stop_starting()
             queue = []
         while queue and len(pending) < workers:
             job = queue.pop(0)
-            pending[remote.remote(job[0], *job[1], log=True)] = job
+            ref = remote.remote(job[0], *job[1], log=True)
+            pending[ref] = job
+            overall.started(ref)
         if not pending:
             break
         done = ray_engine.wait_one(list(pending))
@@ -665,8 +669,7 @@ def train_on_ray(args: argparse.Namespace, jobs: list[Job]) -> int:
         row = ray.get(done)
         _report_run(job, row)
         skipped += row is None
-        finished_runs += 1   # the runs done so far (a --timeout drops the queue, not the runs in flight)
-        overall(finished_runs)
+        overall.finished(done)   # the runs done so far (a --timeout drops the queue, not the runs in flight)
         print(overall.line(), flush=True)
     return skipped
 

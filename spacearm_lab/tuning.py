@@ -521,9 +521,9 @@ class _Driver:
         self.finished = {m: len(counts[m]["finished"]) for m in protocol.models}
         self.pending: dict[Any, tuple[str, int]] = {}
         self.failures = 0
-        # the sweep's own progress over every model's trials (its ETA from the pace of the recent ones)
-        self.overall = progress.PhaseProgress("sweep", protocol.trials * len(protocol.models), "trials", mode="off",
-                                              initial=self._finished_in_all(), clock=self.clock)
+        # the sweep's own progress over every model's trials (its ETA from the trials' mean duration)
+        self.overall = progress.JobsProgress("sweep", protocol.trials * len(protocol.models), "trials", self.workers,
+                                             initial=self._finished_in_all(), clock=self.clock)
         left = sum(map(len, self.orphans.values()))
         print(f"tuning {', '.join(protocol.models)}: {protocol.trials} trials each of {protocol.budget} env steps, "
               f"{self.workers} at once on Ray ({args.address}); finished so far: "
@@ -543,6 +543,7 @@ class _Driver:
         none once ``--timeout`` has passed."""
         protocol = self.protocol
         if self.args.timeout and self.clock() - self.start >= self.args.timeout:
+            self.overall.stop_starting()
             return
         while len(self.pending) < self.workers:
             wanting = [m for m in protocol.models
@@ -558,7 +559,9 @@ class _Driver:
             spec = {"out": str(self.args.out.resolve()), "model": model, "number": number, "values": values,
                     "protocol": dataclasses.asdict(protocol), "space": str(Path(self.args.space).resolve()),
                     "hyperparams": str(Path(self.args.hyperparams).resolve()), "cpus": self.args.cpus_per_trial}
-            self.pending[self.remote_trial.remote(spec, self.broker)] = (model, number)
+            ref = self.remote_trial.remote(spec, self.broker)
+            self.pending[ref] = (model, number)
+            self.overall.started(ref)
 
     def collect_one(self) -> bool:
         """Wait for a trial, tell the study, write the report; ``False`` once ``--max-failures`` is passed."""
@@ -568,6 +571,7 @@ class _Driver:
             result = self.ray.get(done)
         except Exception as error:   # the trial raised, or its worker died more than --max-retries times
             self.failures += 1
+            self.overall.failed(done)
             self.ray.get(self.broker.tell.remote(model, number, {"state": "failed", "error": str(error)[-2000:]}))
             last_line = str(error).strip().splitlines()[-1] if str(error).strip() else ""
             print(f"{model} trial {number}: failed ({type(error).__name__}; {self.failures} of --max-failures "
@@ -583,7 +587,7 @@ class _Driver:
         outcome = (f"objective {result['value']:.2f}" if result["state"] == "complete"
                    else f"pruned at {result['pruned_at_step']} steps")
         print(f"{model} trial {number}: {outcome} ({self.finished[model]}/{self.protocol.trials})", flush=True)
-        self.overall(self._finished_in_all())
+        self.overall.finished(done, self._finished_in_all())
         print(self.overall.line(), flush=True)
         self.report()   # after every finished trial, so a driver killed later loses no figure
         return True

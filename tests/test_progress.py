@@ -6,7 +6,7 @@ import io
 
 import pytest
 
-from spacearm_lab.progress import LINE_EVERY_S, RATE_WINDOW_S, PhaseProgress, mode_of
+from spacearm_lab.progress import LINE_EVERY_S, RATE_WINDOW_S, JobsProgress, PhaseProgress, mode_of
 
 
 class Clock:
@@ -85,3 +85,72 @@ def test_loading_the_compiled_step_says_so_when_it_takes_long(capsys, monkeypatc
     printed = capsys.readouterr().out.splitlines()
     assert printed[0].startswith("compiling the environment's step for this machine (numba")
     assert printed[1].startswith("compiled the environment's step in ")
+
+
+def _simulate_jobs(durations: list[float], workers: int):
+    """Run jobs of ``durations`` (seconds) ``workers`` at once, in order, on a test clock; after each
+    finish yield (the progress, the true seconds left)."""
+    clock = Clock()
+    progress = JobsProgress("study", len(durations), "runs", workers, clock=clock)
+    running, queue, ends = {}, list(enumerate(durations)), []
+    while queue and len(running) < workers:
+        key, duration = queue.pop(0)
+        running[key] = duration
+        progress.started(key)
+    history = []
+    while running:
+        key = min(running, key=running.get)
+        clock.now = running.pop(key)
+        progress.finished(key)
+        ends.append(clock.now)
+        history.append((progress.eta_s(), clock.now))
+        if queue:
+            next_key, duration = queue.pop(0)
+            running[next_key] = clock.now + duration
+            progress.started(next_key)
+    return progress, [(eta, ends[-1] - now) for eta, now in history]
+
+
+def test_the_eta_of_jobs_two_at_once_holds_when_they_finish_in_bunches():
+    # runs of 7-9.5 minutes two at once: the finishes come in pairs a minute or two apart
+    durations = [60 * m for m in (7.8, 9.5, 8.5, 6.8, 7.3, 8.3, 8.1, 8.8, 7.4, 8.9, 7.6, 8.2)]
+    progress, estimates = _simulate_jobs(durations, workers=2)
+    assert progress.done == 12 and progress.line().startswith("study: 12/12 runs (100%)")
+    whole, run = estimates[0][1], sum(durations) / len(durations)
+    for eta, left in estimates[:-1]:
+        assert abs(eta - left) <= run / 2, (eta, left)                 # never half a run off
+        if left >= whole / 4:
+            assert eta == pytest.approx(left, rel=0.2), (eta, left)    # within 20 % until the last quarter
+    assert "ETA" not in progress.line()
+
+
+def test_one_worker_charges_each_queued_job_the_mean_duration():
+    clock = Clock()
+    progress = JobsProgress("study", 4, "runs", 1, clock=clock)
+    assert progress.eta_s() is None and progress.line() == "study: 0/4 runs (0%), 0:00 elapsed"
+    progress.started("a")
+    clock.now = 100.0
+    progress.finished("a")
+    progress.started("b")
+    clock.now = 130.0
+    assert progress.eta_s() == pytest.approx(70 + 2 * 100)        # b has 70 s left, two queued at 100 s
+    assert progress.line() == "study: 1/4 runs (25%), 2:10 elapsed, ETA 4:30"
+
+
+def test_after_a_timeout_the_eta_is_the_running_jobs_and_a_failed_job_is_not_done():
+    clock = Clock()
+    progress = JobsProgress("sweep", 10, "trials", 2, initial=3, clock=clock)
+    for key in ("a", "b"):
+        progress.started(key)
+    clock.now = 60.0
+    progress.finished("a")
+    progress.failed("b")
+    assert progress.done == 4
+    progress.started("c")
+    progress.stop_starting()
+    clock.now = 90.0
+    assert progress.eta_s() == pytest.approx((60 - 30) / 2)       # only c, half its mean left, on 2 workers
+    progress.finished("c", done=5)
+    assert progress.eta_s() is None and progress.line() == "sweep: 5/10 trials (50%), 1:30 elapsed"
+    with pytest.raises(ValueError, match="workers must be at least 1, got 0"):
+        JobsProgress("study", 3, "runs", 0)
