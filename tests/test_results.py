@@ -340,3 +340,59 @@ def test_the_committed_sweep_continues_with_the_shipped_protocol_and_each_trial_
     assert max(counts.values()) - min(counts.values()) <= 1          # the models take turns
     total = protocol["trials"] * len(protocol["models"])
     assert f"{len(finished)} of the {total} planned trials" in (TUNING / "README.md").read_text()
+
+
+ABLATION = ROOT / "results" / "ablation"
+
+
+def _ablation_rows() -> dict[str, list[dict]]:
+    from spacearm_lab import ablation
+
+    rows = {}
+    for cell in ablation.CELLS:
+        if (ABLATION / cell / "runs.csv").is_file():
+            with open(ABLATION / cell / "runs.csv") as f:
+                rows[cell] = list(csv.DictReader(f))
+    return rows
+
+
+def test_the_ablation_commits_its_runs_in_plan_order_with_the_tuned_recipe_and_its_cells_switches():
+    """Every committed ablation run is the next of its seed-by-seed plan, trained with the multimodal
+    SNN's chosen configuration (rank 1) for 3M env steps with its cell's demonstrations and
+    curriculum, and evaluated like a study run; the README says how many of the plan are in."""
+    from spacearm_lab import ablation, sensitivity, tuning
+
+    args = ablation.parse_args(["--tuned", str(TUNED), "--out", str(ABLATION)])
+    planned = [(label.removesuffix(": "), run[2]) for _, run, label in ablation.planned_jobs(args)]
+    rows = _ablation_rows()
+    done = sorted(((cell, int(r["seed"])) for cell, cell_rows in rows.items() for r in cell_rows), key=planned.index)
+    assert done == planned[:len(done)], "the committed runs are not the first of the plan"
+    assert f"{len(done)} of the {len(planned)} planned runs" in (ABLATION / "README.md").read_text()
+    tuned = tuning.load_tuned(TUNED)
+    for cell, cell_rows in rows.items():
+        for row in cell_rows:
+            run = ROOT / row["run_dir"]
+            assert run.parent == ABLATION / cell, row["run_dir"]
+            for name in (*study.EXPORTED_RUN_FILES, "hyperparams.yml"):
+                assert (run / name).is_file(), (cell, run.name, name)
+            assert sensitivity.configuration_rank(run, "snn_multimodal", tuned) == 1, (cell, run.name)
+            trained = json.loads((run / "args.json").read_text())
+            assert trained["total_timesteps"] == ablation.DEFAULT_BUDGET
+            assert trained["curriculum"] == args.cell_args[cell].curriculum
+            assert trained["demo_episodes"] == args.cell_args[cell].demo_episodes
+            for name in study.EVAL_CONDITIONS:
+                evaluated = json.loads((run / f"eval_{name}" / "summary.json").read_text())
+                assert evaluated["episodes"] == 100
+                assert evaluated["lifted_rate"] == pytest.approx(float(row[f"{name}/lifted_rate"]))
+
+
+def test_the_ablations_report_is_recomputed_from_its_committed_rows():
+    """``ablation.json`` is what :func:`spacearm_lab.ablation.analyze` makes of the committed rows,
+    to the last bootstrap draw, and ``ablation.md`` is its table."""
+    from spacearm_lab import ablation
+
+    committed = (ABLATION / "ablation.json").read_text()
+    report = ablation.analyze(_ablation_rows(), json.loads(committed)["reps"])
+    assert json.dumps(report, indent=2) == committed
+    args = ablation.parse_args(["--tuned", str(TUNED)])
+    assert ablation.to_markdown(report, args) == (ABLATION / "ablation.md").read_text()
