@@ -179,6 +179,12 @@ class JobsProgress:
             self._durations.append(self._clock() - began)
         self.done = self.done + 1 if done is None else int(done)
 
+    def skipped(self, key: object) -> None:
+        """Job ``key`` ended at once without its work (another process holds it): done, its
+        duration not counted in the mean."""
+        self._running.pop(key, None)
+        self.done += 1
+
     def failed(self, key: object) -> None:
         """Job ``key`` ended without counting as done (it failed and is to be run again)."""
         self._running.pop(key, None)

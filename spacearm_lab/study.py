@@ -635,7 +635,7 @@ def train_here(args: argparse.Namespace, jobs: list[Job]) -> int:
         row = run_held(job[0], *job[1])
         _report_run(job, row)
         skipped += row is None
-        overall.finished(done)
+        (overall.finished if row is not None else overall.skipped)(done)
         print(overall.line(), flush=True)
     return skipped
 
@@ -669,7 +669,8 @@ def train_on_ray(args: argparse.Namespace, jobs: list[Job]) -> int:
         row = ray.get(done)
         _report_run(job, row)
         skipped += row is None
-        overall.finished(done)   # the runs done so far (a --timeout drops the queue, not the runs in flight)
+        # the runs done so far (a --timeout drops the queue, not the runs in flight)
+        (overall.finished if row is not None else overall.skipped)(done)
         print(overall.line(), flush=True)
     return skipped
 

@@ -146,11 +146,14 @@ def test_after_a_timeout_the_eta_is_the_running_jobs_and_a_failed_job_is_not_don
     progress.finished("a")
     progress.failed("b")
     assert progress.done == 4
+    progress.started("held")
+    progress.skipped("held")                                       # another process holds it: no duration
+    assert progress.done == 5
     progress.started("c")
     progress.stop_starting()
     clock.now = 90.0
     assert progress.eta_s() == pytest.approx((60 - 30) / 2)       # only c, half its mean left, on 2 workers
-    progress.finished("c", done=5)
-    assert progress.eta_s() is None and progress.line() == "sweep: 5/10 trials (50%), 1:30 elapsed"
+    progress.finished("c", done=6)
+    assert progress.eta_s() is None and progress.line() == "sweep: 6/10 trials (60%), 1:30 elapsed"
     with pytest.raises(ValueError, match="workers must be at least 1, got 0"):
         JobsProgress("study", 3, "runs", 0)
