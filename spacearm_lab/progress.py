@@ -50,6 +50,13 @@ def _clock_text(seconds: float) -> str:
         else f"{seconds // 60}:{seconds % 60:02d}"
 
 
+def _line_head(phase: str, done: int, total: int, unit: str, elapsed: float, eta: float | None) -> str:
+    """The start of a progress line: ``study: 4/12 runs (33%), 16:32 elapsed, ETA 30:10`` (no ETA once done)."""
+    share = f" ({done / total:.0%})" if total else ""
+    return (f"{phase}: {done:,}/{total:,} {unit}{share}, {_clock_text(elapsed)} elapsed"
+            + (f", ETA {_clock_text(eta)}" if eta is not None and done < total else ""))
+
+
 class PhaseProgress:
     """One phase's progress: call it with the work done so far (absolute, in ``unit``).
 
@@ -100,12 +107,8 @@ class PhaseProgress:
 
     def line(self) -> str:
         """The plain progress line of now."""
-        elapsed = self._clock() - self._start
-        eta = self.eta_s()
-        share = f" ({self.done / self.total:.0%})" if self.total else ""
         rate = self.rate()
-        return (f"{self.phase}: {self.done:,}/{self.total:,} {self.unit}{share}, {_clock_text(elapsed)} elapsed"
-                + (f", ETA {_clock_text(eta)}" if eta is not None and self.done < self.total else "")
+        return (_line_head(self.phase, self.done, self.total, self.unit, self._clock() - self._start, self.eta_s())
                 + (f", {rate:,.0f} {self.unit}/s" if rate is not None and rate >= 10 else ""))
 
     # ------------------------------------------------------------------ reporting
@@ -205,11 +208,7 @@ class JobsProgress:
 
     def line(self) -> str:
         """The progress line of now: ``study: 4/12 runs (33%), 16:32 elapsed, ETA 30:10``."""
-        elapsed = self._clock() - self._start
-        eta = self.eta_s()
-        share = f" ({self.done / self.total:.0%})" if self.total else ""
-        return (f"{self.phase}: {self.done:,}/{self.total:,} {self.unit}{share}, {_clock_text(elapsed)} elapsed"
-                + (f", ETA {_clock_text(eta)}" if eta is not None and self.done < self.total else ""))
+        return _line_head(self.phase, self.done, self.total, self.unit, self._clock() - self._start, self.eta_s())
 
 
 def sb3_progress_callback(total_timesteps: int, mode: str):

@@ -594,13 +594,18 @@ def run_held(args: argparse.Namespace, policy: str, obs_mode: str, seed: int, lo
 Job = tuple[argparse.Namespace, tuple[str, str, int], str]
 
 
-def _report_run(job: Job, row: dict | None) -> None:
+def _report_run(job: Job, row: dict | None, overall: progress.JobsProgress, key: object) -> None:
+    """Print how job ``key`` ended (``row``: its result, ``None`` when another process holds it),
+    count it in ``overall`` and print the study's progress line."""
     _, (policy, obs_mode, seed), label = job
     if row is None:
         print(f"{label}{policy}_{obs_mode} seed {seed}: being trained by another process, skipped", flush=True)
+        overall.skipped(key)
     else:
         print(f"{label}{policy}_{obs_mode} seed {seed}: grasp {row[f'{TRAIN_CONDITION}/grasped_rate']:.0%}, "
               f"lift {row[f'{TRAIN_CONDITION}/lifted_rate']:.0%} on {TRAIN_CONDITION}", flush=True)
+        overall.finished(key)
+    print(overall.line(), flush=True)
 
 
 def study_progress(runs: int, workers: int) -> progress.JobsProgress:
@@ -633,10 +638,8 @@ def train_here(args: argparse.Namespace, jobs: list[Job]) -> int:
             break
         overall.started(done)
         row = run_held(job[0], *job[1])
-        _report_run(job, row)
+        _report_run(job, row, overall, done)
         skipped += row is None
-        (overall.finished if row is not None else overall.skipped)(done)
-        print(overall.line(), flush=True)
     return skipped
 
 
@@ -667,11 +670,8 @@ def train_on_ray(args: argparse.Namespace, jobs: list[Job]) -> int:
         done = ray_engine.wait_one(list(pending))
         job = pending.pop(done)
         row = ray.get(done)
-        _report_run(job, row)
+        _report_run(job, row, overall, done)   # counts the runs done (a --timeout drops the queue, not the runs in flight)
         skipped += row is None
-        # the runs done so far (a --timeout drops the queue, not the runs in flight)
-        (overall.finished if row is not None else overall.skipped)(done)
-        print(overall.line(), flush=True)
     return skipped
 
 
